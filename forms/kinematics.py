@@ -1,0 +1,65 @@
+"""Kinematics of a plane or axisymmetric scene: D(u), div u, D_II and the volume weight.
+
+Coordinates are (x, y) in a plane scene and (r, z) in an axisymmetric one, z vertical and the
+symmetry axis at r = 0. Lengths in m, velocities in m/s, rates in 1/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import ufl
+
+KINEMATICS = ("plane", "axisymmetric")
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Strain-rate operators of one scene kind.
+
+    A plane scene builds the 2x2 rate of deformation and unit volume weight; only an axisymmetric
+    scene adds the hoop strain rate u_r / r (eqs. 39-40) and the r weight of the measure.
+
+    Args:
+        kind: ``"plane"`` or ``"axisymmetric"``.
+    """
+
+    kind: str
+
+    def __post_init__(self):
+        if self.kind not in KINEMATICS:
+            raise ValueError(f"kinematics must be one of {KINEMATICS}, got {self.kind!r}")
+
+    @property
+    def axisymmetric(self) -> bool:
+        """True for an axisymmetric scene."""
+        return self.kind == "axisymmetric"
+
+    def weight(self, mesh) -> ufl.core.expr.Expr | float:
+        """Volume weight of the measure: r in an axisymmetric scene, 1 in a plane one.
+
+        The factor 2*pi of the axisymmetric volume is left out of the weak form (it divides out)
+        and put back only where a physical total is reported (discharge).
+        """
+        if self.axisymmetric:
+            return ufl.SpatialCoordinate(mesh)[0]
+        return 1.0
+
+    def strain_rate(self, u) -> ufl.core.expr.Expr:
+        """Symmetric rate of deformation D(u) (eqs. 36-40), 2x2 plane or 3x3 axisymmetric."""
+        d = ufl.sym(ufl.grad(u))
+        if not self.axisymmetric:
+            return d
+        r = ufl.SpatialCoordinate(u.ufl_function_space().mesh)[0]
+        return ufl.as_tensor(
+            [[d[0, 0], d[0, 1], 0], [d[1, 0], d[1, 1], 0], [0, 0, u[0] / r]]
+        )  # eq. 40: D_33 = u_r / r
+
+    def divergence(self, u) -> ufl.core.expr.Expr:
+        """Volumetric strain rate D_ii = m^T D (eq. 35), including u_r / r when axisymmetric."""
+        return ufl.tr(self.strain_rate(u))
+
+    def second_invariant(self, u) -> ufl.core.expr.Expr:
+        """D_II = 1/2 D_ij D_ij (eq. 18)."""
+        d = self.strain_rate(u)
+        return 0.5 * ufl.inner(d, d)

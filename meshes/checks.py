@@ -1,0 +1,31 @@
+"""Range checks shared by the geometry dataclasses: each error names the parameter and range."""
+
+from __future__ import annotations
+
+import math
+
+
+def positive(name: str, value: float, unit: str = "m") -> None:
+    """Require a finite value > 0."""
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} = {value!r} is out of range: allowed {name} > 0 ({unit})")
+
+
+def count(name: str, value: int, low: int = 1) -> None:
+    """Require an integer >= low."""
+    if not (isinstance(value, int) and value >= low):
+        raise ValueError(f"{name} = {value!r} is out of range: allowed an integer >= {low}")
+
+
+def order(value: int) -> None:
+    """Require geometric order 1 or 2."""
+    if value not in (1, 2):
+        raise ValueError(f"order = {value!r} is out of range: allowed 1 (4-node) or 2 (9-node)")
+
+
+def below(name: str, value: float, limit: float, what: str) -> None:
+    """Require 0 < value < limit."""
+    if not (math.isfinite(value) and 0 < value < limit):
+        raise ValueError(
+            f"{name} = {value!r} is out of range: allowed 0 < {name} < {limit:.6g} m ({what})"
+        )

@@ -1,0 +1,112 @@
+"""Named physical groups, and the gmsh -> dolfinx hand-over that checks them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from mpi4py import MPI
+
+import dolfinx
+import gmsh
+import numpy as np
+from dolfinx.io import gmsh as gmshio
+
+#: Cell groups: the granular bulk and the thin layer of wall elements (wall friction angle).
+CELL_GROUPS = ("bulk", "wall_layer")
+#: Facet groups: symmetry axis, no-slip wall, free top surface and outlet.
+FACET_GROUPS = ("axis", "wall", "top", "outlet")
+
+
+@dataclass
+class TaggedMesh:
+    """A dolfinx mesh with its cell and facet tags, looked up by group name.
+
+    Attributes:
+        mesh: the dolfinx mesh (coordinates in m; x or r horizontal, y or z vertical).
+        cell_tags: cell tags of the groups in ``groups``.
+        facet_tags: facet tags of the groups in ``groups``.
+        groups: physical group name -> (dimension, tag).
+    """
+
+    mesh: dolfinx.mesh.Mesh
+    cell_tags: dolfinx.mesh.MeshTags | None
+    facet_tags: dolfinx.mesh.MeshTags | None
+    groups: dict[str, tuple[int, int]]
+
+    def has(self, name: str) -> bool:
+        """True if the physical group ``name`` exists on this mesh."""
+        return name in self.groups
+
+    def cells(self, name: str) -> np.ndarray:
+        """Local cell indices of the cell group ``name`` (empty if the group is absent)."""
+        return self._entities(name, 2, self.cell_tags)
+
+    def facets(self, name: str) -> np.ndarray:
+        """Local facet indices of the facet group ``name`` (empty if the group is absent)."""
+        return self._entities(name, 1, self.facet_tags)
+
+    def _entities(self, name, dim, tags) -> np.ndarray:
+        if name not in self.groups or tags is None:
+            return np.empty(0, dtype=np.int32)
+        gdim, tag = self.groups[name]
+        if gdim != dim:
+            raise ValueError(f"physical group {name!r} has dimension {gdim}, expected {dim}")
+        return tags.find(tag)
+
+    def require(self, cells: tuple[str, ...] = (), facets: tuple[str, ...] = ()) -> None:
+        """Raise ValueError naming every required group that is missing (same on all ranks)."""
+        missing = [g for g in (*cells, *facets) if g not in self.groups]
+        if missing:
+            have = ", ".join(sorted(self.groups)) or "none"
+            raise ValueError(
+                f"mesh lacks the physical group(s) {', '.join(missing)} (it has: {have}); "
+                f"required cell groups {list(cells)} and facet groups {list(facets)}"
+            )
+
+
+def from_gmsh_model(comm: MPI.Comm, rank: int = 0) -> TaggedMesh:
+    """Hand the current gmsh model (built on ``rank``) to dolfinx as a 2D mesh."""
+    data = gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=2)
+    groups = {name: (int(g.dim), int(g.tag)) for name, g in data.physical_groups.items()}
+    return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
+
+
+def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
+    """Read a user's gmsh ``.msh`` file (first or second order quadrilaterals).
+
+    Raises:
+        FileNotFoundError: if ``path`` does not exist (raised on every rank).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"mesh file {str(path)!r} (--mesh) does not exist")
+    data = gmshio.read_from_msh(str(path), comm, 0, gdim=2)
+    groups = {name: (int(g.dim), int(g.tag)) for name, g in data.physical_groups.items()}
+    return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
+
+
+class GmshSession:
+    """Context manager running gmsh on one rank only, quietly, and always finalising it."""
+
+    def __init__(self, comm: MPI.Comm, rank: int = 0):
+        self.active = comm.rank == rank
+
+    def __enter__(self) -> bool:
+        if self.active:
+            gmsh.initialize(interruptible=False)
+            gmsh.option.setNumber("General.Terminal", 0)
+            gmsh.model.add("silo_dolfinx")
+        return self.active
+
+    def __exit__(self, *exc):
+        if self.active:
+            gmsh.finalize()
+        return False
+
+
+def set_order(order: int) -> None:
+    """Make the current gmsh mesh of geometric order 1 (4-node) or 2 (complete 9-node) quads."""
+    if order == 2:
+        gmsh.option.setNumber("Mesh.SecondOrderIncomplete", 0)
+        gmsh.model.mesh.setOrder(2)

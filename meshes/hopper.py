@@ -1,0 +1,109 @@
+"""Axisymmetric conical hopper, optionally topped by a cylindrical bin.
+
+Default dimensions reconstruct Walker and Blanchard's hopper of the paper (Fig. 4 is not
+available): cone half-angle 20 deg, outlet radius 0.15 m, cone height 3.5 m, no bin. The default
+resolution gives the paper's 130 elements: (9 bulk + 1 layer) columns x 13 rows.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mpi4py import MPI
+
+from . import checks
+from .groups import GmshSession, TaggedMesh, from_gmsh_model
+from .profile import Profile, build_profile
+
+
+@dataclass(frozen=True)
+class HopperGeometry:
+    """Conical hopper (half meridian section) geometry and resolution; lengths in m.
+
+    Attributes:
+        half_angle_deg: cone half-angle from the vertical, degrees, in (0, 80).
+        outlet_radius: radius of the outlet.
+        cone_height: height of the cone.
+        bin_height: height of a cylindrical bin on top (0: none).
+        layer_thickness: normal thickness of the wall-element layer.
+        layer_rows: element rows across the wall layer.
+        n_across: bulk element columns across the radius.
+        n_hopper: element rows in the cone.
+        n_bin: element rows in the bin (used only if bin_height > 0).
+        refinement: integer factor multiplying every element count.
+        order: geometric order of the gmsh cells, 1 (4-node) or 2 (complete 9-node).
+    """
+
+    half_angle_deg: float = 20.0
+    outlet_radius: float = 0.15
+    cone_height: float = 3.5
+    bin_height: float = 0.0
+    layer_thickness: float = 0.02
+    layer_rows: int = 1
+    n_across: int = 9
+    n_hopper: int = 13
+    n_bin: int = 4
+    refinement: int = 1
+    order: int = 1
+
+    def __post_init__(self):
+        a = self.half_angle_deg
+        if not (math.isfinite(a) and 0 < a < 80):
+            raise ValueError(
+                f"half_angle_deg = {a!r} is out of range: allowed 0 < half_angle_deg < 80 (deg)"
+            )
+        checks.positive("outlet_radius", self.outlet_radius)
+        checks.positive("cone_height", self.cone_height)
+        if not (math.isfinite(self.bin_height) and self.bin_height >= 0):
+            raise ValueError(
+                f"bin_height = {self.bin_height!r} is out of range: allowed bin_height >= 0 (m)"
+            )
+        for name in ("layer_rows", "n_across", "n_hopper", "n_bin", "refinement"):
+            checks.count(name, getattr(self, name))
+        checks.order(self.order)
+        checks.below(
+            "layer_thickness",
+            self.layer_thickness,
+            self.profile().max_layer_thickness,
+            "the outlet radius normal to the cone wall",
+        )
+
+    @property
+    def top_radius(self) -> float:
+        """Radius of the cone at its top, m."""
+        return self.outlet_radius + self.cone_height * math.tan(math.radians(self.half_angle_deg))
+
+    def profile(self) -> Profile:
+        """The meridian-section profile of this hopper."""
+        r = self.refinement
+        return Profile(
+            outlet_half=self.outlet_radius,
+            hopper_height=self.cone_height,
+            bin_half=self.top_radius,
+            bin_height=self.bin_height,
+            layer_thickness=self.layer_thickness,
+            layer_rows=self.layer_rows * r,
+            n_across=self.n_across * r,
+            n_hopper=self.n_hopper * r,
+            n_bin=self.n_bin * r,
+            order=self.order,
+        )
+
+    @property
+    def height(self) -> float:
+        """Total height, m."""
+        return self.cone_height + self.bin_height
+
+    @property
+    def junction_height(self) -> float:
+        """Height of the cone top above the outlet, m."""
+        return self.cone_height
+
+
+def build_hopper(geometry: HopperGeometry, comm: MPI.Comm) -> TaggedMesh:
+    """Mesh the hopper with gmsh on rank 0 and distribute it over ``comm``."""
+    with GmshSession(comm) as active:
+        if active:
+            build_profile(geometry.profile())
+        return from_gmsh_model(comm)

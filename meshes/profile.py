@@ -1,0 +1,128 @@
+"""Structured half-domain of a bin over a converging hopper, with a thin wall layer.
+
+The domain lies in x >= 0 (x is r in an axisymmetric scene) with the symmetry axis at x = 0 and
+the outlet at y = 0. The wall runs from the outlet edge (x_o, 0) straight to the junction
+(x_b, h_h) and, if there is a bin, vertically up to (x_b, h_h + h_b). A layer of ``layer_rows``
+element rows and normal thickness ``layer_thickness`` lines the wall; its inner edge is the wall
+offset by that thickness. Four (or, without a bin, two) transfinite blocks give a structured mesh
+of quadrilaterals:
+
+    bin bulk     | bin layer
+    -------------P---------- J (junction)
+    hopper bulk  / hopper layer
+    ----------- B ---- outlet edge
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gmsh
+
+from .groups import set_order
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Wall profile and resolution of a bin-over-hopper half domain (lengths in m)."""
+
+    outlet_half: float
+    hopper_height: float
+    bin_half: float
+    bin_height: float
+    layer_thickness: float
+    layer_rows: int
+    n_across: int
+    n_hopper: int
+    n_bin: int
+    order: int = 1
+
+    @property
+    def wall_direction(self) -> tuple[float, float]:
+        """Unit vector along the hopper wall, upwards."""
+        dx, dy = self.bin_half - self.outlet_half, self.hopper_height
+        norm = math.hypot(dx, dy)
+        return dx / norm, dy / norm
+
+    @property
+    def max_layer_thickness(self) -> float:
+        """Largest layer thickness that leaves a bulk column at the outlet, m."""
+        return self.outlet_half * self.wall_direction[1]
+
+
+def _offset_point(p: Profile, y: float | None = None, x: float | None = None):
+    # Point on the wall line shifted inwards by the layer thickness, cut at a given y or x.
+    dx, dy = p.wall_direction
+    nx, ny = -dy, dx  # inward normal
+    ox, oy = p.outlet_half + p.layer_thickness * nx, p.layer_thickness * ny
+    s = (y - oy) / dy if y is not None else (x - ox) / dx
+    return ox + s * dx, oy + s * dy
+
+
+def build_profile(p: Profile) -> None:
+    """Build the gmsh model of ``p`` in the current gmsh session (call on one rank only)."""
+    geo = gmsh.model.geo
+    hh, hb, t = p.hopper_height, p.bin_height, p.layer_thickness
+    has_bin = hb > 0
+    if has_bin:
+        px, py = _offset_point(p, x=p.bin_half - t)
+    else:
+        px, py = _offset_point(p, y=hh)
+    bx, _ = _offset_point(p, y=0.0)
+
+    pt = {
+        "A": geo.addPoint(0, 0, 0),
+        "B": geo.addPoint(bx, 0, 0),
+        "W0": geo.addPoint(p.outlet_half, 0, 0),
+        "J": geo.addPoint(p.bin_half, hh, 0),
+        "P": geo.addPoint(px, py, 0),
+        "D": geo.addPoint(0, py, 0),
+    }
+    if has_bin:
+        top = hh + hb
+        pt["T"] = geo.addPoint(p.bin_half, top, 0)
+        pt["Tl"] = geo.addPoint(p.bin_half - t, top, 0)
+        pt["Ta"] = geo.addPoint(0, top, 0)
+
+    lines: dict[tuple[str, str], int] = {}
+
+    def line(a: str, b: str, n: int) -> int:
+        tag = geo.addLine(pt[a], pt[b])
+        lines[(a, b)] = tag
+        geo.mesh.setTransfiniteCurve(tag, n + 1)
+        return tag
+
+    nh, na, nl, nb = p.n_hopper, p.n_across, p.layer_rows, p.n_bin
+    ab, bw, wj = line("A", "B", na), line("B", "W0", nl), line("W0", "J", nh)
+    bp, ad, dp, pj = line("B", "P", nh), line("A", "D", nh), line("D", "P", na), line("P", "J", nl)
+
+    def block(loop: list[int]) -> int:
+        s = geo.addPlaneSurface([geo.addCurveLoop(loop)])
+        geo.mesh.setTransfiniteSurface(s)
+        geo.mesh.setRecombine(2, s)
+        return s
+
+    hopper_bulk = block([ab, bp, -dp, -ad])
+    hopper_layer = block([bw, wj, -pj, -bp])
+    bulk, layer = [hopper_bulk], [hopper_layer]
+    axis, wall, outlet = [ad], [wj], [ab, bw]
+    if has_bin:
+        dta, ptl, jt = line("D", "Ta", nb), line("P", "Tl", nb), line("J", "T", nb)
+        tatl, tlt = line("Ta", "Tl", na), line("Tl", "T", nl)
+        bulk.append(block([dp, ptl, -tatl, -dta]))
+        layer.append(block([pj, jt, -tlt, -ptl]))
+        axis.append(dta)
+        wall.append(jt)
+        top = [tatl, tlt]
+    else:
+        top = [dp, pj]
+    geo.synchronize()
+
+    model = gmsh.model
+    for name, tags in (("bulk", bulk), ("wall_layer", layer)):
+        model.setPhysicalName(2, model.addPhysicalGroup(2, tags), name)
+    for name, tags in (("axis", axis), ("wall", wall), ("top", top), ("outlet", outlet)):
+        model.setPhysicalName(1, model.addPhysicalGroup(1, tags), name)
+    model.mesh.generate(2)
+    set_order(p.order)

@@ -1,0 +1,129 @@
+"""Direct (Picard) iteration of the paper (Sec. 4.5): solve with frozen mu, update mu, repeat.
+
+Stops on the paper's criterion ||a_k - a_{k-1}|| / ||a_k|| <= epsilon, and logs each iteration's
+true nonlinear residual ||K(mu(a_k)) a_k - f|| / ||f|| beside it.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+from mpi4py import MPI
+
+import numpy as np
+
+from .problem import SolverError, ViscoplasticProblem
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class Iteration:
+    """One Picard iteration.
+
+    Attributes:
+        iteration: 1-based iteration number (= linear solves so far).
+        change: relative change of the velocity vector.
+        residual: true relative nonlinear residual after the viscosity update.
+        mu_min: smallest element viscosity, kPa s.
+        mu_max: largest element viscosity, kPa s.
+        seconds: wall time of the iteration, s.
+    """
+
+    iteration: int
+    change: float
+    residual: float
+    mu_min: float
+    mu_max: float
+    seconds: float
+
+
+@dataclass
+class SolveResult:
+    """Outcome of a nonlinear solve.
+
+    Attributes:
+        converged: True if the stopping criterion was met.
+        reason: why the iteration stopped, in words.
+        history: one :class:`Iteration` per linear solve.
+        wall_time_s: wall time of the solve, s.
+    """
+
+    converged: bool
+    reason: str
+    history: list[Iteration] = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def iterations(self) -> int:
+        """Number of iterations (linear solves)."""
+        return len(self.history)
+
+    @property
+    def residual(self) -> float:
+        """True relative residual at the last iteration."""
+        return self.history[-1].residual if self.history else math.nan
+
+
+def solve_picard(
+    problem: ViscoplasticProblem, epsilon: float, max_iterations: int, mu0: float
+) -> SolveResult:
+    """Picard iteration from a uniform viscosity mu0 (kPa s).
+
+    Args:
+        problem: the discrete problem; its fields hold the result on return.
+        epsilon: tolerance on the relative change of the velocity vector.
+        max_iterations: iteration limit; reaching it returns converged = False with the reason.
+        mu0: initial viscosity, kPa s.
+
+    Raises:
+        SolverError: if the velocity or the viscosity becomes NaN or Inf (on every rank).
+    """
+    comm = problem.comm
+    start = time.perf_counter()
+    u = problem.u.x.petsc_vec
+    previous = u.duplicate()
+    previous.set(0.0)
+    problem.set_viscosity(mu0)
+    problem.assemble()
+    result = SolveResult(converged=False, reason="")
+    for k in range(1, max_iterations + 1):
+        tic = time.perf_counter()
+        problem.solve()
+        unorm = u.norm()
+        if not math.isfinite(unorm):
+            raise SolverError(f"velocity is NaN/Inf after linear solve {k} (Picard)")
+        previous.axpy(-1.0, u)  # previous <- previous - u
+        change = previous.norm() / unorm if unorm > 0 else 0.0
+        u.copy(previous)
+        problem.update_pressure()  # eq. 46 with the alpha_e of this solve
+        problem.update_viscosity()
+        mu = problem.mu.x.array
+        if not problem.all_finite(mu):
+            raise SolverError(f"viscosity is NaN/Inf after iteration {k} (Picard)")
+        problem.assemble()
+        residual = problem.residual()
+        mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
+        mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
+        it = Iteration(k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic)
+        result.history.append(it)
+        if comm.rank == 0:
+            logger.info(
+                "picard %3d  change %.3e  residual %.3e  mu [%.3g, %.3g] kPa s  %.3f s",
+                k, change, residual, mu_lo, mu_hi, it.seconds,
+            )
+        if change <= epsilon:
+            result.converged = True
+            result.reason = f"relative velocity change {change:.3e} <= epsilon {epsilon:g}"
+            break
+    else:
+        result.reason = (
+            f"iteration limit {max_iterations} reached with relative velocity change "
+            f"{result.history[-1].change:.3e} > epsilon {epsilon:g}"
+        )
+    result.wall_time_s = time.perf_counter() - start
+    previous.destroy()
+    return result

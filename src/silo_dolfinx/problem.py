@@ -1,0 +1,189 @@
+"""The discrete problem of one scene: spaces, DG0 viscosity, forms, boundary conditions, solver.
+
+Order as in the dolfinx demos: mesh -> spaces -> boundary conditions -> forms -> linear solver.
+The PETSc matrix, vectors, compiled forms, Expressions and the KSP are created once; each
+iteration only refills them. Units: m, kPa, s.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from mpi4py import MPI
+from petsc4py import PETSc
+
+import basix
+import dolfinx.fem.petsc
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from .forms import penalty
+from .forms.kinematics import Kinematics
+from .meshes.groups import FACET_GROUPS, TaggedMesh
+from .scene import Scene
+
+logger = logging.getLogger(__name__)
+
+#: Default linear solver: MUMPS LU (overridable with PETSc options, prefix ``silo_``).
+DEFAULT_PETSC_OPTIONS = {
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+    "pc_factor_mat_solver_type": "mumps",
+}
+OPTIONS_PREFIX = "silo_"
+
+
+class SolverError(RuntimeError):
+    """The nonlinear or linear solve failed (NaN/Inf, linear solver breakdown)."""
+
+
+class ViscoplasticProblem:
+    """Spaces, fields, compiled forms, boundary conditions and a persistent linear solver.
+
+    Args:
+        tagged: the mesh with its named groups.
+        scene: the validated scene.
+    """
+
+    def __init__(self, tagged: TaggedMesh, scene: Scene):
+        tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
+        self.tagged, self.scene = tagged, scene
+        mesh = tagged.mesh
+        self.comm: MPI.Comm = mesh.comm
+        self.kin = Kinematics(scene.kinematics)
+        tdim = mesh.topology.dim
+        mesh.topology.create_connectivity(tdim - 1, tdim)
+
+        # Spaces: Q2 velocity (the paper's 9-node element), DG0 viscosity, penalty, pressure.
+        self.V = fem.functionspace(mesh, ("Lagrange", 2, (tdim,)))
+        Q = fem.functionspace(mesh, ("DG", 0))
+        self.u = fem.Function(self.V, name="velocity")
+        self.mu = fem.Function(Q, name="viscosity")
+        self.alpha = fem.Function(Q, name="penalty")
+        self.p = fem.Function(Q, name="pressure")
+
+        # Boundary conditions: zero normal velocity on the axis, prescribed data, no slip on the
+        # wall last so that it wins at shared corners.
+        V, bcs = self.V, []
+        axis_dofs = fem.locate_dofs_topological(V.sub(0), tdim - 1, tagged.facets("axis"))
+        bcs.append(fem.dirichletbc(0.0, axis_dofs, V.sub(0)))
+        for name, data in scene.prescribed.items():
+            g = fem.Function(V)
+            g.interpolate(data)
+            bcs.append(fem.dirichletbc(g, fem.locate_dofs_topological(V, tdim - 1,
+                                                                       tagged.facets(name))))
+        wall_dofs = fem.locate_dofs_topological(V, tdim - 1, tagged.facets("wall"))
+        bcs.append(fem.dirichletbc(np.zeros(tdim), wall_dofs, V))
+        self.bcs = bcs
+
+        # Forms: eq. 47 with mu and alpha_e as DG0 coefficients.
+        w, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
+        self.a = fem.form(penalty.bilinear_form(self.kin, w, v, self.mu, self.alpha))
+        self.L = fem.form(penalty.linear_form(self.kin, v, gravity))
+
+        # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one Expression
+        # per material so that the wall layer uses the wall friction angle.
+        X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
+        dii = self.kin.second_invariant(self.u)
+        p_expr = penalty.penalty_pressure(self.kin, self.u, self.alpha)
+        self._p_expr = fem.Expression(p_expr, X, comm=self.comm)
+        num_local = mesh.topology.index_map(tdim).size_local
+        self._cells_all = np.arange(num_local, dtype=np.int32)
+        self._dof_of_cell = Q.dofmap.list[:, 0]
+        self._materials = []
+        groups = [("bulk", scene.bulk)]
+        if scene.wall is not None:
+            groups.append(("wall_layer", scene.wall))
+        for group, material in groups:
+            cells = tagged.cells(group)
+            cells = cells[cells < num_local]
+            mu_expr = material.viscosity(dii, p_expr)
+            if isinstance(mu_expr, ufl.constantvalue.ConstantValue):  # Newtonian: no kernel
+                self._materials.append((cells, float(mu_expr)))
+            else:
+                self._materials.append((cells, fem.Expression(mu_expr, X, comm=self.comm)))
+
+        # Linear algebra, created once.
+        self.A = dolfinx.fem.petsc.create_matrix(self.a)
+        self.b = dolfinx.fem.petsc.create_vector(V)
+        self._r = self.b.duplicate()
+        self.ksp = PETSc.KSP().create(self.comm)
+        self.ksp.setOptionsPrefix(OPTIONS_PREFIX)
+        opts = PETSc.Options()
+        chosen = {**DEFAULT_PETSC_OPTIONS, **scene.numerics.petsc_options}
+        for key, value in chosen.items():
+            opts[OPTIONS_PREFIX + key] = value
+        self.ksp.setFromOptions()
+        for key in chosen:  # leave the global options database as it was for the next problem
+            del opts[OPTIONS_PREFIX + key]
+        self.ksp.setOperators(self.A)
+
+    @property
+    def ndofs(self) -> int:
+        """Global number of velocity degrees of freedom."""
+        im = self.V.dofmap.index_map
+        return im.size_global * self.V.dofmap.index_map_bs
+
+    # -- viscosity and pressure ------------------------------------------------------------
+
+    def set_viscosity(self, value: float) -> None:
+        """Set mu = value (kPa s) everywhere and alpha_e = zeta mu_e (eq. 53)."""
+        self.mu.x.array[:] = value
+        self._update_penalty()
+
+    def update_viscosity(self) -> None:
+        """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
+        mesh = self.tagged.mesh
+        for cells, expr in self._materials:
+            dofs = self._dof_of_cell[cells]
+            if isinstance(expr, float):
+                self.mu.x.array[dofs] = expr
+            elif cells.size:
+                self.mu.x.array[dofs] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
+        self.mu.x.scatter_forward()
+        self._update_penalty()
+
+    def _update_penalty(self) -> None:
+        self.alpha.x.array[:] = self.scene.numerics.zeta * self.mu.x.array  # eq. 53
+
+    def update_pressure(self) -> None:
+        """Element pressure: eq. 46 averaged over the 4 reduced points, with the current alpha."""
+        values = self._p_expr.eval(self.tagged.mesh, self._cells_all)
+        self.p.x.array[self._dof_of_cell[self._cells_all]] = values.mean(axis=1).reshape(-1)
+        self.p.x.scatter_forward()
+
+    # -- linear algebra --------------------------------------------------------------------
+
+    def assemble(self) -> None:
+        """Reassemble K(mu) and f (with the lifting of prescribed velocities) in place."""
+        self.A.zeroEntries()
+        dolfinx.fem.petsc.assemble_matrix(self.A, self.a, bcs=self.bcs)
+        self.A.assemble()
+        with self.b.localForm() as loc:
+            loc.set(0.0)
+        dolfinx.fem.petsc.assemble_vector(self.b, self.L)
+        dolfinx.fem.petsc.apply_lifting(self.b, [self.a], bcs=[self.bcs])
+        self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        dolfinx.fem.petsc.set_bc(self.b, self.bcs)
+
+    def solve(self) -> None:
+        """Solve K(mu) a = f for the velocity; raise SolverError on breakdown."""
+        self.ksp.solve(self.b, self.u.x.petsc_vec)
+        reason = self.ksp.getConvergedReason()
+        self.u.x.scatter_forward()
+        if reason < 0:
+            raise SolverError(f"linear solver failed: KSP converged reason {reason}")
+
+    def residual(self) -> float:
+        """Relative residual ||K(mu) a - f|| / ||f|| with the current matrix and velocity."""
+        self.A.mult(self.u.x.petsc_vec, self._r)
+        self._r.axpy(-1.0, self.b)
+        fnorm = self.b.norm()
+        return self._r.norm() / fnorm if fnorm > 0 else self._r.norm()
+
+    def all_finite(self, *arrays: np.ndarray) -> bool:
+        """True on every rank if all local values of all arrays are finite (collective)."""
+        ok = all(bool(np.isfinite(a).all()) for a in arrays)
+        return bool(self.comm.allreduce(ok, op=MPI.LAND))

@@ -1,0 +1,115 @@
+"""Engineering quantities of a solved problem: wall normal stress, axis velocity, discharge.
+
+All functions are collective and return the same gathered, height-sorted arrays on every rank.
+Units: heights in m, stresses in kPa, velocities in m/s, discharge in m^2/s (plane, per unit
+depth, full width) or m^3/s (axisymmetric).
+"""
+
+from __future__ import annotations
+
+import math
+
+import basix
+import dolfinx.mesh
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from .forms import penalty
+from .problem import ViscoplasticProblem
+
+
+def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
+    local = np.column_stack(columns) if columns[0].size else np.empty((0, len(columns)))
+    rows = np.vstack(comm.allgather(local))
+    return rows[np.argsort(rows[:, 0], kind="stable")]
+
+
+def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
+    """Wall normal stress sigma_n = p - n.S.n on every wall facet, compression positive.
+
+    p (eq. 46) and S = 2 mu D(u) are the averages over the 4 reduced Gauss points of the cell
+    on the wall (a wall-layer cell), the points where the penalty solution is accurate; n is the
+    facet's outward normal. Pointwise values on the wall itself carry the checkerboard mode of
+    div u that the reduced rule does not see, times mu.
+
+    Returns:
+        Array of rows (height y, distance x from the axis, sigma_n, p) at the facet midpoints,
+        sorted by height.
+    """
+    mesh = problem.tagged.mesh
+    tdim = mesh.topology.dim
+    facets = problem.tagged.facets("wall")
+    facets = facets[facets < mesh.topology.index_map(tdim - 1).size_local]
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    f2c = mesh.topology.connectivity(tdim - 1, tdim)
+    cells = np.array([f2c.links(f)[0] for f in facets], dtype=np.int32)
+
+    # Outward unit normal and midpoint of each wall facet (straight facets: first two nodes).
+    nodes = dolfinx.mesh.entities_to_geometry(mesh, tdim - 1, facets)[:, :2]
+    x0, x1 = mesh.geometry.x[nodes[:, 0], :2], mesh.geometry.x[nodes[:, 1], :2]
+    mid = 0.5 * (x0 + x1)
+    normal = np.column_stack([x1[:, 1] - x0[:, 1], x0[:, 0] - x1[:, 0]])
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    inward = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :2] - mid
+    normal *= np.where(np.sum(normal * inward, axis=1) > 0, -1.0, 1.0)[:, None]
+
+    d = problem.kin.strain_rate(problem.u)
+    s_inplane = 2 * problem.mu * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
+    X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
+    expr = fem.Expression(s_inplane, X, comm=problem.comm)
+    s = expr.eval(mesh, cells).reshape(cells.size, -1, 2, 2).mean(axis=1) if cells.size else \
+        np.empty((0, 2, 2))
+    p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
+    sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
+    return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p])
+
+
+def axis_velocity(problem: ViscoplasticProblem) -> np.ndarray:
+    """Vertical velocity at the velocity nodes on the symmetry axis.
+
+    Returns:
+        Array of rows (height y, u_y), sorted by height; u_y < 0 is downward flow.
+    """
+    V = problem.V
+    tdim = V.mesh.topology.dim
+    dofs = fem.locate_dofs_topological(V.sub(1), tdim - 1, problem.tagged.facets("axis"))
+    bs = V.dofmap.index_map_bs
+    dofs = dofs[dofs // bs < V.dofmap.index_map.size_local]
+    y = V.tabulate_dof_coordinates()[dofs // bs, 1]
+    return _gather_sorted(problem.comm, [y, problem.u.x.array[dofs]])
+
+
+def boundary_flux(problem: ViscoplasticProblem, group: str) -> float:
+    """Outward volume flux through a facet group of the full body.
+
+    Plane: 2 * int u.n ds (both halves, per unit depth), m^2/s. Axisymmetric: 2 pi int u.n r ds,
+    m^3/s.
+    """
+    mesh = problem.tagged.mesh
+    (dim, tag) = problem.tagged.groups[group]
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=problem.tagged.facet_tags)(tag)
+    n = ufl.FacetNormal(mesh)
+    w = problem.kin.weight(mesh)
+    factor = 2 * math.pi if problem.kin.axisymmetric else 2.0
+    local = fem.assemble_scalar(fem.form(ufl.inner(problem.u, n) * w * ds))
+    return factor * problem.comm.allreduce(local)
+
+
+def quantities_of_interest(wall: np.ndarray, axis: np.ndarray, discharge: float,
+                           axisymmetric: bool) -> dict:
+    """The qoi block of summary.json from the wall and axis profiles and the discharge.
+
+    Returns:
+        ``max_wall_stress_kPa``, ``max_wall_stress_height_m``, ``outlet_discharge_m2_s`` (plane)
+        or ``outlet_discharge_m3_s`` (axisymmetric), ``axis_velocity_outlet_m_s`` (downward
+        speed on the axis at the outlet, positive for outflow).
+    """
+    i = int(np.argmax(wall[:, 2]))
+    key = "outlet_discharge_m3_s" if axisymmetric else "outlet_discharge_m2_s"
+    return {
+        "max_wall_stress_kPa": float(wall[i, 2]),
+        "max_wall_stress_height_m": float(wall[i, 0]),
+        key: float(discharge),
+        "axis_velocity_outlet_m_s": float(-axis[0, 1]),
+    }

@@ -1,0 +1,138 @@
+"""A scene: geometry, materials, loading and numerics of one run, validated before any mesh.
+
+Units: m, kPa, s; density in kg/m^3 and gravity in m/s^2 give rho g in kPa/m.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .forms.kinematics import KINEMATICS
+from .material import GrayStiles, Material, Newtonian
+from .meshes import ChannelGeometry, HopperGeometry, SiloGeometry
+from .meshes.groups import FACET_GROUPS
+
+Geometry = SiloGeometry | HopperGeometry | ChannelGeometry
+VelocityData = Callable[[np.ndarray], np.ndarray]
+
+
+def _range_error(name: str, value, allowed: str) -> ValueError:
+    return ValueError(f"{name} = {value!r} is out of range: allowed {allowed}")
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """Numerical parameters of the penalty method and the Picard iteration.
+
+    Attributes:
+        zeta: penalty factor of eq. 53, alpha_e = zeta mu_e; > 0 (paper: 1e4 to 1e10).
+        epsilon: Picard stopping tolerance on the relative change of the velocity vector, > 0.
+        mu0: initial viscosity everywhere, kPa s, > 0.
+        max_iterations: iteration limit, >= 1; reaching it is reported as not converged.
+        petsc_options: extra PETSc options for the linear solver, prefix ``silo_`` (default
+            MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
+            "pc_factor_mat_solver_type": "mumps"}``).
+    """
+
+    zeta: float = 1e7
+    epsilon: float = 0.01
+    mu0: float = 150.0
+    max_iterations: int = 200
+    petsc_options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in ("zeta", "epsilon", "mu0"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise _range_error(name, value, f"{name} > 0")
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+            raise _range_error("max_iterations", self.max_iterations, "an integer >= 1")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Everything that defines one run.
+
+    Attributes:
+        name: label of the scene (``silo``, ``hopper``, ...), written to summary.json.
+        kinematics: ``"plane"`` or ``"axisymmetric"``.
+        geometry: a parametric geometry, or the path of a gmsh ``.msh`` file with the named
+            groups of :mod:`silo_dolfinx.meshes.groups`.
+        bulk: material of the ``bulk`` cells.
+        wall: material of the ``wall_layer`` cells (wall friction angle and cohesion); None for a
+            scene without a wall layer.
+        density: bulk density rho, kg/m^3, > 0.
+        gravity: gravitational acceleration g, m/s^2, > 0 (acts in -y).
+        numerics: penalty and iteration parameters.
+        prescribed: velocity data (m/s) on named facet groups, x -> (2, n) array; the ``wall``
+            group is always no-slip and ``axis`` always has zero normal velocity.
+    """
+
+    name: str
+    kinematics: str
+    geometry: Geometry | Path
+    bulk: Material
+    wall: Material | None = None
+    density: float = 1623.0
+    gravity: float = 9.81
+    numerics: Numerics = field(default_factory=Numerics)
+    prescribed: dict[str, VelocityData] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.kinematics not in KINEMATICS:
+            raise _range_error("kinematics", self.kinematics, f"one of {KINEMATICS}")
+        for name in ("density", "gravity"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                unit = "kg/m^3" if name == "density" else "m/s^2"
+                raise _range_error(name, value, f"{name} > 0 ({unit})")
+        if not isinstance(self.bulk, GrayStiles | Newtonian):
+            raise TypeError(f"bulk must be a GrayStiles or Newtonian material, got {self.bulk!r}")
+        if self.wall is not None and not isinstance(self.wall, GrayStiles | Newtonian):
+            raise TypeError(f"wall must be a GrayStiles or Newtonian material, got {self.wall!r}")
+        bad = sorted(set(self.prescribed) - set(FACET_GROUPS) | set(self.prescribed) & {"wall"})
+        if bad:
+            raise ValueError(
+                f"prescribed velocity on {bad}: allowed groups {sorted(set(FACET_GROUPS) - {'wall'})}"
+            )
+        if isinstance(self.geometry, str | Path) and not Path(self.geometry).is_file():
+            raise FileNotFoundError(f"mesh file {str(self.geometry)!r} (--mesh) does not exist")
+
+    @property
+    def rho_g(self) -> float:
+        """Unit weight rho g, kPa/m."""
+        return self.density * self.gravity / 1000.0
+
+    @property
+    def cell_groups(self) -> tuple[str, ...]:
+        """Cell groups the mesh must have."""
+        return ("bulk", "wall_layer") if self.wall is not None else ("bulk",)
+
+    def parameters(self) -> dict:
+        """All parameters as plain data, for summary.json."""
+
+        def plain(obj):
+            if hasattr(obj, "__dataclass_fields__"):
+                return {k: plain(getattr(obj, k)) for k in obj.__dataclass_fields__}
+            if isinstance(obj, Path):
+                return str(obj)
+            if isinstance(obj, dict):
+                return {k: plain(v) if not callable(v) else "callable" for k, v in obj.items()}
+            return obj
+
+        out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity")}
+        out["rho_g_kPa_per_m"] = self.rho_g
+        out["geometry"] = {"type": type(self.geometry).__name__, **(
+            plain(self.geometry) if not isinstance(self.geometry, Path) else {"file": str(self.geometry)}
+        )}
+        out["bulk"] = {"type": type(self.bulk).__name__, **plain(self.bulk)}
+        out["wall"] = None if self.wall is None else {"type": type(self.wall).__name__,
+                                                       **plain(self.wall)}
+        out["numerics"] = plain(self.numerics)
+        out["prescribed"] = sorted(self.prescribed)
+        return out
