@@ -48,8 +48,10 @@ def build_channel(geometry: ChannelGeometry, comm: MPI.Comm) -> TaggedMesh:
         if active:
             g = geometry
             geo = gmsh.model.geo
-            p = [geo.addPoint(x, y, 0) for x, y in ((0, 0), (g.width, 0), (g.width, g.height),
-                                                     (0, g.height))]
+            p = [
+                geo.addPoint(x, y, 0)
+                for x, y in ((0, 0), (g.width, 0), (g.width, g.height), (0, g.height))
+            ]
             lines = [geo.addLine(p[i], p[(i + 1) % 4]) for i in range(4)]
             for tag, n in zip(lines, (g.nx, g.ny, g.nx, g.ny), strict=True):
                 geo.mesh.setTransfiniteCurve(tag, n + 1)

@@ -96,9 +96,9 @@ class HopperGeometry:
         return self.cone_height + self.bin_height
 
     @property
-    def junction_height(self) -> float:
-        """Height of the cone top above the outlet, m."""
-        return self.cone_height
+    def junction_height(self) -> float | None:
+        """Height of the cone-bin junction above the outlet, m (None without a bin)."""
+        return self.cone_height if self.bin_height > 0 else None
 
 
 def build_hopper(geometry: HopperGeometry, comm: MPI.Comm) -> TaggedMesh:

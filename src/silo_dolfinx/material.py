@@ -82,7 +82,9 @@ class GrayStiles:
         """Apparent viscosity mu(D_II, p) of eq. 19 as UFL, kPa s, with the guards applied."""
         r = self.reg
         d = ufl.max_value(dii, r.dii_floor)
-        radicand = ufl.max_value(2 / self.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value), 0.0)
+        radicand = ufl.max_value(
+            2 / self.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value), 0.0
+        )
         mu = ufl.sqrt(radicand / (4 * d))  # eq. 19
         return ufl.min_value(ufl.max_value(mu, r.mu_min), r.mu_max)
 

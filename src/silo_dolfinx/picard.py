@@ -113,7 +113,12 @@ def solve_picard(
         if comm.rank == 0:
             logger.info(
                 "picard %3d  change %.3e  residual %.3e  mu [%.3g, %.3g] kPa s  %.3f s",
-                k, change, residual, mu_lo, mu_hi, it.seconds,
+                k,
+                change,
+                residual,
+                mu_lo,
+                mu_hi,
+                it.seconds,
             )
         if change <= epsilon:
             result.converged = True

@@ -71,8 +71,9 @@ class ViscoplasticProblem:
         for name, data in scene.prescribed.items():
             g = fem.Function(V)
             g.interpolate(data)
-            bcs.append(fem.dirichletbc(g, fem.locate_dofs_topological(V, tdim - 1,
-                                                                       tagged.facets(name))))
+            bcs.append(
+                fem.dirichletbc(g, fem.locate_dofs_topological(V, tdim - 1, tagged.facets(name)))
+            )
         wall_dofs = fem.locate_dofs_topological(V, tdim - 1, tagged.facets("wall"))
         bcs.append(fem.dirichletbc(np.zeros(tdim), wall_dofs, V))
         self.bcs = bcs

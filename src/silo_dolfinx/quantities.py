@@ -58,8 +58,11 @@ def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
     s_inplane = 2 * problem.mu * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
     X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
     expr = fem.Expression(s_inplane, X, comm=problem.comm)
-    s = expr.eval(mesh, cells).reshape(cells.size, -1, 2, 2).mean(axis=1) if cells.size else \
-        np.empty((0, 2, 2))
+    s = (
+        expr.eval(mesh, cells).reshape(cells.size, -1, 2, 2).mean(axis=1)
+        if cells.size
+        else np.empty((0, 2, 2))
+    )
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
     return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p])
@@ -96,8 +99,9 @@ def boundary_flux(problem: ViscoplasticProblem, group: str) -> float:
     return factor * problem.comm.allreduce(local)
 
 
-def quantities_of_interest(wall: np.ndarray, axis: np.ndarray, discharge: float,
-                           axisymmetric: bool) -> dict:
+def quantities_of_interest(
+    wall: np.ndarray, axis: np.ndarray, discharge: float, axisymmetric: bool
+) -> dict:
     """The qoi block of summary.json from the wall and axis profiles and the discharge.
 
     Returns:

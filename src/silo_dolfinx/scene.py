@@ -97,9 +97,8 @@ class Scene:
             raise TypeError(f"wall must be a GrayStiles or Newtonian material, got {self.wall!r}")
         bad = sorted(set(self.prescribed) - set(FACET_GROUPS) | set(self.prescribed) & {"wall"})
         if bad:
-            raise ValueError(
-                f"prescribed velocity on {bad}: allowed groups {sorted(set(FACET_GROUPS) - {'wall'})}"
-            )
+            allowed = sorted(set(FACET_GROUPS) - {"wall"})
+            raise ValueError(f"prescribed velocity on {bad}: allowed groups {allowed}")
         if isinstance(self.geometry, str | Path) and not Path(self.geometry).is_file():
             raise FileNotFoundError(f"mesh file {str(self.geometry)!r} (--mesh) does not exist")
 
@@ -127,12 +126,18 @@ class Scene:
 
         out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity")}
         out["rho_g_kPa_per_m"] = self.rho_g
-        out["geometry"] = {"type": type(self.geometry).__name__, **(
-            plain(self.geometry) if not isinstance(self.geometry, Path) else {"file": str(self.geometry)}
-        )}
+        out["geometry"] = {
+            "type": type(self.geometry).__name__,
+            **(
+                plain(self.geometry)
+                if not isinstance(self.geometry, Path)
+                else {"file": str(self.geometry)}
+            ),
+        }
         out["bulk"] = {"type": type(self.bulk).__name__, **plain(self.bulk)}
-        out["wall"] = None if self.wall is None else {"type": type(self.wall).__name__,
-                                                       **plain(self.wall)}
+        out["wall"] = (
+            None if self.wall is None else {"type": type(self.wall).__name__, **plain(self.wall)}
+        )
         out["numerics"] = plain(self.numerics)
         out["prescribed"] = sorted(self.prescribed)
         return out

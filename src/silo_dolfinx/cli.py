@@ -1,0 +1,170 @@
+"""Command line: ``silo-dolfinx run silo|hopper --out DIR [options]``.
+
+Every physical and numerical parameter is an option; defaults are the paper's Sec. 5 values.
+Units: m, kPa, s, degrees; density in kg/m^3.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from mpi4py import MPI
+
+from .material import GrayStiles, Regularisation
+from .meshes import HopperGeometry, SiloGeometry
+from .scene import Numerics, Scene
+
+logger = logging.getLogger(__name__)
+
+#: Paper Sec. 5 material defaults of each case (hopper density as printed in the paper).
+CASE_DEFAULTS = {
+    "silo": dict(phi=33.0, phi_wall=33.0, m=0.65, gamma=1.0, rho=1623.0, kinematics="plane"),
+    "hopper": dict(phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0, rho=150.0, kinematics="axisymmetric"),
+}
+GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
+
+
+def _petsc_option(text: str) -> tuple[str, str]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"--petsc expects KEY=VALUE, got {text!r}")
+    return key.lstrip("-"), value
+
+
+def _add_geometry_options(parser: argparse.ArgumentParser, cls) -> None:
+    group = parser.add_argument_group(f"geometry ({cls.__name__}, lengths in m)")
+    for name, fld in cls.__dataclass_fields__.items():
+        group.add_argument(
+            f"--{name.replace('_', '-')}",
+            dest=f"geo_{name}",
+            type=type(fld.default),
+            default=fld.default,
+            help=f"default {fld.default}",
+        )
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser of ``silo-dolfinx``."""
+    top = argparse.ArgumentParser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
+    sub = top.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
+    cases = run.add_subparsers(dest="case", required=True)
+    reg = Regularisation()
+    num = Numerics()
+    for case, d in CASE_DEFAULTS.items():
+        p = cases.add_parser(case, help=f"the paper's {case} case")
+        p.add_argument("--out", type=Path, required=True, help="output folder (replaced)")
+        p.add_argument(
+            "--mesh",
+            type=Path,
+            default=None,
+            help="gmsh .msh file with the named groups, instead of the built-in geometry",
+        )
+        p.add_argument("--kinematics", choices=("plane", "axisymmetric"), default=d["kinematics"])
+        m = p.add_argument_group("material")
+        m.add_argument("--phi", type=float, default=d["phi"], help="friction angle, deg")
+        m.add_argument(
+            "--phi-wall",
+            type=float,
+            default=d["phi_wall"],
+            help="wall friction angle of the wall layer, deg",
+        )
+        m.add_argument("--c", type=float, default=0.0, help="cohesion, kPa")
+        m.add_argument(
+            "--c-wall", type=float, default=None, help="wall cohesion, kPa (default: the bulk's)"
+        )
+        m.add_argument("--m", type=float, default=d["m"], help="yield exponent, 0 < m <= 2")
+        m.add_argument("--gamma", type=float, default=d["gamma"], help="fluidity, 1/(kPa s)")
+        m.add_argument("--rho", type=float, default=d["rho"], help="density, kg/m^3")
+        m.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2")
+        m.add_argument(
+            "--dii-floor", type=float, default=reg.dii_floor, help="floor on D_II, 1/s^2"
+        )
+        m.add_argument("--mu-min", type=float, default=reg.mu_min, help="kPa s")
+        m.add_argument("--mu-max", type=float, default=reg.mu_max, help="kPa s")
+        n = p.add_argument_group("numerics")
+        n.add_argument("--zeta", type=float, default=num.zeta, help="alpha_e = zeta mu_e (eq. 53)")
+        n.add_argument(
+            "--epsilon",
+            type=float,
+            default=num.epsilon,
+            help="Picard tolerance on the relative velocity change",
+        )
+        n.add_argument("--mu0", type=float, default=num.mu0, help="initial viscosity, kPa s")
+        n.add_argument("--max-iterations", type=int, default=num.max_iterations)
+        n.add_argument(
+            "--petsc",
+            type=_petsc_option,
+            action="append",
+            default=[],
+            metavar="KEY=VALUE",
+            help="PETSc option of the linear solver (repeatable)",
+        )
+        n.add_argument(
+            "--outputs",
+            default="csv,summary,fields,plots",
+            help="comma-separated subset of csv,summary,fields,plots",
+        )
+        _add_geometry_options(p, GEOMETRY[case])
+    return top
+
+
+def scene_from_args(args: argparse.Namespace) -> Scene:
+    """Build and validate the scene of parsed options (raises ValueError on bad input)."""
+    geometry = (
+        args.mesh
+        if args.mesh is not None
+        else GEOMETRY[args.case](
+            **{k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
+        )
+    )
+    reg = Regularisation(args.dii_floor, args.mu_min, args.mu_max)
+    bulk = GrayStiles(args.phi, args.m, args.gamma, args.c, reg)
+    c_wall = args.c if args.c_wall is None else args.c_wall
+    wall = GrayStiles(args.phi_wall, args.m, args.gamma, c_wall, reg)
+    numerics = Numerics(args.zeta, args.epsilon, args.mu0, args.max_iterations, dict(args.petsc))
+    return Scene(args.case, args.kinematics, geometry, bulk, wall, args.rho, args.g, numerics)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns 0 on a converged run, 1 if not converged, 2 on bad input."""
+    comm = MPI.COMM_WORLD
+    logging.basicConfig(
+        level=logging.INFO if comm.rank == 0 else logging.WARNING, format="%(message)s"
+    )
+    args = parser().parse_args(argv)
+    try:
+        scene = scene_from_args(args)
+        outputs = tuple(s for s in args.outputs.split(",") if s)
+    except (ValueError, FileNotFoundError) as exc:
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
+        return 2
+    from .io import write_results  # dolfinx is imported only once the input is valid
+    from .simulation import run
+
+    try:
+        result = run(scene, comm)
+    except ValueError as exc:  # e.g. a mesh without the needed groups
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
+        return 2
+    out = write_results(result, args.out, outputs)
+    if comm.rank == 0:
+        s = result.solve
+        logger.info(
+            "%s: %s after %d iterations (%s), residual %.3e, %.2f s -> %s",
+            scene.name,
+            "converged" if s.converged else "NOT converged",
+            s.iterations,
+            s.reason,
+            s.residual,
+            result.wall_time_s,
+            out,
+        )
+        for key, value in result.qoi.items():
+            logger.info("  %-28s %.6g", key, value)
+    return 0 if result.solve.converged else 1

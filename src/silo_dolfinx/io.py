@@ -1,0 +1,140 @@
+"""Writing a run: CSV profiles, history, summary.json, VTX fields and quick plots.
+
+Everything goes into a hidden sibling folder first and is moved into place only when complete,
+so a failed run leaves no half-written results.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+from mpi4py import MPI
+from petsc4py import PETSc
+
+import dolfinx
+import numpy as np
+
+from . import __version__, plots
+from .simulation import RunResult
+
+OUTPUTS = ("csv", "summary", "fields", "plots")
+
+
+def summary(result: RunResult) -> dict:
+    """The summary.json content of a run."""
+    s, sv = result.scene, result.solve
+    pb = result.problem
+    return {
+        "scene": s.name,
+        "parameters": s.parameters(),
+        "versions": {
+            "silo_dolfinx": __version__,
+            "dolfinx": dolfinx.__version__,
+            "petsc": ".".join(map(str, PETSc.Sys.getVersion())),
+        },
+        "mpi_size": pb.comm.size,
+        "ncells": pb.tagged.mesh.topology.index_map(2).size_global,
+        "ndofs": pb.ndofs,
+        "solver": "picard",
+        "iterations": sv.iterations,
+        "converged": sv.converged,
+        "reason": sv.reason,
+        "residual": sv.residual,
+        "wall_time_s": result.wall_time_s,
+        "solve_time_s": sv.wall_time_s,
+        "top_inflow": result.top_flux,
+        "qoi": result.qoi,
+    }
+
+
+def _write_csv(path: Path, header: list[str], rows) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] = OUTPUTS) -> Path:
+    """Write the chosen outputs of a run into folder ``out`` (collective).
+
+    Args:
+        result: the run.
+        out: output folder; replaced as a whole if it exists.
+        outputs: any of ``csv`` (wall.csv, axis.csv, history.csv), ``summary`` (summary.json),
+            ``fields`` (u.bp with the Q2 velocity, cells.bp with DG0 p and mu, for ParaView) and
+            ``plots`` (wall.png, axis.png).
+
+    Returns:
+        The output folder.
+    """
+    unknown = set(outputs) - set(OUTPUTS)
+    if unknown:
+        raise ValueError(f"outputs {sorted(unknown)} are unknown: allowed {OUTPUTS}")
+    comm = result.problem.comm
+    out = Path(out).resolve()
+    tmp = None
+    if comm.rank == 0:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent)
+        os.chmod(tmp, 0o755)
+    tmp = Path(comm.bcast(tmp, root=0))
+    error = None
+    try:
+        if "fields" in outputs:
+            _write_fields(result, tmp)
+        if comm.rank == 0:
+            _write_rank0(result, tmp, outputs)
+    except Exception as exc:  # noqa: BLE001 - re-raised below on every rank
+        error = exc
+    failed = comm.allreduce(error is not None, op=MPI.LOR)
+    if comm.rank == 0:
+        if failed:
+            shutil.rmtree(tmp, ignore_errors=True)
+        else:
+            if out.exists():
+                shutil.rmtree(out)
+            os.replace(tmp, out)
+    comm.Barrier()
+    if failed:
+        raise error if error is not None else RuntimeError("writing results failed on another rank")
+    return out
+
+
+def _write_fields(result: RunResult, folder: Path) -> None:
+    pb = result.problem
+    with dolfinx.io.VTXWriter(pb.comm, folder / "u.bp", [pb.u], engine="BP4") as vtx:
+        vtx.write(0.0)
+    with dolfinx.io.VTXWriter(pb.comm, folder / "cells.bp", [pb.p, pb.mu], engine="BP4") as vtx:
+        vtx.write(0.0)
+
+
+def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> None:
+    if "csv" in outputs:
+        _write_csv(folder / "wall.csv", ["height_m", "x_m", "sigma_n_kPa", "p_kPa"], result.wall)
+        _write_csv(folder / "axis.csv", ["height_m", "u_y_m_s"], result.axis)
+        _write_csv(
+            folder / "history.csv",
+            ["iteration", "relative_change", "residual", "mu_min_kPa_s", "mu_max_kPa_s", "seconds"],
+            [
+                [h.iteration, h.change, h.residual, h.mu_min, h.mu_max, h.seconds]
+                for h in result.solve.history
+            ],
+        )
+    if "summary" in outputs:
+        with open(folder / "summary.json", "w") as f:
+            json.dump(summary(result), f, indent=2, default=_json_default)
+    if "plots" in outputs:
+        junction = getattr(result.scene.geometry, "junction_height", None)
+        plots.wall_plot(result.wall, folder / "wall.png", result.scene.name, junction)
+        plots.axis_plot(result.axis, folder / "axis.png", title=result.scene.name)
+
+
+def _json_default(obj):
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"not JSON serialisable: {obj!r}")

@@ -1,0 +1,86 @@
+"""One run of a scene: mesh -> problem -> nonlinear solve -> quantities of interest."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from mpi4py import MPI
+
+import numpy as np
+
+from . import quantities
+from .meshes import (
+    ChannelGeometry,
+    HopperGeometry,
+    SiloGeometry,
+    TaggedMesh,
+    build_channel,
+    build_hopper,
+    build_silo,
+    read_msh,
+)
+from .picard import SolveResult, solve_picard
+from .problem import SolverError, ViscoplasticProblem
+from .scene import Scene
+
+
+@dataclass
+class RunResult:
+    """A solved scene with its profiles and quantities of interest.
+
+    Attributes:
+        scene: the scene that was run.
+        problem: the discrete problem holding the fields u, p, mu.
+        solve: convergence record of the nonlinear solve.
+        wall: rows (height m, x m, sigma_n kPa, p kPa) along the wall, sorted by height.
+        axis: rows (height m, u_y m/s) on the symmetry axis, sorted by height.
+        qoi: quantities of interest (see :func:`quantities.quantities_of_interest`).
+        top_flux: inflow through the top (positive in), same units as the discharge.
+        wall_time_s: total wall time of the run (mesh, set-up, solve, post-processing), s.
+    """
+
+    scene: Scene
+    problem: ViscoplasticProblem
+    solve: SolveResult
+    wall: np.ndarray
+    axis: np.ndarray
+    qoi: dict
+    top_flux: float
+    wall_time_s: float
+
+
+def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
+    """Mesh of the scene's geometry, or the user's ``.msh`` file."""
+    g = scene.geometry
+    if isinstance(g, SiloGeometry):
+        return build_silo(g, comm)
+    if isinstance(g, HopperGeometry):
+        return build_hopper(g, comm)
+    if isinstance(g, ChannelGeometry):
+        return build_channel(g, comm)
+    return read_msh(Path(g), comm)
+
+
+def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
+    """Solve a scene with the paper's Picard iteration and evaluate its quantities.
+
+    Raises:
+        ValueError: the mesh lacks a required physical group (before any solve).
+        SolverError: NaN/Inf or a linear solver breakdown during the solve.
+    """
+    start = time.perf_counter()
+    tagged = build_mesh(scene, comm)
+    problem = ViscoplasticProblem(tagged, scene)
+    num = scene.numerics
+    solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0)
+    wall = quantities.wall_stress(problem)
+    axis = quantities.axis_velocity(problem)
+    discharge = quantities.boundary_flux(problem, "outlet")
+    top_flux = -quantities.boundary_flux(problem, "top")
+    qoi = quantities.quantities_of_interest(wall, axis, discharge, problem.kin.axisymmetric)
+    if not all(math.isfinite(v) for v in qoi.values()):
+        raise SolverError(f"quantities of interest are not finite: {qoi}")
+    return RunResult(scene, problem, solve, wall, axis, qoi, top_flux, time.perf_counter() - start)

@@ -1,0 +1,123 @@
+"""The paper's plane silo at defaults: convergence, peak location, conservation, ranks."""
+
+import json
+
+from mpi4py import MPI
+
+import pytest
+
+from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.material import GrayStiles
+from silo_dolfinx.meshes import SiloGeometry
+from silo_dolfinx.scene import Numerics, Scene
+from silo_dolfinx.simulation import run
+
+GEOMETRY = SiloGeometry()
+
+
+def silo_scene(zeta=1e7, max_iterations=200, geometry=GEOMETRY):
+    bulk = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0)
+    return Scene(
+        "silo",
+        "plane",
+        geometry,
+        bulk,
+        bulk,
+        1623.0,
+        9.81,
+        Numerics(zeta=zeta, max_iterations=max_iterations),
+    )
+
+
+@pytest.fixture(scope="module")
+def default_run():
+    return run(silo_scene(), MPI.COMM_WORLD)
+
+
+def test_silo_converges_like_the_paper(default_run):
+    s = default_run.solve
+    assert s.converged
+    assert 15 <= s.iterations <= 45  # the paper reports 27
+    assert s.history[-1].change <= 0.01 < s.history[-2].change
+
+
+def test_peak_wall_stress_at_junction(default_run):
+    h_peak = default_run.qoi["max_wall_stress_height_m"]
+    element = GEOMETRY.hopper_height / GEOMETRY.n_hopper
+    assert abs(h_peak - GEOMETRY.junction_height) <= element
+    assert default_run.qoi["max_wall_stress_kPa"] > 1.2 * default_run.wall[-1, 2]
+
+
+def test_mass_conservation(default_run):
+    # incompressible steady flow: what enters at the top leaves at the outlet
+    q = default_run.qoi["outlet_discharge_m2_s"]
+    assert q > 0
+    assert default_run.top_flux == pytest.approx(q, rel=1e-5)
+
+
+def test_iteration_limit_is_reported():
+    result = run(silo_scene(max_iterations=3), MPI.COMM_WORLD)
+    assert not result.solve.converged
+    assert result.solve.iterations == 3
+    assert "iteration limit 3" in result.solve.reason
+
+
+@pytest.mark.parametrize("zeta, rtol", [(1e4, 1e-8), (1e7, 1e-4)])
+def test_one_rank_equals_all_ranks(zeta, rtol):
+    # under mpiexec -n 2 this compares a serial solve with a distributed one
+    serial = run(silo_scene(zeta), MPI.COMM_SELF)
+    distributed = run(silo_scene(zeta), MPI.COMM_WORLD)
+    assert serial.solve.iterations == distributed.solve.iterations
+    for key, value in serial.qoi.items():
+        assert distributed.qoi[key] == pytest.approx(value, rel=rtol), key
+
+
+def test_second_order_geometry_gives_the_same_answer():
+    # straight walls: a complete 9-node gmsh geometry maps exactly like the 4-node one
+    first = run(silo_scene(1e4), MPI.COMM_WORLD)
+    second = run(silo_scene(1e4, geometry=SiloGeometry(order=2)), MPI.COMM_WORLD)
+    assert second.problem.tagged.mesh.geometry.cmaps[0].degree == 2
+    assert first.solve.iterations == second.solve.iterations
+    for key, value in first.qoi.items():
+        assert second.qoi[key] == pytest.approx(value, rel=1e-8), key
+
+
+def test_demo_outputs(mpi_tmp_path):
+    out = mpi_tmp_path / "silo"
+    assert cli_main(["run", "silo", "--out", str(out), "--refinement", "1"]) == 0
+    for name in (
+        "wall.csv",
+        "axis.csv",
+        "history.csv",
+        "summary.json",
+        "wall.png",
+        "axis.png",
+        "u.bp",
+        "cells.bp",
+    ):
+        assert (out / name).exists(), name
+    summary = json.loads((out / "summary.json").read_text())
+    for key in (
+        "scene",
+        "parameters",
+        "versions",
+        "mpi_size",
+        "ndofs",
+        "iterations",
+        "converged",
+        "reason",
+        "residual",
+        "wall_time_s",
+        "qoi",
+    ):
+        assert key in summary, key
+    assert summary["mpi_size"] == MPI.COMM_WORLD.size
+    assert summary["ndofs"] == 2 * (2 * 10 + 1) * (2 * 13 + 1)  # Q2 on 10 x 13 quads
+    assert set(summary["qoi"]) == {
+        "max_wall_stress_kPa",
+        "max_wall_stress_height_m",
+        "outlet_discharge_m2_s",
+        "axis_velocity_outlet_m_s",
+    }
+    history = (out / "history.csv").read_text().strip().splitlines()
+    assert len(history) == summary["iterations"] + 1

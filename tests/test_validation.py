@@ -1,0 +1,114 @@
+"""Bad input: a clear error naming the parameter and its range, before any mesh or solve."""
+
+from mpi4py import MPI
+
+import gmsh
+import numpy as np
+import pytest
+
+from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.material import Newtonian
+from silo_dolfinx.meshes import ChannelGeometry, HopperGeometry, SiloGeometry, read_msh
+from silo_dolfinx.problem import SolverError, ViscoplasticProblem
+from silo_dolfinx.scene import Numerics, Scene
+from silo_dolfinx.simulation import build_mesh, run
+
+
+@pytest.mark.parametrize(
+    "make, name",
+    [
+        (lambda: SiloGeometry(outlet_width=1.2), "outlet_width"),
+        (lambda: SiloGeometry(layer_thickness=0.2), "layer_thickness"),
+        (lambda: SiloGeometry(bin_height=-1.0), "bin_height"),
+        (lambda: SiloGeometry(refinement=0), "refinement"),
+        (lambda: HopperGeometry(half_angle_deg=85.0), "half_angle_deg"),
+        (lambda: HopperGeometry(layer_thickness=0.5), "layer_thickness"),
+        (lambda: Numerics(zeta=0.0), "zeta"),
+        (lambda: Numerics(epsilon=-1.0), "epsilon"),
+        (lambda: Numerics(mu0=0.0), "mu0"),
+        (lambda: Numerics(max_iterations=0), "max_iterations"),
+        (lambda: Scene("x", "plane", ChannelGeometry(), Newtonian(1.0), density=-5.0), "density"),
+        (lambda: Scene("x", "spherical", ChannelGeometry(), Newtonian(1.0)), "kinematics"),
+    ],
+)
+def test_out_of_range_names_parameter(make, name):
+    with pytest.raises(ValueError, match=rf"^{name} = .*allowed"):
+        make()
+
+
+def test_prescribed_on_wall_rejected():
+    with pytest.raises(ValueError, match="prescribed velocity on"):
+        Scene("x", "plane", ChannelGeometry(), Newtonian(1.0), prescribed={"wall": np.zeros})
+
+
+@pytest.mark.parametrize(
+    "args, word",
+    [
+        (["--m", "2.5"], "m = 2.5"),
+        (["--phi", "95"], "phi = 95"),
+        (["--outlet-width", "1.5"], "outlet_width"),
+        (["--gamma", "0"], "gamma = 0"),
+    ],
+)
+def test_cli_bad_input_writes_nothing(mpi_tmp_path, capsys, args, word):
+    out = mpi_tmp_path / "bad"
+    assert cli_main(["run", "silo", "--out", str(out), *args]) == 2
+    assert not out.exists()
+    if MPI.COMM_WORLD.rank == 0:
+        assert word in capsys.readouterr().err
+
+
+def write_rectangle_msh(path, groups):
+    comm = MPI.COMM_WORLD
+    if comm.rank == 0:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        s = gmsh.model.occ.addRectangle(0, 0, 0, 1, 2)
+        gmsh.model.occ.synchronize()
+        gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, [s]), "bulk")
+        curves = {"outlet": 1, "wall": 2, "top": 3, "axis": 4}
+        for name in groups:
+            gmsh.model.setPhysicalName(1, gmsh.model.addPhysicalGroup(1, [curves[name]]), name)
+        gmsh.option.setNumber("Mesh.RecombineAll", 1)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.5)
+        gmsh.model.mesh.generate(2)
+        gmsh.write(str(path))
+        gmsh.finalize()
+    comm.Barrier()
+
+
+def test_user_mesh_missing_group(mpi_tmp_path):
+    path = mpi_tmp_path / "no_outlet.msh"
+    write_rectangle_msh(path, ["wall", "top", "axis"])
+    scene = Scene("user", "plane", path, Newtonian(1.0))
+    with pytest.raises(ValueError, match="lacks the physical group.*outlet"):
+        ViscoplasticProblem(read_msh(path, MPI.COMM_WORLD), scene)
+    out = mpi_tmp_path / "res"
+    assert cli_main(["run", "silo", "--out", str(out), "--mesh", str(path)]) == 2
+    assert not out.exists()
+
+
+def test_user_mesh_complete_runs(mpi_tmp_path):
+    path = mpi_tmp_path / "ok.msh"
+    write_rectangle_msh(path, ["wall", "top", "axis", "outlet"])
+    scene = Scene("user", "plane", path, Newtonian(1.0), numerics=Numerics(max_iterations=3))
+    result = run(scene, MPI.COMM_WORLD)
+    assert result.solve.converged
+    assert result.qoi["outlet_discharge_m2_s"] == pytest.approx(result.top_flux, rel=1e-5)
+
+
+def test_missing_mesh_file():
+    with pytest.raises(FileNotFoundError, match="does-not-exist.msh"):
+        Scene("user", "plane", __import__("pathlib").Path("does-not-exist.msh"), Newtonian(1.0))
+
+
+def test_nan_is_caught_on_every_rank():
+    def poisoned(x):
+        return np.vstack([np.zeros(x.shape[1]), np.full(x.shape[1], np.nan)])
+
+    scene = Scene("nan", "plane", ChannelGeometry(), Newtonian(1.0), prescribed={"top": poisoned})
+    problem = ViscoplasticProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    from silo_dolfinx.picard import solve_picard
+
+    with pytest.raises(SolverError, match="NaN"):
+        solve_picard(problem, 0.01, 5, 1.0)
