@@ -1,7 +1,9 @@
 """Test fixtures: MPI-safe temporary folder and a collective teardown."""
 
 import gc
+import io
 import shutil
+import sys
 import tempfile
 from pathlib import Path
 
@@ -10,6 +12,30 @@ from mpi4py import MPI
 import pytest
 
 import silo_dolfinx  # noqa: F401  (orders mpi4py before dolfinx)
+
+
+RANK = MPI.COMM_WORLD.rank
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_configure(config):
+    # Under mpiexec only rank 0 reports; the other ranks' report is shown only if they fail.
+    if RANK > 0:
+        reporter = config.pluginmanager.get_plugin("terminalreporter")
+        if reporter is not None:
+            config._rank_report = io.StringIO()
+            reporter._tw = type(reporter._tw)(config._rank_report)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    report = getattr(session.config, "_rank_report", None)
+    if report is not None and exitstatus not in (0, 5):
+        session.config._rank_failed = True
+
+
+def pytest_unconfigure(config):
+    if getattr(config, "_rank_failed", False):
+        sys.stderr.write(f"--- pytest report of rank {RANK} ---\n{config._rank_report.getvalue()}")
 
 
 @pytest.fixture(autouse=True)
