@@ -13,7 +13,6 @@ import pytest
 
 import silo_dolfinx  # noqa: F401  (orders mpi4py before dolfinx)
 
-
 RANK = MPI.COMM_WORLD.rank
 
 
