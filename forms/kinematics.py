@@ -50,7 +50,7 @@ class Kinematics:
         d = ufl.sym(ufl.grad(u))
         if not self.axisymmetric:
             return d
-        r = ufl.SpatialCoordinate(u.ufl_function_space().mesh)[0]
+        r = ufl.SpatialCoordinate(ufl.domain.extract_unique_domain(u))[0]
         return ufl.as_tensor(
             [[d[0, 0], d[0, 1], 0], [d[1, 0], d[1, 1], 0], [0, 0, u[0] / r]]
         )  # eq. 40: D_33 = u_r / r

@@ -15,7 +15,7 @@ from silo_dolfinx.simulation import run
 GEOMETRY = SiloGeometry()
 
 
-def silo_scene(zeta=1e7, max_iterations=200, geometry=GEOMETRY):
+def silo_scene(zeta=1e7, max_iterations=200, geometry=GEOMETRY, solver="picard"):
     bulk = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0)
     return Scene(
         "silo",
@@ -25,7 +25,7 @@ def silo_scene(zeta=1e7, max_iterations=200, geometry=GEOMETRY):
         bulk,
         1623.0,
         9.81,
-        Numerics(zeta=zeta, max_iterations=max_iterations),
+        Numerics(zeta=zeta, max_iterations=max_iterations, solver=solver),
     )
 
 
@@ -84,7 +84,7 @@ def test_second_order_geometry_gives_the_same_answer():
 
 def test_demo_outputs(mpi_tmp_path):
     out = mpi_tmp_path / "silo"
-    assert cli_main(["run", "silo", "--out", str(out), "--refinement", "1"]) == 0
+    assert cli_main(["run", "silo", "--out", str(out), "--solver", "picard"]) == 0
     for name in (
         "wall.csv",
         "axis.csv",

@@ -86,6 +86,13 @@ def parser() -> argparse.ArgumentParser:
         m.add_argument("--mu-min", type=float, default=reg.mu_min, help="kPa s")
         m.add_argument("--mu-max", type=float, default=reg.mu_max, help="kPa s")
         n = p.add_argument_group("numerics")
+        n.add_argument("--solver", choices=("newton", "picard"), default=num.solver,
+                       help="newton: Newton-Krylov to the true residual rtol (default); "
+                            "picard: the paper's direct iteration to the velocity change epsilon")
+        n.add_argument("--rtol", type=float, default=num.rtol,
+                       help="tolerance on the true relative residual (picard: extra stop)")
+        n.add_argument("--atol", type=float, default=num.atol,
+                       help="absolute floor on the true residual, kPa m^2")
         n.add_argument("--zeta", type=float, default=num.zeta, help="alpha_e = zeta mu_e (eq. 53)")
         n.add_argument(
             "--epsilon",
@@ -125,7 +132,8 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     bulk = GrayStiles(args.phi, args.m, args.gamma, args.c, reg)
     c_wall = args.c if args.c_wall is None else args.c_wall
     wall = GrayStiles(args.phi_wall, args.m, args.gamma, c_wall, reg)
-    numerics = Numerics(args.zeta, args.epsilon, args.mu0, args.max_iterations, dict(args.petsc))
+    numerics = Numerics(args.zeta, args.epsilon, args.mu0, args.max_iterations, dict(args.petsc),
+                        args.solver, args.rtol, args.atol)
     return Scene(args.case, args.kinematics, geometry, bulk, wall, args.rho, args.g, numerics)
 
 

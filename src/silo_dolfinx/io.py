@@ -40,8 +40,10 @@ def summary(result: RunResult) -> dict:
         "mpi_size": pb.comm.size,
         "ncells": pb.tagged.mesh.topology.index_map(2).size_global,
         "ndofs": pb.ndofs,
-        "solver": "picard",
+        "solver": sv.solver,
+        "ndofs_total": getattr(pb, "ndofs_total", pb.ndofs),
         "iterations": sv.iterations,
+        "linear_solves": sv.linear_solves,
         "converged": sv.converged,
         "reason": sv.reason,
         "residual": sv.residual,
@@ -49,6 +51,7 @@ def summary(result: RunResult) -> dict:
         "solve_time_s": sv.wall_time_s,
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
+        "residual_history": [h.residual for h in sv.history],
     }
 
 

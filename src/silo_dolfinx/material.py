@@ -78,9 +78,16 @@ class GrayStiles:
             return self.k2 * maximum(p, 0.0) ** (self.m + 1)  # eq. 10
         return self.k2 * maximum(p + self.c, 0.0) ** self.m * (p - self.c)
 
-    def viscosity(self, dii, p) -> ufl.core.expr.Expr:
-        """Apparent viscosity mu(D_II, p) of eq. 19 as UFL, kPa s, with the guards applied."""
-        r = self.reg
+    def viscosity(self, dii, p, reg=None) -> ufl.core.expr.Expr:
+        """Apparent viscosity mu(D_II, p) of eq. 19 as UFL, kPa s, with the guards applied.
+
+        Args:
+            dii: D_II, 1/s^2.
+            p: pressure, kPa.
+            reg: guards to use instead of ``self.reg``: any object with ``dii_floor``,
+                ``mu_min`` and ``mu_max`` (numbers or UFL constants, e.g. for continuation).
+        """
+        r = self.reg if reg is None else reg
         d = ufl.max_value(dii, r.dii_floor)
         radicand = ufl.max_value(
             2 / self.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value), 0.0
@@ -115,8 +122,8 @@ class Newtonian:
     def __post_init__(self):
         _require("mu", self.mu, self.mu > 0, "mu > 0 (kPa s)")
 
-    def viscosity(self, dii, p) -> ufl.core.expr.Expr:
-        """The constant viscosity as UFL."""
+    def viscosity(self, dii, p, reg=None) -> ufl.core.expr.Expr:
+        """The constant viscosity as UFL (``reg`` is ignored)."""
         return ufl.as_ufl(self.mu) + 0 * dii
 
     def viscosity_numpy(self, dii, p) -> np.ndarray:

@@ -9,67 +9,23 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field
 
 from mpi4py import MPI
 
 import numpy as np
 
+from .history import Iteration, SolveResult
 from .problem import SolverError, ViscoplasticProblem
 
 logger = logging.getLogger(__name__)
 
 
-@dataclass
-class Iteration:
-    """One Picard iteration.
-
-    Attributes:
-        iteration: 1-based iteration number (= linear solves so far).
-        change: relative change of the velocity vector.
-        residual: true relative nonlinear residual after the viscosity update.
-        mu_min: smallest element viscosity, kPa s.
-        mu_max: largest element viscosity, kPa s.
-        seconds: wall time of the iteration, s.
-    """
-
-    iteration: int
-    change: float
-    residual: float
-    mu_min: float
-    mu_max: float
-    seconds: float
-
-
-@dataclass
-class SolveResult:
-    """Outcome of a nonlinear solve.
-
-    Attributes:
-        converged: True if the stopping criterion was met.
-        reason: why the iteration stopped, in words.
-        history: one :class:`Iteration` per linear solve.
-        wall_time_s: wall time of the solve, s.
-    """
-
-    converged: bool
-    reason: str
-    history: list[Iteration] = field(default_factory=list)
-    wall_time_s: float = 0.0
-
-    @property
-    def iterations(self) -> int:
-        """Number of iterations (linear solves)."""
-        return len(self.history)
-
-    @property
-    def residual(self) -> float:
-        """True relative residual at the last iteration."""
-        return self.history[-1].residual if self.history else math.nan
-
-
 def solve_picard(
-    problem: ViscoplasticProblem, epsilon: float, max_iterations: int, mu0: float
+    problem: ViscoplasticProblem,
+    epsilon: float,
+    max_iterations: int,
+    mu0: float,
+    rtol: float = 0.0,
 ) -> SolveResult:
     """Picard iteration from a uniform viscosity mu0 (kPa s).
 
@@ -78,6 +34,8 @@ def solve_picard(
         epsilon: tolerance on the relative change of the velocity vector.
         max_iterations: iteration limit; reaching it returns converged = False with the reason.
         mu0: initial viscosity, kPa s.
+        rtol: also stop when the true relative residual is <= rtol (0: the paper's criterion
+            alone).
 
     Raises:
         SolverError: if the velocity or the viscosity becomes NaN or Inf (on every rank).
@@ -89,7 +47,7 @@ def solve_picard(
     previous.set(0.0)
     problem.set_viscosity(mu0)
     problem.assemble()
-    result = SolveResult(converged=False, reason="")
+    result = SolveResult(solver="picard", converged=False, reason="")
     for k in range(1, max_iterations + 1):
         tic = time.perf_counter()
         problem.solve()
@@ -108,7 +66,8 @@ def solve_picard(
         residual = problem.residual()
         mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
         mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
-        it = Iteration(k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic)
+        it = Iteration(k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic,
+                       linear_solves=k)
         result.history.append(it)
         if comm.rank == 0:
             logger.info(
@@ -124,11 +83,16 @@ def solve_picard(
             result.converged = True
             result.reason = f"relative velocity change {change:.3e} <= epsilon {epsilon:g}"
             break
+        if residual <= rtol:
+            result.converged = True
+            result.reason = f"true residual {residual:.3e} <= rtol {rtol:g}"
+            break
     else:
         result.reason = (
             f"iteration limit {max_iterations} reached with relative velocity change "
             f"{result.history[-1].change:.3e} > epsilon {epsilon:g}"
         )
     result.wall_time_s = time.perf_counter() - start
+    result.linear_solves = result.iterations
     previous.destroy()
     return result

@@ -34,6 +34,23 @@ DEFAULT_PETSC_OPTIONS = {
 OPTIONS_PREFIX = "silo_"
 
 
+def configure_ksp(ksp: PETSc.KSP, prefix: str, options: dict) -> PETSc.KSP:
+    """Set a KSP from the defaults (MUMPS LU) overridden by ``options`` (prefix ``prefix``).
+
+    The options are removed from PETSc's global database afterwards, so that one problem's
+    options never leak into the next one's.
+    """
+    ksp.setOptionsPrefix(prefix)
+    opts = PETSc.Options()
+    chosen = {**DEFAULT_PETSC_OPTIONS, **options}
+    for key, value in chosen.items():
+        opts[prefix + key] = value
+    ksp.setFromOptions()
+    for key in chosen:
+        del opts[prefix + key]
+    return ksp
+
+
 class SolverError(RuntimeError):
     """The nonlinear or linear solve failed (NaN/Inf, linear solver breakdown)."""
 
@@ -110,15 +127,8 @@ class ViscoplasticProblem:
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
         self.b = dolfinx.fem.petsc.create_vector(V)
         self._r = self.b.duplicate()
-        self.ksp = PETSc.KSP().create(self.comm)
-        self.ksp.setOptionsPrefix(OPTIONS_PREFIX)
-        opts = PETSc.Options()
-        chosen = {**DEFAULT_PETSC_OPTIONS, **scene.numerics.petsc_options}
-        for key, value in chosen.items():
-            opts[OPTIONS_PREFIX + key] = value
-        self.ksp.setFromOptions()
-        for key in chosen:  # leave the global options database as it was for the next problem
-            del opts[OPTIONS_PREFIX + key]
+        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX,
+                                 scene.numerics.petsc_options)
         self.ksp.setOperators(self.A)
 
     @property

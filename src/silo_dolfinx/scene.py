@@ -18,6 +18,7 @@ from .meshes import ChannelGeometry, HopperGeometry, SiloGeometry
 from .meshes.groups import FACET_GROUPS
 
 Geometry = SiloGeometry | HopperGeometry | ChannelGeometry
+SOLVERS = ("newton", "picard")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
@@ -30,8 +31,14 @@ class Numerics:
     """Numerical parameters of the penalty method and the Picard iteration.
 
     Attributes:
+        solver: ``"newton"`` (default: Newton-Krylov with pseudo-transient continuation on the
+            mixed form, stops on the true residual) or ``"picard"`` (the paper's direct
+            iteration on the penalty form, stops on the velocity change epsilon).
         zeta: penalty factor of eq. 53, alpha_e = zeta mu_e; > 0 (paper: 1e4 to 1e10).
         epsilon: Picard stopping tolerance on the relative change of the velocity vector, > 0.
+        rtol: tolerance on the true relative residual ||K(mu(a)) a - f|| / ||f|| (newton; for
+            picard an additional stop, 0 = off), >= 0.
+        atol: absolute floor on the true residual, kPa m^2 (newton), >= 0.
         mu0: initial viscosity everywhere, kPa s, > 0.
         max_iterations: iteration limit, >= 1; reaching it is reported as not converged.
         petsc_options: extra PETSc options for the linear solver, prefix ``silo_`` (default
@@ -44,8 +51,17 @@ class Numerics:
     mu0: float = 150.0
     max_iterations: int = 200
     petsc_options: dict = field(default_factory=dict)
+    solver: str = "newton"
+    rtol: float = 1e-8
+    atol: float = 0.0
 
     def __post_init__(self):
+        if self.solver not in SOLVERS:
+            raise _range_error("solver", self.solver, f"one of {SOLVERS}")
+        for name in ("rtol", "atol"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+                raise _range_error(name, value, f"{name} >= 0")
         for name in ("zeta", "epsilon", "mu0"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):

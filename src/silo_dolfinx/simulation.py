@@ -22,7 +22,10 @@ from .meshes import (
     build_silo,
     read_msh,
 )
-from .picard import SolveResult, solve_picard
+from .history import SolveResult
+from .mixed import MixedProblem
+from .newton import solve_newton
+from .picard import solve_picard
 from .problem import SolverError, ViscoplasticProblem
 from .scene import Scene
 
@@ -43,7 +46,7 @@ class RunResult:
     """
 
     scene: Scene
-    problem: ViscoplasticProblem
+    problem: ViscoplasticProblem | MixedProblem
     solve: SolveResult
     wall: np.ndarray
     axis: np.ndarray
@@ -73,9 +76,13 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     """
     start = time.perf_counter()
     tagged = build_mesh(scene, comm)
-    problem = ViscoplasticProblem(tagged, scene)
     num = scene.numerics
-    solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0)
+    if num.solver == "picard":
+        problem = ViscoplasticProblem(tagged, scene)
+        solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0, num.rtol)
+    else:
+        problem = MixedProblem(tagged, scene)
+        solve = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations)
     wall = quantities.wall_stress(problem)
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")

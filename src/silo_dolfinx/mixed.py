@@ -1,0 +1,254 @@
+"""Mixed velocity-pressure form of the penalty method: the same solution, no round-off in zeta.
+
+The reduced-integration penalty of eq. 47 is algebraically a mixed method whose pressure is a
+discontinuous bilinear field (DQ1) tested at the 4 reduced Gauss points (Malkus and Hughes 1978):
+
+    int 2 mu D(u):D(v) - int_red p div v = int b.v
+    -mu_s int_red q (div u + p / (zeta mu_e)) = 0
+
+Eliminating p point by point gives back p = -zeta mu_e div u (eq. 46) and eq. 47 exactly, so both
+forms have the same discrete solution; but here zeta enters only through 1/zeta, so zeta = 1e10
+costs no accuracy (the penalty matrix has entries zeta mu_e / (2 mu) ~ 1e13 times the viscous
+ones). mu_s = mu0 gives the continuity row the units of the momentum row (kPa m^2).
+
+The viscosity is the DG0 element mean of eq. 19 at the reduced points (eq. 52), with the mixed
+pressure. For a nonlinear solver the problem also provides the two sparse matrices of the exact
+linearisation of the fixed point mu = M(S(mu)), S the (u, p) solution at frozen mu:
+C = dF/dmu (one column per cell) and H = dM/dw (one row per cell).
+"""
+
+from __future__ import annotations
+
+import math
+
+from mpi4py import MPI
+from petsc4py import PETSc
+
+import basix
+import basix.ufl
+import dolfinx.fem.petsc
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from .forms import penalty
+from .forms.kinematics import Kinematics
+from .meshes.groups import FACET_GROUPS, TaggedMesh
+from .problem import OPTIONS_PREFIX, SolverError, configure_ksp
+from .scene import Scene
+
+
+class MixedProblem:
+    """Q2 velocity x DQ1 pressure problem with a DG0 viscosity and its exact linearisation.
+
+    Exposes the fields used by the quantities and outputs like
+    :class:`~silo_dolfinx.problem.ViscoplasticProblem`: ``u`` (Q2 velocity), ``p`` (DG0 element
+    pressure), ``mu`` (DG0 viscosity), ``V``, ``kin``, ``tagged``, ``comm``.
+
+    Args:
+        tagged: the mesh with its named groups.
+        scene: the validated scene.
+    """
+
+    def __init__(self, tagged: TaggedMesh, scene: Scene):
+        tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
+        self.tagged, self.scene = tagged, scene
+        mesh = tagged.mesh
+        self.comm: MPI.Comm = mesh.comm
+        self.kin = kin = Kinematics(scene.kinematics)
+        tdim = mesh.topology.dim
+        mesh.topology.create_connectivity(tdim - 1, tdim)
+        num = scene.numerics
+
+        # Spaces: W = Q2 velocity x DQ1 pressure; DG0 viscosity; Q2 and DG0 fields for output.
+        cell = mesh.basix_cell()
+        el_u = basix.ufl.element("Lagrange", cell, 2, shape=(tdim,))
+        el_p = basix.ufl.element("DG", cell, 1)
+        self.W = W = fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
+        self.V, self._v_to_w = W.sub(0).collapse()
+        Q = fem.functionspace(mesh, ("DG", 0))
+        self.w = fem.Function(W, name="state")
+        self.u = fem.Function(self.V, name="velocity")
+        self.mu = fem.Function(Q, name="viscosity")
+        self.p = fem.Function(Q, name="pressure")
+
+        # Boundary conditions on the velocity block (the pressure is discontinuous and free):
+        # zero normal velocity on the axis, prescribed data, no slip on the wall last.
+        Wu, bcs = W.sub(0), []
+        Vx, _ = Wu.sub(0).collapse()
+        axis = fem.locate_dofs_topological((Wu.sub(0), Vx), tdim - 1, tagged.facets("axis"))
+        bcs.append(fem.dirichletbc(fem.Function(Vx), axis, Wu.sub(0)))
+        for name, data in scene.prescribed.items():
+            g = fem.Function(self.V)
+            g.interpolate(data)
+            dofs = fem.locate_dofs_topological((Wu, self.V), tdim - 1, tagged.facets(name))
+            bcs.append(fem.dirichletbc(g, dofs, Wu))
+        wall = fem.locate_dofs_topological((Wu, self.V), tdim - 1, tagged.facets("wall"))
+        bcs.append(fem.dirichletbc(fem.Function(self.V), wall, Wu))
+        self.bcs = bcs
+
+        # Forms: residual at frozen mu (linear in w) and its matrix, the Picard operator.
+        u, p = ufl.split(self.w)
+        v, q = ufl.TestFunctions(W)
+        wt = kin.weight(mesh)
+        dxf, dxr = penalty.full_measure(mesh), penalty.reduced_measure(mesh)
+        gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
+        mu = self.mu
+        continuity = kin.divergence(u)
+        if math.isfinite(num.zeta):
+            continuity = continuity + p / (num.zeta * mu)  # eq. 46 with alpha_e = zeta mu_e
+        F = (
+            2 * mu * ufl.inner(kin.strain_rate(u), kin.strain_rate(v)) * wt * dxf
+            - ufl.inner(gravity, v) * wt * dxf
+            - p * kin.divergence(v) * wt * dxr
+            - num.mu0 * q * continuity * wt * dxr
+        )
+        dw = ufl.TrialFunction(W)
+        self.F = fem.form(F)
+        self.J = fem.form(ufl.derivative(F, self.w, dw))
+        self._load = fem.form(ufl.inner(gravity, v) * wt * dxf)
+
+        # Eq. 52 at the reduced points: Expressions for the update, and a DG0-tested form whose
+        # derivative is H = dM/dw. Dividing by |det J| turns dx into the reference weights, which
+        # sum to 1 on the unit square: exactly the plain mean of eq. 52.
+        X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
+        dii = kin.second_invariant(u)
+        num_local = mesh.topology.index_map(tdim).size_local
+        self._cells = np.arange(num_local, dtype=np.int32)
+        self._dof_of_cell = Q.dofmap.list[:num_local, 0]
+        self._p_expr = fem.Expression(p, X, comm=self.comm)
+        psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
+        detj = abs(ufl.JacobianDeterminant(mesh))
+        dx_tags = ufl.Measure("dx", domain=mesh, subdomain_data=tagged.cell_tags,
+                              metadata={"quadrature_degree": penalty.REDUCED_DEGREE})
+        groups = [("bulk", scene.bulk)] + ([("wall_layer", scene.wall)] if scene.wall else [])
+        self._materials, mean_form = [], None
+        lows, highs = [], []
+        for group, material in groups:
+            cells = tagged.cells(group)
+            cells = cells[cells < num_local]
+            expr = material.viscosity(dii, p)
+            reg = getattr(material, "reg", None)
+            lows.append(reg.mu_min if reg else material.mu)
+            highs.append(reg.mu_max if reg else material.mu)
+            if isinstance(expr, ufl.constantvalue.ConstantValue):
+                self._materials.append((cells, float(expr)))
+                continue
+            self._materials.append((cells, fem.Expression(expr, X, comm=self.comm)))
+            term = psi * expr / detj * dx_tags(tagged.groups[group][1])
+            mean_form = term if mean_form is None else mean_form + term
+        self.mu_bounds = (min(lows), max(highs))
+        self.nonlinear = mean_form is not None
+
+        # Linear algebra, created once: matrix, vectors, KSP (MUMPS LU by default).
+        self.A = dolfinx.fem.petsc.create_matrix(self.J)
+        self.R = dolfinx.fem.petsc.create_vector(W)
+        self._dx = self.R.duplicate()
+        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX,
+                                 num.petsc_options)
+        self.ksp.setOperators(self.A)
+        if self.nonlinear:
+            self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
+            self.dM_dw = fem.form(ufl.derivative(mean_form, self.w, dw))
+            self.C = dolfinx.fem.petsc.create_matrix(self.dF_dmu)
+            self.H = dolfinx.fem.petsc.create_matrix(self.dM_dw)
+        self.load_norm = self._load_norm()
+
+    # -- sizes and fields ----------------------------------------------------------------------
+
+    @property
+    def ndofs(self) -> int:
+        """Global number of velocity degrees of freedom."""
+        return self.V.dofmap.index_map.size_global * self.V.dofmap.index_map_bs
+
+    @property
+    def ndofs_total(self) -> int:
+        """Global number of (u, p) degrees of freedom."""
+        return self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
+
+    def _load_norm(self) -> float:
+        vec = dolfinx.fem.petsc.create_vector(self.W)
+        with vec.localForm() as loc:
+            loc.set(0.0)
+        dolfinx.fem.petsc.assemble_vector(vec, self._load)
+        vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        dolfinx.fem.petsc.set_bc(vec, self.bcs, alpha=0.0)
+        norm = vec.norm()
+        vec.destroy()
+        return norm if norm > 0 else 1.0
+
+    def set_state(self, x: PETSc.Vec) -> None:
+        """Copy a solver vector into the state w (with ghost update)."""
+        x.copy(self.w.x.petsc_vec)
+        self.w.x.scatter_forward()
+
+    def set_viscosity(self, values) -> None:
+        """Set the DG0 viscosity (kPa s) from a number or an array of owned cell values."""
+        self.mu.x.array[self._dof_of_cell] = values
+        self.mu.x.scatter_forward()
+
+    def viscosity_means(self) -> np.ndarray:
+        """M(w): eq. 52, the mean of eq. 19 at the reduced points of each owned cell, kPa s."""
+        out = np.empty(self._cells.size)
+        mesh = self.tagged.mesh
+        for cells, expr in self._materials:
+            if isinstance(expr, float):
+                out[cells] = expr
+            elif cells.size:
+                out[cells] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
+        return out
+
+    def finalise_fields(self) -> None:
+        """Fill the output fields u (Q2), p (DG0 mean at the reduced points) and mu = M(w)."""
+        self.u.x.array[:] = self.w.x.array[self._v_to_w]
+        self.u.x.scatter_forward()
+        values = self._p_expr.eval(self.tagged.mesh, self._cells)
+        self.p.x.array[self._dof_of_cell] = values.mean(axis=1).reshape(-1)
+        self.p.x.scatter_forward()
+        self.set_viscosity(self.viscosity_means())
+
+    # -- residual, Picard solve and linearisation ------------------------------------------------
+
+    def residual(self, x: PETSc.Vec, F: PETSc.Vec) -> None:
+        """F(x; mu) at the current mu; Dirichlet rows hold x - g."""
+        self.set_state(x)
+        with F.localForm() as loc:
+            loc.set(0.0)
+        dolfinx.fem.petsc.assemble_vector(F, self.F)
+        dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[x], alpha=-1.0)
+        F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        dolfinx.fem.petsc.set_bc(F, self.bcs, x, -1.0)
+
+    def true_residual(self, x: PETSc.Vec) -> float:
+        """||F(x; M(x))|| / ||f||: the residual with the consistent viscosity (mu restored)."""
+        mu = self.mu.x.array[self._dof_of_cell].copy()
+        self.set_state(x)
+        self.set_viscosity(self.viscosity_means())
+        self.residual(x, self.R)
+        self.set_viscosity(mu)
+        return self.R.norm() / self.load_norm
+
+    def solve_frozen(self, x: PETSc.Vec) -> None:
+        """x <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
+        self.residual(x, self.R)
+        self.A.zeroEntries()
+        dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
+        self.A.assemble()
+        self.ksp.solve(self.R, self._dx)
+        reason = self.ksp.getConvergedReason()
+        if reason < 0:
+            raise SolverError(f"linear solver failed: KSP converged reason {reason}")
+        x.axpy(-1.0, self._dx)
+        self.set_state(x)
+
+    def linearise(self) -> None:
+        """Assemble C = dF/dmu and H = dM/dw at the current state and mu."""
+        for mat, form in ((self.C, self.dF_dmu), (self.H, self.dM_dw)):
+            mat.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
+            mat.assemble()
+
+    def all_finite(self, *arrays: np.ndarray) -> bool:
+        """True on every rank if all local values are finite (collective)."""
+        ok = all(bool(np.isfinite(a).all()) for a in arrays)
+        return bool(self.comm.allreduce(ok, op=MPI.LAND))

@@ -1,0 +1,49 @@
+"""EN 1991-4 / Janssen and the hopper slice solution against hand values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from silo_dolfinx.standards import HopperSlice, JanssenBin
+
+
+def test_janssen_limits_and_hand_value():
+    j = JanssenBin(unit_weight=15.92, phi=33.0, phi_wall=33.0, radius=0.5)
+    k = 1.1 * (1 - math.sin(math.radians(33)))
+    mu = math.tan(math.radians(33))
+    assert j.K == pytest.approx(k, rel=1e-14)
+    assert j.vertical_filling(1e6) == pytest.approx(15.92 * 0.5 / (k * mu), rel=1e-12)
+    assert j.horizontal_filling(1e6) == pytest.approx(15.92 * 0.5 / mu, rel=1e-12)
+    # small depth: hydrostatic-like gamma K z
+    assert j.horizontal_filling(1e-6) == pytest.approx(15.92 * k * 1e-6, rel=1e-5)
+    # hand value at z = z0: p_hf = gamma R / mu (1 - 1/e); phi = 33: K = 0.500897, mu = 0.649408
+    z0 = 0.5 / (0.5008971 * 0.6494076)
+    assert j.z0 == pytest.approx(z0, rel=1e-6)
+    assert j.horizontal_filling(j.z0) == pytest.approx(15.92 * 0.5 / 0.6494076 * (1 - math.exp(-1)),
+                                                       rel=1e-6)
+    assert j.horizontal_discharge(2.0) == pytest.approx(1.15 * j.horizontal_filling(2.0))
+
+
+def test_hopper_slice_hand_values():
+    h = HopperSlice(unit_weight=1.4715, phi=25.0, phi_wall=15.0, half_angle=20.0, apex_height=4.0)
+    phi, pw, b = map(math.radians, (25.0, 15.0, 20.0))
+    eps = pw + math.asin(math.sin(pw) / math.sin(phi))
+    F = (1 + 2 * math.sin(phi) * math.cos(eps)) / (1 - math.sin(phi) * math.cos(2 * b + eps))
+    assert h.F == pytest.approx(F, rel=1e-14)
+    n = 2 * (F * math.tan(pw) / math.tan(b) + F) - 2
+    assert h.n == pytest.approx(n, rel=1e-14)
+    # zero at the apex and at a free top surface; positive inside
+    assert h.vertical(0.0) == 0.0
+    assert h.vertical(4.0) == pytest.approx(0.0, abs=1e-12)
+    x = np.linspace(0.1, 3.9, 20)
+    assert np.all(h.normal(x) > 0)
+    # the closed form satisfies the slice equation dp_v/dx = n p_v / x - gamma (x measured up)
+    xs, dx = 2.0, 1e-6
+    dpdx = (h.vertical(xs + dx) - h.vertical(xs - dx)) / (2 * dx)
+    assert dpdx == pytest.approx(h.n * h.vertical(xs) / xs - 1.4715, rel=1e-6)
+
+
+def test_hopper_slice_rejects_rough_wall():
+    with pytest.raises(ValueError, match="phi_wall"):
+        HopperSlice(1.0, phi=25.0, phi_wall=30.0, half_angle=20.0, apex_height=1.0)
