@@ -81,13 +81,14 @@ def test_ufl_matches_numpy():
     mat = GrayStiles(33.0, 0.65, 2.0, c=1.5)
     cases = [(1e-2, 10.0), (1e-16, 3.0), (0.3, 1.0), (1e-3, -4.0), (1e-6, 60.0)]
     for dii, p in cases:
-        expr = mat.viscosity(fem.Constant(msh, dii), fem.Constant(msh, p))
-        value = fem.Expression(expr, np.array([[0.5, 0.5]]), comm=MPI.COMM_SELF).eval(
-            msh, np.array([0], dtype=np.int32)
-        )
-        assert float(value.ravel()[0]) == pytest.approx(
-            float(mat.viscosity_numpy(dii, p)), rel=1e-13
-        )
+        for q in (None, mat.constants(msh)):  # numbers, and Constants compiled once
+            expr = mat.viscosity(fem.Constant(msh, dii), fem.Constant(msh, p), q)
+            value = fem.Expression(expr, np.array([[0.5, 0.5]]), comm=MPI.COMM_SELF).eval(
+                msh, np.array([0], dtype=np.int32)
+            )
+            assert float(value.ravel()[0]) == pytest.approx(
+                float(mat.viscosity_numpy(dii, p)), rel=1e-13
+            )
     assert isinstance(Newtonian(3.0).viscosity(fem.Constant(msh, 1.0), 0.0) * 1, ufl.core.expr.Expr)
 
 

@@ -20,8 +20,9 @@ def test_janssen_limits_and_hand_value():
     # hand value at z = z0: p_hf = gamma R / mu (1 - 1/e); phi = 33: K = 0.500897, mu = 0.649408
     z0 = 0.5 / (0.5008971 * 0.6494076)
     assert j.z0 == pytest.approx(z0, rel=1e-6)
-    assert j.horizontal_filling(j.z0) == pytest.approx(15.92 * 0.5 / 0.6494076 * (1 - math.exp(-1)),
-                                                       rel=1e-6)
+    assert j.horizontal_filling(j.z0) == pytest.approx(
+        15.92 * 0.5 / 0.6494076 * (1 - math.exp(-1)), rel=1e-6
+    )
     assert j.horizontal_discharge(2.0) == pytest.approx(1.15 * j.horizontal_filling(2.0))
 
 

@@ -13,18 +13,11 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .material import GrayStiles, Regularisation
-from .meshes import HopperGeometry, SiloGeometry
+from .cases import CASE_DEFAULTS, GEOMETRY, paper_scene
+from .material import Regularisation
 from .scene import Numerics, Scene
 
 logger = logging.getLogger(__name__)
-
-#: Paper Sec. 5 material defaults of each case (hopper density as printed in the paper).
-CASE_DEFAULTS = {
-    "silo": dict(phi=33.0, phi_wall=33.0, m=0.65, gamma=1.0, rho=1623.0, kinematics="plane"),
-    "hopper": dict(phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0, rho=150.0, kinematics="axisymmetric"),
-}
-GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
 
 
 def _petsc_option(text: str) -> tuple[str, str]:
@@ -86,13 +79,25 @@ def parser() -> argparse.ArgumentParser:
         m.add_argument("--mu-min", type=float, default=reg.mu_min, help="kPa s")
         m.add_argument("--mu-max", type=float, default=reg.mu_max, help="kPa s")
         n = p.add_argument_group("numerics")
-        n.add_argument("--solver", choices=("newton", "picard"), default=num.solver,
-                       help="newton: Newton-Krylov to the true residual rtol (default); "
-                            "picard: the paper's direct iteration to the velocity change epsilon")
-        n.add_argument("--rtol", type=float, default=num.rtol,
-                       help="tolerance on the true relative residual (picard: extra stop)")
-        n.add_argument("--atol", type=float, default=num.atol,
-                       help="absolute floor on the true residual, kPa m^2")
+        n.add_argument(
+            "--solver",
+            choices=("newton", "picard"),
+            default=num.solver,
+            help="newton: Newton-Krylov to the true residual rtol (default); "
+            "picard: the paper's direct iteration to the velocity change epsilon",
+        )
+        n.add_argument(
+            "--rtol",
+            type=float,
+            default=num.rtol,
+            help="tolerance on the true relative residual (picard: extra stop)",
+        )
+        n.add_argument(
+            "--atol",
+            type=float,
+            default=num.atol,
+            help="absolute floor on the true residual, kPa m^2",
+        )
         n.add_argument("--zeta", type=float, default=num.zeta, help="alpha_e = zeta mu_e (eq. 53)")
         n.add_argument(
             "--epsilon",
@@ -121,20 +126,34 @@ def parser() -> argparse.ArgumentParser:
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
     """Build and validate the scene of parsed options (raises ValueError on bad input)."""
-    geometry = (
-        args.mesh
-        if args.mesh is not None
-        else GEOMETRY[args.case](
-            **{k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
-        )
+    geo = {k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
+    keys = (
+        "phi",
+        "phi_wall",
+        "m",
+        "gamma",
+        "c",
+        "rho",
+        "g",
+        "kinematics",
+        "dii_floor",
+        "mu_min",
+        "mu_max",
+        "zeta",
+        "epsilon",
+        "mu0",
+        "max_iterations",
+        "solver",
+        "rtol",
+        "atol",
     )
-    reg = Regularisation(args.dii_floor, args.mu_min, args.mu_max)
-    bulk = GrayStiles(args.phi, args.m, args.gamma, args.c, reg)
-    c_wall = args.c if args.c_wall is None else args.c_wall
-    wall = GrayStiles(args.phi_wall, args.m, args.gamma, c_wall, reg)
-    numerics = Numerics(args.zeta, args.epsilon, args.mu0, args.max_iterations, dict(args.petsc),
-                        args.solver, args.rtol, args.atol)
-    return Scene(args.case, args.kinematics, geometry, bulk, wall, args.rho, args.g, numerics)
+    params = {k: getattr(args, k) for k in keys}
+    if args.c_wall is not None:
+        params["c_wall"] = args.c_wall
+    params["petsc_options"] = dict(args.petsc)
+    if args.mesh is not None:
+        return paper_scene(args.case, geometry=args.mesh, **params)
+    return paper_scene(args.case, **params, **geo)
 
 
 def main(argv: list[str] | None = None) -> int:

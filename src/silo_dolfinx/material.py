@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 import ufl
@@ -72,28 +73,50 @@ class GrayStiles:
         """k^2 = sin^2(phi) of eq. 2."""
         return math.sin(math.radians(self.phi_deg)) ** 2
 
-    def _yield_term(self, p, maximum):
+    def _yield_term(self, p, maximum, q=None):
         # k^2 <p + c>^m (p - c) of eq. 9; the Macaulay bracket keeps the power real for p < -c.
+        q = self if q is None else q
         if self.c == 0.0:
-            return self.k2 * maximum(p, 0.0) ** (self.m + 1)  # eq. 10
-        return self.k2 * maximum(p + self.c, 0.0) ** self.m * (p - self.c)
+            return q.k2 * maximum(p, 0.0) ** (q.m + 1)  # eq. 10
+        return q.k2 * maximum(p + q.c, 0.0) ** q.m * (p - q.c)
 
-    def viscosity(self, dii, p, reg=None) -> ufl.core.expr.Expr:
+    def constants(self, mesh) -> SimpleNamespace:
+        """The parameters as dolfinx Constants on ``mesh`` (k2, m, gamma, c, dii_floor, mu_min,
+        mu_max), so that forms compiled once serve every parameter value.
+        """
+        from dolfinx import fem
+
+        values = dict(
+            k2=self.k2,
+            m=self.m,
+            gamma=self.gamma,
+            c=self.c,
+            dii_floor=self.reg.dii_floor,
+            mu_min=self.reg.mu_min,
+            mu_max=self.reg.mu_max,
+        )
+        return SimpleNamespace(**{k: fem.Constant(mesh, float(v)) for k, v in values.items()})
+
+    def viscosity(self, dii, p, q=None) -> ufl.core.expr.Expr:
         """Apparent viscosity mu(D_II, p) of eq. 19 as UFL, kPa s, with the guards applied.
 
         Args:
             dii: D_II, 1/s^2.
             p: pressure, kPa.
-            reg: guards to use instead of ``self.reg``: any object with ``dii_floor``,
-                ``mu_min`` and ``mu_max`` (numbers or UFL constants, e.g. for continuation).
+            q: parameters to use instead of this material's numbers, e.g. from
+                :meth:`constants`. Whether the cohesion terms exist is decided by ``self.c``.
         """
-        r = self.reg if reg is None else reg
-        d = ufl.max_value(dii, r.dii_floor)
+        q = (
+            SimpleNamespace(**vars(self.reg), k2=self.k2, m=self.m, gamma=self.gamma, c=self.c)
+            if q is None
+            else q
+        )
+        d = ufl.max_value(dii, q.dii_floor)
         radicand = ufl.max_value(
-            2 / self.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value), 0.0
+            2 / q.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value, q), 0.0
         )
         mu = ufl.sqrt(radicand / (4 * d))  # eq. 19
-        return ufl.min_value(ufl.max_value(mu, r.mu_min), r.mu_max)
+        return ufl.min_value(ufl.max_value(mu, q.mu_min), q.mu_max)
 
     def viscosity_numpy(self, dii, p) -> np.ndarray:
         """Eq. 19 in numpy, identical to :meth:`viscosity`."""
@@ -122,8 +145,12 @@ class Newtonian:
     def __post_init__(self):
         _require("mu", self.mu, self.mu > 0, "mu > 0 (kPa s)")
 
-    def viscosity(self, dii, p, reg=None) -> ufl.core.expr.Expr:
-        """The constant viscosity as UFL (``reg`` is ignored)."""
+    def constants(self, mesh) -> None:
+        """A Newtonian fluid has no nonlinear parameters."""
+        return None
+
+    def viscosity(self, dii, p, q=None) -> ufl.core.expr.Expr:
+        """The constant viscosity as UFL (``q`` is ignored)."""
         return ufl.as_ufl(self.mu) + 0 * dii
 
     def viscosity_numpy(self, dii, p) -> np.ndarray:

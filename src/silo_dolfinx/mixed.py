@@ -94,14 +94,15 @@ class MixedProblem:
         dxf, dxr = penalty.full_measure(mesh), penalty.reduced_measure(mesh)
         gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
         mu = self.mu
+        zeta, mu_s = fem.Constant(mesh, float(num.zeta)), fem.Constant(mesh, float(num.mu0))
         continuity = kin.divergence(u)
         if math.isfinite(num.zeta):
-            continuity = continuity + p / (num.zeta * mu)  # eq. 46 with alpha_e = zeta mu_e
+            continuity = continuity + p / (zeta * mu)  # eq. 46 with alpha_e = zeta mu_e
         F = (
             2 * mu * ufl.inner(kin.strain_rate(u), kin.strain_rate(v)) * wt * dxf
             - ufl.inner(gravity, v) * wt * dxf
             - p * kin.divergence(v) * wt * dxr
-            - num.mu0 * q * continuity * wt * dxr
+            - mu_s * q * continuity * wt * dxr
         )
         dw = ufl.TrialFunction(W)
         self.F = fem.form(F)
@@ -119,15 +120,19 @@ class MixedProblem:
         self._p_expr = fem.Expression(p, X, comm=self.comm)
         psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
         detj = abs(ufl.JacobianDeterminant(mesh))
-        dx_tags = ufl.Measure("dx", domain=mesh, subdomain_data=tagged.cell_tags,
-                              metadata={"quadrature_degree": penalty.REDUCED_DEGREE})
+        dx_tags = ufl.Measure(
+            "dx",
+            domain=mesh,
+            subdomain_data=tagged.cell_tags,
+            metadata={"quadrature_degree": penalty.REDUCED_DEGREE},
+        )
         groups = [("bulk", scene.bulk)] + ([("wall_layer", scene.wall)] if scene.wall else [])
         self._materials, mean_form = [], None
         lows, highs = [], []
         for group, material in groups:
             cells = tagged.cells(group)
             cells = cells[cells < num_local]
-            expr = material.viscosity(dii, p)
+            expr = material.viscosity(dii, p, material.constants(mesh))
             reg = getattr(material, "reg", None)
             lows.append(reg.mu_min if reg else material.mu)
             highs.append(reg.mu_max if reg else material.mu)
@@ -144,8 +149,7 @@ class MixedProblem:
         self.A = dolfinx.fem.petsc.create_matrix(self.J)
         self.R = dolfinx.fem.petsc.create_vector(W)
         self._dx = self.R.duplicate()
-        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX,
-                                 num.petsc_options)
+        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX, num.petsc_options)
         self.ksp.setOperators(self.A)
         if self.nonlinear:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
@@ -229,7 +233,7 @@ class MixedProblem:
         return self.R.norm() / self.load_norm
 
     def solve_frozen(self, x: PETSc.Vec) -> None:
-        """x <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
+        """X <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
         self.residual(x, self.R)
         self.A.zeroEntries()
         dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)

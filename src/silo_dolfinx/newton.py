@@ -66,6 +66,8 @@ def solve_newton(
     shift0: float = 1.0,
     krylov_rtol: float = 1e-2,
     krylov_max: int = 100,
+    stall_window: int = 50,
+    max_rejections: int = 6,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -76,8 +78,11 @@ def solve_newton(
         atol: absolute floor on ||F(w; M(w))||.
         max_iterations: limit on the pseudo-time steps.
         shift0: initial pseudo-time shift s_0 = 1 / dt_0.
-        krylov_rtol: relative tolerance of the GMRES solve of each step.
+        krylov_rtol: largest relative tolerance of the GMRES solve of a step (Eisenstat-Walker
+            forcing terms below it).
         krylov_max: GMRES iteration limit per step.
+        stall_window: stop as stalled when the best residual has not halved in this many steps.
+        max_rejections: stop as diverged after this many rejected steps in a row.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -96,7 +101,7 @@ def solve_newton(
     solves = 0
 
     def evaluate(y_local: np.ndarray):
-        """mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
+        """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
         nonlocal solves
         pb.set_viscosity(np.exp(y_local))
         pb.solve_frozen(x)
@@ -113,16 +118,31 @@ def solve_newton(
     def record(k, change, res, method, step, krylov, tic):
         mu = pb.mu.x.array
         it = Iteration(
-            k, change, res,
+            k,
+            change,
+            res,
             comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN),
             comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX),
-            time.perf_counter() - tic, method, step, solves, krylov,
+            time.perf_counter() - tic,
+            method,
+            step,
+            solves,
+            krylov,
         )
         result.history.append(it)
         if comm.rank == 0:
             logger.info(
                 "%-6s %3d  residual %.3e  change %.3e  dt %.3g  krylov %3d  mu [%.3g, %.3g]  "
-                "%.3f s", method, k, res, change, step, krylov, it.mu_min, it.mu_max, it.seconds,
+                "%.3f s",
+                method,
+                k,
+                res,
+                change,
+                step,
+                krylov,
+                it.mu_min,
+                it.mu_max,
+                it.seconds,
             )
 
     def rel_change() -> float:
@@ -160,6 +180,7 @@ def solve_newton(
     rhs, dy = jac.createVecRight(), jac.createVecRight()
 
     shift, rejections, best = shift0, 0, [res]
+    eta = krylov_rtol
     while True:
         k = result.iterations + 1
         if res <= rtol or res <= floor_f:
@@ -169,11 +190,14 @@ def solve_newton(
         if k > max_iterations:
             result.reason = f"iteration limit {max_iterations} reached at residual {res:.3e}"
             break
-        if len(best) > 50 and best[-1] > 0.5 * best[-51]:
+        if len(best) > stall_window and best[-1] > 0.5 * best[-1 - stall_window]:
             floor = res <= 1e-6
             result.converged = floor
-            result.reason = (f"converged to the round-off floor: residual {res:.3e} stopped "
-                             f"decreasing" if floor else f"stalled at residual {res:.3e}")
+            result.reason = (
+                f"converged to the round-off floor: residual {res:.3e} stopped decreasing"
+                if floor
+                else f"stalled at residual {res:.3e}"
+            )
             break
         tic = time.perf_counter()
         # Newton-Krylov step at (y, w = S(exp y)); the factorisation of J(exp y) is current.
@@ -181,6 +205,7 @@ def solve_newton(
         op.shift, op.mu, op.means = shift, np.exp(y), means
         rhs.array[:] = -r
         dy.set(0.0)
+        gmres.setTolerances(rtol=eta)
         gmres.solve(rhs, dy)
         y_new = np.clip(y + dy.array_r, lo, hi)
         g_new, res_new, means_new = evaluate(y_new)
@@ -190,19 +215,33 @@ def solve_newton(
             # Reject: more damping, and restore the state and factorisation at y.
             rejections += 1
             shift *= 4.0
-            if rejections > 6:
-                result.reason = (f"diverged: {rejections} rejected pseudo-time steps in a row "
-                                 f"(shift {shift:.3g}) at residual {res:.3e}")
+            if rejections > max_rejections:
+                result.reason = (
+                    f"diverged: {rejections} rejected pseudo-time steps in a row "
+                    f"(shift {shift:.3g}) at residual {res:.3e}"
+                )
                 break
             g, res, means = evaluate(y)
             continue
         rejections = 0
+        # Eisenstat-Walker (choice 2) forcing term: tighter Krylov solves as Newton converges.
+        eta_ew = 0.9 * (rnorm_new / rnorm) ** 2
+        if 0.9 * eta**2 > 0.1:
+            eta_ew = max(eta_ew, 0.9 * eta**2)
+        eta = min(krylov_rtol, max(eta_ew, 1e-10))
         # Switched evolution relaxation; an accepted step that raised ||R|| keeps the step size.
         shift *= min(rnorm_new / rnorm, 1.0)
         y, g, r, rnorm, res, means = y_new, g_new, r_new, rnorm_new, res_new, means_new
         best.append(min(best[-1], res))
-        record(k, rel_change(), res, "newton", 1.0 / shift if shift > 0 else math.inf,
-               gmres.getIterationNumber(), tic)
+        record(
+            k,
+            rel_change(),
+            res,
+            "newton",
+            1.0 / shift if shift > 0 else math.inf,
+            gmres.getIterationNumber(),
+            tic,
+        )
 
     pb.set_state(x)
     pb.finalise_fields()

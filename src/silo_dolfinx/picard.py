@@ -19,6 +19,9 @@ from .problem import SolverError, ViscoplasticProblem
 
 logger = logging.getLogger(__name__)
 
+#: Picard stops as stalled when the best true residual has not halved in this many iterations.
+STALL_WINDOW = 300
+
 
 def solve_picard(
     problem: ViscoplasticProblem,
@@ -48,6 +51,7 @@ def solve_picard(
     problem.set_viscosity(mu0)
     problem.assemble()
     result = SolveResult(solver="picard", converged=False, reason="")
+    best = [math.inf]
     for k in range(1, max_iterations + 1):
         tic = time.perf_counter()
         problem.solve()
@@ -66,8 +70,9 @@ def solve_picard(
         residual = problem.residual()
         mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
         mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
-        it = Iteration(k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic,
-                       linear_solves=k)
+        it = Iteration(
+            k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic, linear_solves=k
+        )
         result.history.append(it)
         if comm.rank == 0:
             logger.info(
@@ -87,7 +92,14 @@ def solve_picard(
             result.converged = True
             result.reason = f"true residual {residual:.3e} <= rtol {rtol:g}"
             break
-    else:
+        best.append(min(best[-1], residual))
+        if len(best) > STALL_WINDOW and best[-1] > 0.5 * best[-1 - STALL_WINDOW]:
+            result.reason = (
+                f"stalled at residual {best[-1]:.3e}: no halving in the last "
+                f"{STALL_WINDOW} iterations"
+            )
+            break
+    if not result.converged and not result.reason:
         result.reason = (
             f"iteration limit {max_iterations} reached with relative velocity change "
             f"{result.history[-1].change:.3e} > epsilon {epsilon:g}"

@@ -117,7 +117,7 @@ class ViscoplasticProblem:
         for group, material in groups:
             cells = tagged.cells(group)
             cells = cells[cells < num_local]
-            mu_expr = material.viscosity(dii, p_expr)
+            mu_expr = material.viscosity(dii, p_expr, material.constants(mesh))
             if isinstance(mu_expr, ufl.constantvalue.ConstantValue):  # Newtonian: no kernel
                 self._materials.append((cells, float(mu_expr)))
             else:
@@ -127,8 +127,9 @@ class ViscoplasticProblem:
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
         self.b = dolfinx.fem.petsc.create_vector(V)
         self._r = self.b.duplicate()
-        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX,
-                                 scene.numerics.petsc_options)
+        self.ksp = configure_ksp(
+            PETSc.KSP().create(self.comm), OPTIONS_PREFIX, scene.numerics.petsc_options
+        )
         self.ksp.setOperators(self.A)
 
     @property

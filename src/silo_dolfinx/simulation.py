@@ -12,6 +12,7 @@ from mpi4py import MPI
 import numpy as np
 
 from . import quantities
+from .history import SolveResult
 from .meshes import (
     ChannelGeometry,
     HopperGeometry,
@@ -22,7 +23,6 @@ from .meshes import (
     build_silo,
     read_msh,
 )
-from .history import SolveResult
 from .mixed import MixedProblem
 from .newton import solve_newton
 from .picard import solve_picard

@@ -120,8 +120,9 @@ class HopperSlice:
         """Mean vertical stress p_v at height x above the apex, kPa."""
         xi = np.asarray(x, dtype=float) / self.apex_height
         n = self.n
-        return (self.unit_weight * self.apex_height / (n - 1) * (xi - xi**n)
-                + self.top_pressure * xi**n)
+        return (
+            self.unit_weight * self.apex_height / (n - 1) * (xi - xi**n) + self.top_pressure * xi**n
+        )
 
     def normal(self, x) -> np.ndarray:
         """Wall normal pressure p_ne = F_e p_v at height x above the apex, kPa."""

@@ -1,0 +1,97 @@
+"""The default solver: agreement with Picard, convergence rate, zeta independence, named stops."""
+
+import math
+
+from mpi4py import MPI
+
+import numpy as np
+import pytest
+
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.material import Newtonian
+from silo_dolfinx.meshes import ChannelGeometry
+from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.newton import solve_newton
+from silo_dolfinx.problem import SolverError
+from silo_dolfinx.scene import Scene
+from silo_dolfinx.simulation import build_mesh, run
+
+SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
+
+
+def test_newton_and_picard_agree():
+    picard = run(
+        paper_scene(
+            "silo",
+            solver="picard",
+            epsilon=1e-300,
+            rtol=1e-10,
+            max_iterations=2000,
+            zeta=1e4,
+            **SMALL,
+        ),
+        MPI.COMM_WORLD,
+    )
+    newton = run(
+        paper_scene("silo", solver="newton", rtol=1e-10, zeta=1e4, **SMALL), MPI.COMM_WORLD
+    )
+    assert picard.solve.converged and newton.solve.converged
+    assert newton.solve.linear_solves < picard.solve.linear_solves
+    for key, value in picard.qoi.items():
+        assert newton.qoi[key] == pytest.approx(value, rel=1e-6, abs=1e-12), key
+
+
+def test_superlinear_convergence():
+    result = run(paper_scene("silo", rtol=1e-11, **SMALL), MPI.COMM_WORLD)
+    res = [h.residual for h in result.solve.history if h.method == "newton"]
+    assert result.solve.converged and res[-1] <= 1e-11
+    # observed order log(r_k+1) / log(r_k) of the last two steps (Eisenstat-Walker Newton)
+    orders = [math.log(res[i + 1]) / math.log(res[i]) for i in (-3, -2)]
+    assert min(orders) >= 1.3, (res[-4:], orders)
+
+
+def test_zeta_independence():
+    q6 = run(paper_scene("silo", zeta=1e6, **SMALL), MPI.COMM_WORLD).qoi
+    q10 = run(paper_scene("silo", zeta=1e10, **SMALL), MPI.COMM_WORLD).qoi
+    for key, value in q6.items():
+        assert q10[key] == pytest.approx(value, rel=5e-3), key
+
+
+def test_default_silo_ranks_agree():
+    serial = run(paper_scene("silo"), MPI.COMM_SELF)
+    distributed = run(paper_scene("silo"), MPI.COMM_WORLD)
+    assert serial.solve.converged and distributed.solve.converged
+    assert serial.solve.residual <= 1e-8 and distributed.solve.residual <= 1e-8
+    for key, value in serial.qoi.items():
+        assert distributed.qoi[key] == pytest.approx(value, rel=1e-7), key
+
+
+def mixed_problem(small=True, **params):
+    scene = paper_scene("silo", **(SMALL if small else {}), **params)
+    return MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+
+
+def test_named_stop_iteration_limit():
+    result = solve_newton(mixed_problem(), mu0=150.0, max_iterations=4)
+    assert not result.converged and result.reason.startswith("iteration limit 4")
+
+
+def test_named_stop_stalled():
+    result = solve_newton(mixed_problem(), mu0=150.0, stall_window=1, shift0=1e3)
+    assert not result.converged and result.reason.startswith("stalled at residual")
+
+
+def test_named_stop_diverged():
+    # no damping at all (dt = 1e12) from the first Picard iterate and no rejection allowed
+    result = solve_newton(mixed_problem(small=False), mu0=150.0, shift0=1e-12, max_rejections=0)
+    assert not result.converged and result.reason.startswith("diverged")
+
+
+def test_named_stop_nan():
+    def poisoned(x):
+        return np.vstack([np.zeros(x.shape[1]), np.full(x.shape[1], np.nan)])
+
+    scene = Scene("nan", "plane", ChannelGeometry(), Newtonian(1.0), prescribed={"top": poisoned})
+    problem = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    with pytest.raises(SolverError, match="NaN"):
+        solve_newton(problem, mu0=1.0)
