@@ -81,8 +81,10 @@ class GrayStiles:
         return q.k2 * maximum(p + q.c, 0.0) ** q.m * (p - q.c)
 
     def constants(self, mesh) -> SimpleNamespace:
-        """The parameters as dolfinx Constants on ``mesh`` (k2, m, gamma, c, dii_floor, mu_min,
-        mu_max), so that forms compiled once serve every parameter value.
+        """The parameters as dolfinx Constants on ``mesh``.
+
+        k2, m, gamma, c, dii_floor, mu_min and mu_max as Constants, so that forms compiled once
+        serve every parameter value.
         """
         from dolfinx import fem
 
