@@ -106,11 +106,11 @@ def report(rows, size) -> str:
         "solves / s | Picard to 1e-6: iterations / s / outcome | speed-up at 1e-6 |",
         "| --- | --- | --- | --- | --- | --- | --- |",
     ]
-    key = {(r["case"], r["refinement"], r["solver"], r["rtol"]): r for r in rows}
-    for (case, ref, solver, rtol), r in key.items():
-        if solver != "newton" or rtol != 1e-8 or r["m"] not in (0.65, 1.5):
+    key = {(r["case"], r["refinement"], r["m"], r["solver"], r["rtol"]): r for r in rows}
+    for (case, ref, m, solver, rtol), r in key.items():
+        if solver != "newton" or rtol != 1e-8 or m not in (0.65, 1.5):
             continue
-        n6, p6 = key[(case, ref, "newton", 1e-6)], key.get((case, ref, "picard", 1e-6))
+        n6, p6 = key[(case, ref, m, "newton", 1e-6)], key.get((case, ref, m, "picard", 1e-6))
         if p6 is None:
             continue
         outcome = "converged" if p6["converged"] else p6["reason"]
@@ -131,7 +131,7 @@ def report(rows, size) -> str:
         "| --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
-        if r["m"] not in (0.65, 1.5):
+        if r["m"] not in (0.65, 1.5) and r["solver"] == "newton":
             lines.append(
                 f"| {r['case']} | {r['m']} | {r['converged']} | {r['linear_solves']} | "
                 f"{r['residual']:.1e} | {r['reason']} |"

@@ -80,6 +80,14 @@ class GrayStiles:
             return q.k2 * maximum(p, 0.0) ** (q.m + 1)  # eq. 10
         return q.k2 * maximum(p + q.c, 0.0) ** q.m * (p - q.c)
 
+    def _yield_term_ufl(self, p, q):
+        # As _yield_term, with the bracket as a conditional: its derivative is then 0, not
+        # 0 * inf, below p = -c (for m < 1 the power has an infinite slope at p = -c).
+        if self.c == 0.0:
+            return q.k2 * ufl.max_value(p, 0.0) ** (q.m + 1)  # eq. 10
+        s = p + q.c
+        return ufl.conditional(ufl.gt(s, 0.0), q.k2 * s**q.m * (p - q.c), 0.0)
+
     def constants(self, mesh) -> SimpleNamespace:
         """The parameters as dolfinx Constants on ``mesh``.
 
@@ -114,10 +122,9 @@ class GrayStiles:
             else q
         )
         d = ufl.max_value(dii, q.dii_floor)
-        radicand = ufl.max_value(
-            2 / q.gamma * ufl.sqrt(d) + self._yield_term(p, ufl.max_value, q), 0.0
-        )
-        mu = ufl.sqrt(radicand / (4 * d))  # eq. 19
+        radicand = 2 / q.gamma * ufl.sqrt(d) + self._yield_term_ufl(p, q)
+        # eq. 19; a negative radicand gives mu_min (as a conditional, for a finite derivative)
+        mu = ufl.conditional(ufl.gt(radicand, 0.0), ufl.sqrt(radicand / (4 * d)), 0.0)
         return ufl.min_value(ufl.max_value(mu, q.mu_min), q.mu_max)
 
     def viscosity_numpy(self, dii, p) -> np.ndarray:

@@ -66,7 +66,7 @@ def solve_newton(
     shift0: float = 1.0,
     krylov_rtol: float = 1e-2,
     krylov_max: int = 100,
-    stall_window: int = 50,
+    stall_window: int = 100,
     max_rejections: int = 6,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
@@ -207,6 +207,8 @@ def solve_newton(
         dy.set(0.0)
         gmres.setTolerances(rtol=eta)
         gmres.solve(rhs, dy)
+        if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
+            raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
         y_new = np.clip(y + dy.array_r, lo, hi)
         g_new, res_new, means_new = evaluate(y_new)
         r_new = y_new - g_new

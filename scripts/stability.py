@@ -1,0 +1,170 @@
+"""Stiff and extreme cases: which regime breaks which solver, and how each run ends.
+
+``mpiexec -n 2 python scripts/stability.py --out DIR``
+
+One parameter at a time is moved away from the paper's plane silo (and two hopper cells), and
+each cell is solved with the default Newton-Krylov solver (true residual 1e-8) and with the
+paper's Picard iteration (epsilon = 0.01). Every run ends converged or with a named stop
+(iteration limit, stalled, diverged, NaN caught, rejected input); none returns NaN fields.
+Writes ``stability.csv`` and ``stability.md``.
+"""
+
+import argparse
+import csv
+import sys
+import time
+from pathlib import Path
+
+from mpi4py import MPI
+
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.problem import SolverError
+from silo_dolfinx.simulation import run
+
+MATRIX = [
+    ("zeta", [1e4, 1e7, 1e10, 1e12]),
+    ("gamma", [1e-3, 1e-1, 1.0, 10.0, 1e3]),
+    ("m", [0.3, 0.5, 1.0, 1.5, 1.95]),
+    ("c", [0.0, 5.0, 20.0]),
+    ("mu0", [1.0, 150.0, 1e5]),
+    ("layer_thickness", [0.02, 0.005, 0.001]),
+]
+MESHES = {
+    "very coarse (3+1 x 2+3)": dict(n_across=3, n_hopper=2, n_bin=3),
+    "aspect ratio ~60 (36+1 x 1+2)": dict(n_across=36, n_hopper=1, n_bin=2),
+    "fine (refinement 4)": dict(refinement=4),
+}
+COLUMNS = [
+    "case",
+    "parameter",
+    "value",
+    "solver",
+    "outcome",
+    "iterations",
+    "linear_solves",
+    "residual",
+    "seconds",
+    "max_wall_stress_kPa",
+    "axis_velocity_outlet_m_s",
+    "reason",
+]
+
+
+def outcome_of(converged: bool, reason: str) -> str:
+    """Short name of how a run ended."""
+    if converged:
+        return "round-off floor" if "floor" in reason else "converged"
+    for stop in ("iteration limit", "stalled", "diverged"):
+        if reason.startswith(stop):
+            return stop
+    return "not converged"
+
+
+def cell(case, parameter, value, solver, **params):
+    """Solve one cell; every ending is a row, never an exception."""
+    row = dict(case=case, parameter=parameter, value=value, solver=solver)
+    tic = time.perf_counter()
+    try:
+        scene = paper_scene(case, solver=solver, **params)
+        r = run(scene, MPI.COMM_WORLD)
+        row.update(
+            outcome=outcome_of(r.solve.converged, r.solve.reason),
+            iterations=r.solve.iterations,
+            linear_solves=r.solve.linear_solves,
+            residual=r.solve.residual,
+            reason=r.solve.reason,
+            max_wall_stress_kPa=r.qoi["max_wall_stress_kPa"],
+            axis_velocity_outlet_m_s=r.qoi["axis_velocity_outlet_m_s"],
+        )
+    except SolverError as exc:
+        row.update(outcome="NaN caught", reason=str(exc))
+    except ValueError as exc:
+        row.update(outcome="rejected input", reason=str(exc))
+    row["seconds"] = time.perf_counter() - tic
+    return row
+
+
+def main(argv=None) -> int:
+    """Entry point."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--solvers", default="newton,picard")
+    args = ap.parse_args(argv)
+    solvers = args.solvers.split(",")
+    rows = []
+    for solver in solvers:
+        for parameter, values in MATRIX:
+            for value in values:
+                rows.append(cell("silo", parameter, value, solver, **{parameter: value}))
+        for name, params in MESHES.items():
+            rows.append(cell("silo", "mesh", name, solver, **params))
+        for name, params in {"defaults": {}, "refinement 4": dict(refinement=4)}.items():
+            rows.append(cell("hopper", "mesh", name, solver, **params))
+    if MPI.COMM_WORLD.rank == 0:
+        args.out.mkdir(parents=True, exist_ok=True)
+        with open(args.out / "stability.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+        (args.out / "stability.md").write_text(report(rows, solvers))
+        print((args.out / "stability.md").read_text())
+    return 0
+
+
+def _fmt(row) -> str:
+    if row["outcome"] in ("converged", "round-off floor"):
+        return (
+            f"{row['outcome']}: {row['linear_solves']} solves, residual "
+            f"{row['residual']:.1e}, {row['seconds']:.1f} s"
+        )
+    extra = f", residual {row['residual']:.1e}" if "residual" in row else ""
+    return f"**{row['outcome']}** ({row.get('iterations', 0)} its{extra}, {row['seconds']:.1f} s)"
+
+
+def report(rows, solvers) -> str:
+    """Markdown table: one line per cell, one column per solver."""
+    cells = {}
+    for r in rows:
+        cells.setdefault((r["case"], r["parameter"], str(r["value"])), {})[r["solver"]] = r
+    head = " | ".join(solvers)
+    lines = [
+        "# Stability matrix (measured)",
+        "",
+        "Newton: Newton-Krylov with pseudo-transient continuation to a true residual of "
+        "1e-8. Picard: the paper's protocol (epsilon = 0.01 on the velocity change; its "
+        "final true residual is shown). Base scene: the paper's plane silo.",
+        "",
+        f"| case | parameter | value | {head} |",
+        "| --- | --- | --- |" + " --- |" * len(solvers),
+    ]
+    for (case, parameter, value), by_solver in cells.items():
+        lines.append(
+            f"| {case} | {parameter} | {value} | "
+            + " | ".join(_fmt(by_solver[s]) for s in solvers if s in by_solver)
+            + " |"
+        )
+    counts = {
+        s: sum(
+            1 for r in rows if r["solver"] == s and r["outcome"] in ("converged", "round-off floor")
+        )
+        for s in solvers
+    }
+    total = {s: sum(1 for r in rows if r["solver"] == s) for s in solvers}
+    lines += [
+        "",
+        "Converged cells: " + ", ".join(f"{s} {counts[s]}/{total[s]}" for s in solvers),
+        "",
+        "Stops that are not convergence:",
+        "",
+    ]
+    for r in rows:
+        if r["outcome"] not in ("converged", "round-off floor"):
+            lines.append(
+                f"- {r['solver']}, {r['case']} {r['parameter']} = {r['value']}: "
+                f"{r['outcome']} — {r['reason']}"
+            )
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
