@@ -117,3 +117,18 @@ def quantities_of_interest(
         key: float(discharge),
         "axis_velocity_outlet_m_s": float(-axis[0, 1]),
     }
+
+
+def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
+    """Quadrilateral outlines and element viscosity of all cells, gathered on every rank.
+
+    Returns:
+        (polygons of shape (ncells, 4, 2) in counter-clockwise order, mu in kPa s).
+    """
+    mesh = problem.tagged.mesh
+    n = mesh.topology.index_map(2).size_local
+    nodes = mesh.geometry.dofmap[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
+    local = mesh.geometry.x[nodes][..., :2]
+    mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[:n, 0]]
+    comm = problem.comm
+    return np.concatenate(comm.allgather(local)), np.concatenate(comm.allgather(mu))

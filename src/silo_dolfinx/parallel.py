@@ -1,0 +1,38 @@
+"""Independent runs spread over MPI ranks: one sub-communicator per run, results on rank 0."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from mpi4py import MPI
+
+
+def map_runs(fn: Callable[[Any, MPI.Comm], Any], tasks: Sequence, comm: MPI.Comm = MPI.COMM_WORLD,
+             ranks_per_run: int = 1) -> list | None:
+    """Apply ``fn(task, subcomm)`` to every task, the tasks dealt round-robin to groups of ranks.
+
+    The communicator is split into groups of ``ranks_per_run`` ranks; group g runs tasks g,
+    g + G, g + 2G, ... on its own sub-communicator. ``fn`` must return a picklable value (the
+    same on every rank of its group; rank 0 of the group's value is kept) and should catch its
+    own failures, so that a failed run is a result and the other runs go on.
+
+    Returns:
+        On rank 0 of ``comm``, the results in task order; None on the other ranks.
+    """
+    if ranks_per_run < 1 or comm.size % ranks_per_run:
+        raise ValueError(f"ranks_per_run = {ranks_per_run} must divide the {comm.size} ranks")
+    groups = comm.size // ranks_per_run
+    color = comm.rank // ranks_per_run
+    sub = comm.Split(color, comm.rank)
+    try:
+        mine = {i: fn(task, sub) for i, task in enumerate(tasks) if i % groups == color}
+    finally:
+        sub.Free()
+    gathered = comm.gather(mine if comm.rank % ranks_per_run == 0 else {}, root=0)
+    if comm.rank != 0:
+        return None
+    merged = {}
+    for part in gathered:
+        merged.update(part)
+    return [merged[i] for i in range(len(tasks))]
