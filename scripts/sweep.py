@@ -22,8 +22,9 @@ def main(argv=None) -> int:
     """Entry point."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
-    ap.add_argument("--only", default=None,
-                    help="comma-separated groups: cases," + ",".join(paper.SWEEPS))
+    ap.add_argument(
+        "--only", default=None, help="comma-separated groups: cases," + ",".join(paper.SWEEPS)
+    )
     ap.add_argument("--small", action="store_true", help="tiny meshes (for tests)")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
@@ -42,14 +43,17 @@ def main(argv=None) -> int:
     outcomes = map_runs(lambda t, sub: paper.run_task(t, sub, out, small), paper.tasks(only), comm)
     if comm.rank == 0:
         rows = [o.row for o in outcomes]
-        keys = sorted({k for r in rows for k in r}, key=lambda k: (k not in paper.Task.__annotations__, k))
+        keys = sorted(
+            {k for r in rows for k in r}, key=lambda k: (k not in paper.Task.__annotations__, k)
+        )
         with open(out / "sweep.csv", "w", newline="") as f:
             writer = csv.DictWriter(f, keys)
             writer.writeheader()
             writer.writerows(rows)
         pngs = paper.make_figures(outcomes, out)
-        (out / "report.md").write_text(paper.report(outcomes, pngs, time.perf_counter() - tic,
-                                                    comm.size))
+        (out / "report.md").write_text(
+            paper.report(outcomes, pngs, time.perf_counter() - tic, comm.size)
+        )
         print(f"sweep: {len(rows)} runs in {time.perf_counter() - tic:.0f} s -> {out}")
     return 0
 

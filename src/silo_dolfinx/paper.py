@@ -57,12 +57,22 @@ SWEEPS = {
 }
 #: Iteration counts the paper reports (None: the paper reports no convergence).
 PAPER_ITERATIONS = {
-    ("silo", "gamma", 0.1): 21, ("silo", "gamma", 1.0): 27, ("silo", "gamma", 10.0): 35,
-    ("hopper", "gamma", 0.1): 22, ("hopper", "gamma", 1.0): 28, ("hopper", "gamma", 10.0): 30,
-    ("silo", "m", 0.5): 14, ("silo", "m", 0.6): 22, ("silo", "m", 0.65): 27,
-    ("silo", "m", 0.7): None, ("silo", "m", 1.3): None,
-    ("hopper", "m", 1.7): None, ("hopper", "m", 1.75): None,
-    ("silo", "mu0", 25.0): 25, ("silo", "mu0", 50.0): 26, ("silo", "mu0", 150.0): 27,
+    ("silo", "gamma", 0.1): 21,
+    ("silo", "gamma", 1.0): 27,
+    ("silo", "gamma", 10.0): 35,
+    ("hopper", "gamma", 0.1): 22,
+    ("hopper", "gamma", 1.0): 28,
+    ("hopper", "gamma", 10.0): 30,
+    ("silo", "m", 0.5): 14,
+    ("silo", "m", 0.6): 22,
+    ("silo", "m", 0.65): 27,
+    ("silo", "m", 0.7): None,
+    ("silo", "m", 1.3): None,
+    ("hopper", "m", 1.7): None,
+    ("hopper", "m", 1.75): None,
+    ("silo", "mu0", 25.0): 25,
+    ("silo", "mu0", 50.0): 26,
+    ("silo", "mu0", 150.0): 27,
 }
 
 
@@ -94,13 +104,27 @@ def _solve(scene, comm):
     try:
         r = run(scene, comm)
     except (SolverError, ValueError) as exc:
-        return None, {"converged": False, "reason": f"{type(exc).__name__}: {exc}",
-                      "seconds": time.perf_counter() - tic}
+        return None, {
+            "converged": False,
+            "reason": f"{type(exc).__name__}: {exc}",
+            "seconds": time.perf_counter() - tic,
+        }
     q = dict(r.qoi)
     q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
-    info = {"converged": r.solve.converged, "reason": r.solve.reason,
-            "iterations": r.solve.iterations, "linear_solves": r.solve.linear_solves,
-            "residual": r.solve.residual, "seconds": time.perf_counter() - tic, **q}
+    mu = r.problem.mu.x.array[: r.problem.tagged.mesh.topology.index_map(2).size_local]
+    cap = max(m.reg.mu_max for m in (scene.bulk, scene.wall))
+    at_cap = comm.allreduce(int(np.sum(mu >= 0.999 * cap)), op=MPI.SUM)
+    ncells = r.problem.tagged.mesh.topology.index_map(2).size_global
+    info = {
+        "converged": r.solve.converged,
+        "reason": r.solve.reason,
+        "cells_at_mu_max_percent": 100.0 * at_cap / ncells,
+        "iterations": r.solve.iterations,
+        "linear_solves": r.solve.linear_solves,
+        "residual": r.solve.residual,
+        "seconds": time.perf_counter() - tic,
+        **q,
+    }
     return r, info
 
 
@@ -108,11 +132,19 @@ def run_task(task: Task, comm: MPI.Comm, out: Path, small: dict | None = None) -
     """Solve one task with both protocols; write its field pictures if asked (rank 0 of comm)."""
     extra = dict(small or {})
     o = Outcome(task)
-    row = {"group": task.group, "case": task.case, "parameter": task.parameter,
-           "value": task.value, "refinement": task.refinement, "mpi_size": comm.size}
+    row = {
+        "group": task.group,
+        "case": task.case,
+        "parameter": task.parameter,
+        "value": task.value,
+        "refinement": task.refinement,
+        "mpi_size": comm.size,
+    }
     try:
-        for proto, overrides in (("paper", {"solver": "picard"}), ("converged",
-                                                                    {"solver": "newton"})):
+        for proto, overrides in (
+            ("paper", {"solver": "picard"}),
+            ("converged", {"solver": "newton"}),
+        ):
             scene = paper_scene(task.case, **task.params(), **overrides, **extra)
             r, info = _solve(scene, comm)
             row.update({f"{proto}_{k}": v for k, v in info.items()})
@@ -137,12 +169,19 @@ def _pictures(task: Task, r, comm, out: Path) -> None:
     polygons, mu = quantities.cell_polygons(r.problem)
     name = f"{task.case}_r{task.refinement}"
     if comm.rank == 0:
-        figures.viscosity_bands(polygons, mu, out / f"{name}_viscosity.png",
-                                f"{task.case}, refinement {task.refinement}: element viscosity "
-                                f"(paper protocol)")
+        figures.viscosity_bands(
+            polygons,
+            mu,
+            out / f"{name}_viscosity.png",
+            f"{task.case} r{task.refinement}: viscosity (paper protocol)",
+        )
     if comm.size == 1:
-        figures.velocity_field(r.problem.V, r.problem.u.x.array, out / f"{name}_velocity.png",
-                               f"{task.case}, refinement {task.refinement}: velocity (m/s)")
+        figures.velocity_field(
+            r.problem.V,
+            r.problem.u.x.array,
+            out / f"{name}_velocity.png",
+            f"{task.case}, refinement {task.refinement}: velocity (m/s)",
+        )
 
 
 # -- engineering references -----------------------------------------------------------------
@@ -155,10 +194,17 @@ def janssen_reference(case_overrides: dict | None = None):
     j = JanssenBin(s.rho_g, s.bulk.phi_deg, s.wall.phi_deg, g.bin_width / 2)
     y = np.linspace(g.hopper_height, g.height, 60)
     z = g.height - y
-    label = (f"EN 1991-4 Janssen, K = 1.1(1 - sin phi) = {j.K:.3f}, mu_w = tan phi_w = "
-             f"{j.mu_w:.3f}, R = {j.radius} m")
-    return [(label + " (filling)", y, j.horizontal_filling(z)),
-            ("... discharge, C_h = 1.15", y, j.horizontal_discharge(z))]
+    note = (
+        f"EN 1991-4 Janssen in the bin: p_h = gamma R / mu_w (1 - exp(-z/z0)), "
+        f"z0 = R/(K mu_w), K = 1.1(1 - sin phi) = {j.K:.3f}, mu_w = tan phi_w = {j.mu_w:.3f}, "
+        f"R = A/U = {j.radius} m, gamma = {j.unit_weight:.2f} kPa/m; discharge C_h = 1.15. "
+        f"Not applicable in the hopper. phi_w = phi: the wall is as rough as the material, "
+        f"so this is the rough-wall limit."
+    )
+    return [
+        ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
+        ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
+    ], note
 
 
 def slice_reference():
@@ -169,9 +215,13 @@ def slice_reference():
     below = g.outlet_radius / math.tan(math.radians(beta))
     h = HopperSlice(s.rho_g, s.bulk.phi_deg, s.wall.phi_deg, beta, g.cone_height + below)
     y = np.linspace(0.0, g.cone_height, 60)
-    label = (f"EN 1991-4 slice (Walker), discharge: F_e = {h.F:.3f}, n = {h.n:.2f}, "
-             f"beta = {beta} deg")
-    return [(label, y, h.normal(y + below))]
+    note = (
+        f"EN 1991-4 / Walker slice solution, flowing (discharge) state: p_n = F_e p_v, "
+        f"F_e = {h.F:.3f}, n = {h.n:.2f}, beta = {beta} deg, phi = {h.phi} deg, phi_w = "
+        f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, free surface at the cone top "
+        f"(p_vft = 0). Assumes mass flow and a radial stress field."
+    )
+    return [("EN 1991-4 slice (Walker), discharge", y, h.normal(y + below))], note
 
 
 # -- figures and report ---------------------------------------------------------------------
@@ -191,24 +241,37 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
         group = [o for o in outcomes if o.task.group == "cases" and o.task.case == case]
         if not group:
             continue
-        refs = janssen_reference() if case == "silo" else slice_reference()
-        note = ("phi_w = phi = 33 deg: the wall is as rough as the material, so the Janssen "
-                "curve is the rough-wall limit" if case == "silo" else
-                "slice solution: mass flow, free surface at the top of the cone")
+        refs, note = janssen_reference() if case == "silo" else slice_reference()
         curves = [(_label(o.task, "paper"), *o.wall["paper"]) for o in group if "paper" in o.wall]
-        curves += [(_label(o.task, "converged"), *o.wall["converged"])
-                   for o in group if "converged" in o.wall and o.task.refinement == 4]
+        curves += [
+            (_label(o.task, "converged"), *o.wall["converged"])
+            for o in group
+            if "converged" in o.wall and o.task.refinement == 4
+        ]
         name = f"{case}_wall.png"
-        figures.profile_overlay(curves, out / name, "wall normal stress (kPa)",
-                                f"{case}: wall normal stress (figs. {'5' if case == 'silo' else '7'})",
-                                refs, note, junction if case == "silo" else None)
+        figures.profile_overlay(
+            curves,
+            out / name,
+            "wall normal stress (kPa)",
+            f"{case}: wall normal stress (fig. {'5' if case == 'silo' else '7'})",
+            refs,
+            note,
+            junction if case == "silo" else None,
+        )
         written.append(name)
         curves = [(_label(o.task, "paper"), *o.axis["paper"]) for o in group if "paper" in o.axis]
-        curves += [(_label(o.task, "converged"), *o.axis["converged"])
-                   for o in group if "converged" in o.axis and o.task.refinement == 4]
+        curves += [
+            (_label(o.task, "converged"), *o.axis["converged"])
+            for o in group
+            if "converged" in o.axis and o.task.refinement == 4
+        ]
         name = f"{case}_axis.png"
-        figures.profile_overlay(curves, out / name, "downward velocity on the axis (m/s)",
-                                f"{case}: velocity on the axis")
+        figures.profile_overlay(
+            curves,
+            out / name,
+            "downward velocity on the axis (m/s)",
+            f"{case}: velocity on the axis",
+        )
         written.append(name)
     for group, (case, parameter, _values) in SWEEPS.items():
         rows = [o for o in outcomes if o.task.group == group]
@@ -217,18 +280,29 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
         first, second = group[3:].split("-")
         if parameter == "zeta":
             zs = [o.task.value for o in rows]
-            for key, fig, ylabel in (("max_wall_stress_kPa", first, "max wall stress (kPa)"),
-                                     ("axis_velocity_outlet_m_s", second,
-                                      "outlet axis velocity (m/s)")):
-                series = [(proto, [o.row.get(f"{proto}_{key}", math.nan) for o in rows])
-                          for proto in ("paper", "converged")]
+            for key, fig, ylabel in (
+                ("max_wall_stress_kPa", first, "max wall stress (kPa)"),
+                ("axis_velocity_outlet_m_s", second, "outlet axis velocity (m/s)"),
+            ):
+                series = [
+                    (proto, [o.row.get(f"{proto}_{key}", math.nan) for o in rows])
+                    for proto in ("paper", "converged")
+                ]
                 name = f"fig{fig}.png"
-                figures.value_against(zs, series, out / name, "penalty factor zeta", ylabel,
-                                      f"fig. {fig}: {ylabel} against zeta ({case})")
+                figures.value_against(
+                    zs,
+                    series,
+                    out / name,
+                    "penalty factor zeta",
+                    ylabel,
+                    f"fig. {fig}: {ylabel} against zeta ({case})",
+                )
                 written.append(name)
             continue
-        for kind, fig, xlabel in (("wall", first, "wall normal stress (kPa)"),
-                                  ("axis", second, "downward velocity on the axis (m/s)")):
+        for kind, fig, xlabel in (
+            ("wall", first, "wall normal stress (kPa)"),
+            ("axis", second, "downward velocity on the axis (m/s)"),
+        ):
             curves = []
             for o in rows:
                 data = getattr(o, kind)
@@ -236,8 +310,9 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
                     if proto in data:
                         curves.append((_label(o.task, proto), *data[proto]))
             name = f"fig{fig}.png"
-            figures.profile_overlay(curves, out / name, xlabel,
-                                    f"fig. {fig}: {case}, {parameter} sweep")
+            figures.profile_overlay(
+                curves, out / name, xlabel, f"fig. {fig}: {case}, {parameter} sweep"
+            )
             written.append(name)
     return written
 
@@ -245,41 +320,86 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
 def report(outcomes: list[Outcome], pngs: list[str], wall_time: float, size: int) -> str:
     """report.md: iteration table next to the paper's, trends, and the cost of stopping early."""
     rows = [o.row for o in outcomes]
-    lines = ["# Reproduction of Elaskar et al. (2000), Secs. 5-6", "",
-             f"Regenerated by `scripts/sweep.py` on {size} MPI rank(s) in {wall_time:.0f} s. "
-             "'paper' = the paper's protocol (Picard, epsilon = 0.01 on the relative velocity "
-             "change); 'converged' = Newton-Krylov to a true residual of 1e-8 on the same mesh.",
-             "", "## Iterations: ours against the paper's", "",
-             "| case | parameter | value | paper reports | ours (paper protocol) | true residual "
-             "at stop | converged solve: linear solves |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = [
+        "# Reproduction of Elaskar et al. (2000), Secs. 5-6",
+        "",
+        f"Regenerated by `scripts/sweep.py` on {size} MPI rank(s) in {wall_time:.0f} s. "
+        "'paper' = the paper's protocol (Picard, epsilon = 0.01 on the relative velocity "
+        "change); 'converged' = Newton-Krylov to a true residual of 1e-8 on the same mesh.",
+        "",
+        "## Iterations: ours against the paper's",
+        "",
+        "| case | parameter | value | paper reports | ours (paper protocol) | true residual "
+        "at stop | converged solve: linear solves |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
     for r in rows:
         if r["group"] == "cases":
             continue
         key = (r["case"], r["parameter"], r["value"])
         paper = PAPER_ITERATIONS.get(key, "not reported")
         paper = "no convergence" if paper is None else paper
-        ours = (f"{r.get('paper_iterations')}" if r.get("paper_converged")
-                else f"no convergence ({r.get('paper_reason', r.get('error', ''))})")
-        lines.append(f"| {r['case']} | {r['parameter']} | {r['value']:g} | {paper} | {ours} | "
-                     f"{r.get('paper_residual', math.nan):.2g} | "
-                     f"{r.get('converged_linear_solves', '-')} "
-                     f"({'converged' if r.get('converged_converged') else 'NOT converged'}) |")
-    lines += ["", "## Trends stated in the paper", "", "| trend | ours (paper protocol) | "
-              "ours (converged) | verdict |", "| --- | --- | --- | --- |"]
+        ours = (
+            f"{r.get('paper_iterations')}"
+            if r.get("paper_converged")
+            else f"no convergence ({r.get('paper_reason', r.get('error', ''))})"
+        )
+        lines.append(
+            f"| {r['case']} | {r['parameter']} | {r['value']:g} | {paper} | {ours} | "
+            f"{r.get('paper_residual', math.nan):.2g} | "
+            f"{r.get('converged_linear_solves', '-')} "
+            f"({'converged' if r.get('converged_converged') else 'NOT converged'}) |"
+        )
+    lines += [
+        "",
+        "## Trends stated in the paper",
+        "",
+        "| trend | ours (paper protocol) | ours (converged) | verdict |",
+        "| --- | --- | --- | --- |",
+    ]
     lines += trends(rows)
-    lines += ["", "## How far the paper's stopping point is from the converged answer", "",
-              "Change of each quantity from the paper's protocol to the converged solution, in % "
-              "of the converged value (Picard itself cannot get there: it stalls near a true "
-              "residual of 1e-4 at zeta = 1e7, or cycles; the converged value comes from the "
-              "Newton-Krylov solver on the same discretisation).", "",
-              "| run | max wall stress | its height | discharge | outlet axis velocity |",
-              "| --- | --- | --- | --- | --- |"]
+    lines += [
+        "",
+        "## How far the paper's stopping point is from the converged answer",
+        "",
+        "Change of each quantity from the paper's protocol to the converged solution, in % "
+        "of the converged value (Picard itself cannot get there: it stalls near a true "
+        "residual of 1e-4 at zeta = 1e7, or cycles; the converged value comes from the "
+        "Newton-Krylov solver on the same discretisation).",
+        "",
+        "| run | max wall stress | its height | discharge | outlet axis velocity |",
+        "| --- | --- | --- | --- | --- |",
+    ]
     for r in rows:
-        name = (f"{r['case']} refinement {r['refinement']}" if r["group"] == "cases"
-                else f"{r['case']} {r['parameter']} = {r['value']:g}")
-        cells = [f"{r[f'change_{k}_percent']:+.1f} %" if f"change_{k}_percent" in r else "-"
-                 for k in QOI]
+        name = (
+            f"{r['case']} refinement {r['refinement']}"
+            if r["group"] == "cases"
+            else f"{r['case']} {r['parameter']} = {r['value']:g}"
+        )
+        cells = [
+            f"{r[f'change_{k}_percent']:+.1f} %" if f"change_{k}_percent" in r else "-" for k in QOI
+        ]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Share of cells at the viscosity cap mu_max (converged solution)",
+        "",
+        "Where most cells sit at mu_max the material is below yield almost everywhere and "
+        "the computed (creeping) velocity is set by the cap, not by the model: such "
+        "velocities are not physical results.",
+        "",
+        "| run | cells at mu_max, paper protocol | cells at mu_max, converged |",
+        "| --- | --- | --- |",
+    ]
+    for r in rows:
+        name = (
+            f"{r['case']} refinement {r['refinement']}"
+            if r["group"] == "cases"
+            else f"{r['case']} {r['parameter']} = {r['value']:g}"
+        )
+        a = r.get("paper_cells_at_mu_max_percent", math.nan)
+        b = r.get("converged_cells_at_mu_max_percent", math.nan)
+        lines.append(f"| {name} | {a:.0f} % | {b:.0f} % |")
     lines += ["", "## Figures", ""] + [f"![{p}]({p})" for p in pngs]
     return "\n".join(lines) + "\n"
 
@@ -296,9 +416,12 @@ def trends(rows) -> list[str]:
     out = []
 
     def line(text, values_p, values_c, ok_p, ok_c):
-        verdict = {(True, True): "reproduced", (True, False): "reproduced by the paper's "
-                   "protocol only", (False, True): "holds only when converged",
-                   (False, False): "not reproduced"}[(bool(ok_p), bool(ok_c))]
+        verdict = {
+            (True, True): "reproduced",
+            (True, False): "reproduced by the paper's protocol only",
+            (False, True): "holds only when converged",
+            (False, False): "not reproduced",
+        }[(bool(ok_p), bool(ok_c))]
         out.append(f"| {text} | {values_p} | {values_c} | {verdict} |")
 
     def series(case, parameter, values, key, proto):
@@ -309,48 +432,88 @@ def trends(rows) -> list[str]:
 
     def increasing(vals):
         return all(b > a for a, b in zip(vals, vals[1:], strict=False)) and all(
-            math.isfinite(v) for v in vals)
+            math.isfinite(v) for v in vals
+        )
 
     for case, fig in (("silo", "10"), ("hopper", "12")):
-        p, c = (series(case, "gamma", (0.1, 1.0, 10.0), "axis_velocity_outlet_m_s", k)
-                for k in ("paper", "converged"))
-        line(f"{case}: axis velocity grows with gamma (fig. {fig}); gamma 0.1, 1, 10, m/s",
-             fmt(p), fmt(c), increasing(p), increasing(c))
+        p, c = (
+            series(case, "gamma", (0.1, 1.0, 10.0), "axis_velocity_outlet_m_s", k)
+            for k in ("paper", "converged")
+        )
+        line(
+            f"{case}: axis velocity grows with gamma (fig. {fig}); gamma 0.1, 1, 10, m/s",
+            fmt(p),
+            fmt(c),
+            increasing(p),
+            increasing(c),
+        )
     for case in ("silo", "hopper"):
-        p, c = (series(case, "gamma", (1.0, 10.0), "max_wall_stress_kPa", k)
-                for k in ("paper", "converged"))
+        p, c = (
+            series(case, "gamma", (1.0, 10.0), "max_wall_stress_kPa", k)
+            for k in ("paper", "converged")
+        )
 
         def close(v):
             return abs(v[1] - v[0]) <= 0.15 * abs(v[0])
 
-        line(f"{case}: wall pressures insensitive to gamma >= 1 (max wall stress at gamma 1, 10 "
-             "within 15 %), kPa", fmt(p), fmt(c), close(p), close(c))
-    p, c = (series("silo", "gamma", (0.1, 1.0, 10.0), "iterations", k)
-            for k in ("paper", "converged"))
+        line(
+            f"{case}: wall pressures insensitive to gamma >= 1 (max wall stress at gamma 1, 10 "
+            "within 15 %), kPa",
+            fmt(p),
+            fmt(c),
+            close(p),
+            close(c),
+        )
+    p, c = (
+        series("silo", "gamma", (0.1, 1.0, 10.0), "iterations", k) for k in ("paper", "converged")
+    )
     line("silo: iterations grow with gamma (21, 27, 35)", fmt(p), "-", increasing(p), False)
-    p, c = (series("hopper", "m", (0.65, 1.0, 1.5, 1.65), "max_wall_stress_kPa", k)
-            for k in ("paper", "converged"))
-    line("hopper: wall pressure grows with m (0.65, 1, 1.5, 1.65), kPa", fmt(p), fmt(c),
-         increasing(p), increasing(c))
-    p, c = (series("hopper", "m", (0.65, 1.0, 1.5, 1.65), "axis_velocity_outlet_m_s", k)
-            for k in ("paper", "converged"))
+    p, c = (
+        series("hopper", "m", (0.65, 1.0, 1.5, 1.65), "max_wall_stress_kPa", k)
+        for k in ("paper", "converged")
+    )
+    line(
+        "hopper: wall pressure grows with m (0.65, 1, 1.5, 1.65), kPa",
+        fmt(p),
+        fmt(c),
+        increasing(p),
+        increasing(c),
+    )
+    p, c = (
+        series("hopper", "m", (0.65, 1.0, 1.5, 1.65), "axis_velocity_outlet_m_s", k)
+        for k in ("paper", "converged")
+    )
     line("hopper: axis velocity grows with m, m/s", fmt(p), fmt(c), increasing(p), increasing(c))
     for case, values in (("silo", (25.0, 50.0, 150.0)), ("hopper", (50.0, 100.0, 150.0))):
-        p, c = (series(case, "mu0", values, "max_wall_stress_kPa", k)
-                for k in ("paper", "converged"))
+        p, c = (
+            series(case, "mu0", values, "max_wall_stress_kPa", k) for k in ("paper", "converged")
+        )
 
         def flat(v):
             v = [x for x in v if math.isfinite(x)]
             return bool(v) and (max(v) - min(v)) <= 0.05 * max(v)
 
-        line(f"{case}: mu0 has a negligible influence (max wall stress within 5 %), kPa",
-             fmt(p), fmt(c), flat(p), flat(c))
-    p, c = (series("silo", "zeta", (1e4, 1e7, 1e10), "max_wall_stress_kPa", k)
-            for k in ("paper", "converged"))
+        line(
+            f"{case}: mu0 has a negligible influence (max wall stress within 5 %), kPa",
+            fmt(p),
+            fmt(c),
+            flat(p),
+            flat(c),
+        )
+    p, c = (
+        series("silo", "zeta", (1e4, 1e7, 1e10), "max_wall_stress_kPa", k)
+        for k in ("paper", "converged")
+    )
 
     def plateau(v):
         return math.isfinite(v[1]) and math.isfinite(v[2]) and abs(v[2] - v[1]) <= 0.01 * abs(v[1])
 
-    line("silo: solution plateau for zeta >= 1e7 (max wall stress at 1e7, 1e10 within 1 %), "
-         "zeta 1e4, 1e7, 1e10, kPa", fmt(p), fmt(c), plateau(p), plateau(c))
+    line(
+        "silo: solution plateau for zeta >= 1e7 (max wall stress at 1e7, 1e10 within 1 %), "
+        "zeta 1e4, 1e7, 1e10, kPa",
+        fmt(p),
+        fmt(c),
+        plateau(p),
+        plateau(c),
+    )
     return out

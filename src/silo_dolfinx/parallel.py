@@ -8,8 +8,12 @@ from typing import Any
 from mpi4py import MPI
 
 
-def map_runs(fn: Callable[[Any, MPI.Comm], Any], tasks: Sequence, comm: MPI.Comm = MPI.COMM_WORLD,
-             ranks_per_run: int = 1) -> list | None:
+def map_runs(
+    fn: Callable[[Any, MPI.Comm], Any],
+    tasks: Sequence,
+    comm: MPI.Comm = MPI.COMM_WORLD,
+    ranks_per_run: int = 1,
+) -> list | None:
     """Apply ``fn(task, subcomm)`` to every task, the tasks dealt round-robin to groups of ranks.
 
     The communicator is split into groups of ``ranks_per_run`` ranks; group g runs tasks g,

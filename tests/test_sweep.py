@@ -1,0 +1,26 @@
+"""A mini sweep over the MPI ranks writes its CSV rows, figures and report."""
+
+import csv
+import runpy
+from pathlib import Path
+
+from mpi4py import MPI
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "sweep.py"
+
+
+def test_mini_sweep(mpi_tmp_path):
+    main = runpy.run_path(str(SCRIPT))["main"]
+    out = mpi_tmp_path / "sweep"
+    assert main(["--out", str(out), "--only", "fig21-22", "--small"]) == 0
+    MPI.COMM_WORLD.Barrier()
+    rows = list(csv.DictReader(open(out / "sweep.csv")))
+    assert [float(r["value"]) for r in rows] == [1e4, 1e7, 1e10]
+    assert all(r["converged_converged"] == "True" for r in rows)
+    # the runs were dealt over the ranks, one rank each
+    assert {r["mpi_size"] for r in rows} == {"1"}
+    for name in ("fig21.png", "fig22.png", "report.md"):
+        assert (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    assert "| silo | zeta | 1e+07 |" in report
+    assert "solution plateau for zeta" in report
