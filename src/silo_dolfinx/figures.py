@@ -30,7 +30,7 @@ def profile_overlay(
     note: str = "",
     horizontal: float | None = None,
 ) -> None:
-    """Profiles against height: curves = [(label, heights, values)], references likewise.
+    """Profiles against height: curves = [(label, heights, values[, plot kwargs])].
 
     References (engineering formulas) are drawn in black, one line style each; ``note`` (which
     formula, which parameters, where it does not apply) is printed under the legend.
@@ -38,8 +38,10 @@ def profile_overlay(
     fig, ax = plt.subplots(figsize=(8.2, 6.0), layout="constrained")
     if horizontal is not None:
         ax.axhline(horizontal, color="0.75", lw=0.8, ls=":", label="bin-hopper junction")
-    for label, y, x in curves:
-        ax.plot(x, y, "-", marker="o", ms=2.5, lw=1.3, label=label)
+    for label, y, x, *style in curves:
+        kw = dict(marker="o", ms=2.5, lw=1.3)
+        kw.update(style[0] if style else {})
+        ax.plot(x, y, label=label, **kw)
     for (label, y, x), style in zip(references, ("--", "-.", ":"), strict=False):
         ax.plot(x, y, color="k", ls=style, lw=1.3, label=label)
     ax.set_xlabel(xlabel)
@@ -111,7 +113,7 @@ def velocity_field(V, u_values: np.ndarray, path: Path, title: str) -> None:
     plotter = pyvista.Plotter(off_screen=True, window_size=(700, 1000))
     plotter.add_mesh(grid, scalars="speed (m/s)", cmap="viridis", show_edges=False)
     speed = np.linalg.norm(u, axis=1)
-    moving = np.flatnonzero(speed > 0.01 * speed.max())  # no arrows on the no-slip wall
+    moving = np.flatnonzero(speed > 1e-9 * speed.max())  # no arrows on the no-slip wall
     pick = moving[:: max(1, moving.size // 250)]
     sample = pyvista.PolyData(x[pick])
     sample.point_data["u"] = u[pick]

@@ -233,6 +233,17 @@ def _label(task: Task, proto: str) -> str:
     return f"{task.parameter} = {task.value:g} ({proto})"
 
 
+def _curves(outcomes: list[Outcome], kind: str) -> list:
+    """Profile curves: one colour per run, solid for the paper's protocol, dashed converged."""
+    curves = []
+    for i, o in enumerate(outcomes):
+        data = getattr(o, kind)
+        for proto, ls in (("paper", "-"), ("converged", "--")):
+            if proto in data:
+                curves.append((_label(o.task, proto), *data[proto], dict(color=f"C{i}", ls=ls)))
+    return curves
+
+
 def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
     """All overlay PNGs; returns their file names."""
     written = []
@@ -242,12 +253,7 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
         if not group:
             continue
         refs, note = janssen_reference() if case == "silo" else slice_reference()
-        curves = [(_label(o.task, "paper"), *o.wall["paper"]) for o in group if "paper" in o.wall]
-        curves += [
-            (_label(o.task, "converged"), *o.wall["converged"])
-            for o in group
-            if "converged" in o.wall and o.task.refinement == 4
-        ]
+        curves = _curves(group, "wall")
         name = f"{case}_wall.png"
         figures.profile_overlay(
             curves,
@@ -259,12 +265,7 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
             junction if case == "silo" else None,
         )
         written.append(name)
-        curves = [(_label(o.task, "paper"), *o.axis["paper"]) for o in group if "paper" in o.axis]
-        curves += [
-            (_label(o.task, "converged"), *o.axis["converged"])
-            for o in group
-            if "converged" in o.axis and o.task.refinement == 4
-        ]
+        curves = _curves(group, "axis")
         name = f"{case}_axis.png"
         figures.profile_overlay(
             curves,
@@ -303,12 +304,7 @@ def make_figures(outcomes: list[Outcome], out: Path) -> list[str]:
             ("wall", first, "wall normal stress (kPa)"),
             ("axis", second, "downward velocity on the axis (m/s)"),
         ):
-            curves = []
-            for o in rows:
-                data = getattr(o, kind)
-                for proto in ("paper", "converged"):
-                    if proto in data:
-                        curves.append((_label(o.task, proto), *data[proto]))
+            curves = _curves(rows, kind)
             name = f"fig{fig}.png"
             figures.profile_overlay(
                 curves, out / name, xlabel, f"fig. {fig}: {case}, {parameter} sweep"
