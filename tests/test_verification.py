@@ -1,0 +1,48 @@
+"""Manufactured solutions: observed rates of the full nonlinear operator; Richardson helper."""
+
+import math
+
+import pytest
+
+from silo_dolfinx.material import Newtonian
+from silo_dolfinx.verification import observed_rates, richardson, solve_mms
+
+EXPECTED = {"u_l2": 3.0, "u_h1": 2.0, "p_l2": 2.0}
+
+
+@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
+def test_mms_rates(kinematics):
+    results = [solve_mms(n, kinematics) for n in (8, 16, 32, 64)]
+    for key, expected in EXPECTED.items():
+        rate = observed_rates(results, key)[-1]  # finest pair
+        assert abs(rate - expected) <= 0.2, (key, observed_rates(results, key))
+
+
+def test_penalty_consistency_and_round_off():
+    # u error falls as 1/zeta to the discretisation floor; the penalty form's pressure then
+    # loses digits to round-off while the mixed form does not
+    def err(zeta, form):
+        return solve_mms(16, "plane", zeta=zeta, material=Newtonian(1.0), formulation=form)
+
+    e2, e4 = err(1e2, "penalty"), err(1e4, "penalty")
+    assert e2.u_l2 / e4.u_l2 == pytest.approx(100.0, rel=0.2)
+    floor = err(1e8, "mixed")
+    assert err(1e13, "mixed").p_l2 == pytest.approx(floor.p_l2, rel=1e-3)
+    try:  # round-off: a pressure error far above the floor, or a solve that cannot converge
+        assert err(1e13, "penalty").p_l2 > 10 * floor.p_l2
+    except RuntimeError as exc:
+        assert "did not converge" in str(exc)
+
+
+def test_richardson_known_order():
+    # f(h) = 2 + 3 h^2 + 0.5 h^3 on h = 1/8, 1/16, 1/32: order -> 2 and the limit near 2
+    values = [2 + 3 * h**2 + 0.5 * h**3 for h in (0.125, 0.0625, 0.03125)]
+    limit, order = richardson(values)
+    assert order == pytest.approx(2.0, abs=0.2)
+    assert limit == pytest.approx(2.0, abs=0.01 * (values[-1] - 2.0))
+    exact = [1 + 0.5 ** (3 * k) for k in range(4)]  # pure order 3
+    limit, order = richardson(exact)
+    assert order == pytest.approx(3.0, rel=1e-12) and limit == pytest.approx(1.0, rel=1e-12)
+    with pytest.raises(ValueError, match="no asymptotic"):
+        richardson([1.0, 2.0, 1.5])
+    assert math.isinf(richardson([1.0, 1.5, 1.5])[1])
