@@ -117,10 +117,11 @@ def solve_mms(
     def viscosity(u, p):
         return material.viscosity(0.5 * ufl.inner(strain(u), strain(u)), p)
 
-    sigma_ex = lambda v: (
-        2 * viscosity(u_ex, p_ex) * ufl.inner(strain(u_ex), strain(v))  # noqa: E731
-        - p_ex * kin.divergence(v)
-    )
+    def sigma_ex(v):  # the exact stress tested with v: the load of the weak form
+        return 2 * viscosity(u_ex, p_ex) * ufl.inner(
+            strain(u_ex), strain(v)
+        ) - p_ex * kin.divergence(v)
+
     cell = msh.basix_cell()
     el_u = basix.ufl.element("Lagrange", cell, 2, shape=(2,))
     if formulation == "mixed":
