@@ -49,6 +49,7 @@ def summary(result: RunResult) -> dict:
         "residual": sv.residual,
         "wall_time_s": result.wall_time_s,
         "solve_time_s": sv.wall_time_s,
+        "phase_times_s": dict(pb.times),
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
         "residual_history": [h.residual for h in sv.history],

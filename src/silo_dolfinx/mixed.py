@@ -36,6 +36,7 @@ from .forms.kinematics import Kinematics
 from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .problem import OPTIONS_PREFIX, SolverError, configure_ksp
 from .scene import Scene
+from .timing import PhaseTimes
 
 
 class MixedProblem:
@@ -53,6 +54,7 @@ class MixedProblem:
     def __init__(self, tagged: TaggedMesh, scene: Scene):
         tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
         self.tagged, self.scene = tagged, scene
+        self.times = PhaseTimes()
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
         self.kin = kin = Kinematics(scene.kinematics)
@@ -195,11 +197,12 @@ class MixedProblem:
         """M(w): eq. 52, the mean of eq. 19 at the reduced points of each owned cell, kPa s."""
         out = np.empty(self._cells.size)
         mesh = self.tagged.mesh
-        for cells, expr in self._materials:
-            if isinstance(expr, float):
-                out[cells] = expr
-            elif cells.size:
-                out[cells] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
+        with self.times("viscosity"):
+            for cells, expr in self._materials:
+                if isinstance(expr, float):
+                    out[cells] = expr
+                elif cells.size:
+                    out[cells] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
         return out
 
     def finalise_fields(self) -> None:
@@ -216,12 +219,13 @@ class MixedProblem:
     def residual(self, x: PETSc.Vec, F: PETSc.Vec) -> None:
         """F(x; mu) at the current mu; Dirichlet rows hold x - g."""
         self.set_state(x)
-        with F.localForm() as loc:
-            loc.set(0.0)
-        dolfinx.fem.petsc.assemble_vector(F, self.F)
-        dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[x], alpha=-1.0)
-        F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        dolfinx.fem.petsc.set_bc(F, self.bcs, x, -1.0)
+        with self.times("assembly"):
+            with F.localForm() as loc:
+                loc.set(0.0)
+            dolfinx.fem.petsc.assemble_vector(F, self.F)
+            dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[x], alpha=-1.0)
+            F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            dolfinx.fem.petsc.set_bc(F, self.bcs, x, -1.0)
 
     def true_residual(self, x: PETSc.Vec) -> float:
         """||F(x; M(x))|| / ||f||: the residual with the consistent viscosity (mu restored)."""
@@ -235,10 +239,12 @@ class MixedProblem:
     def solve_frozen(self, x: PETSc.Vec) -> None:
         """X <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
         self.residual(x, self.R)
-        self.A.zeroEntries()
-        dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
-        self.A.assemble()
-        self.ksp.solve(self.R, self._dx)
+        with self.times("assembly"):
+            self.A.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
+            self.A.assemble()
+        with self.times("solve"):
+            self.ksp.solve(self.R, self._dx)
         reason = self.ksp.getConvergedReason()
         if reason < 0:
             raise SolverError(f"linear solver failed: KSP converged reason {reason}")
@@ -247,10 +253,11 @@ class MixedProblem:
 
     def linearise(self) -> None:
         """Assemble C = dF/dmu and H = dM/dw at the current state and mu."""
-        for mat, form in ((self.C, self.dF_dmu), (self.H, self.dM_dw)):
-            mat.zeroEntries()
-            dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
-            mat.assemble()
+        with self.times("assembly"):
+            for mat, form in ((self.C, self.dF_dmu), (self.H, self.dM_dw)):
+                mat.zeroEntries()
+                dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
+                mat.assemble()
 
     def all_finite(self, *arrays: np.ndarray) -> bool:
         """True on every rank if all local values are finite (collective)."""

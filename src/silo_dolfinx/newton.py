@@ -206,7 +206,8 @@ def solve_newton(
         rhs.array[:] = -r
         dy.set(0.0)
         gmres.setTolerances(rtol=eta)
-        gmres.solve(rhs, dy)
+        with pb.times("solve"):
+            gmres.solve(rhs, dy)
         if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
             raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
         y_new = np.clip(y + dy.array_r, lo, hi)

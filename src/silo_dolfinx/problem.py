@@ -22,6 +22,7 @@ from .forms import penalty
 from .forms.kinematics import Kinematics
 from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .scene import Scene
+from .timing import PhaseTimes
 
 logger = logging.getLogger(__name__)
 
@@ -66,6 +67,7 @@ class ViscoplasticProblem:
     def __init__(self, tagged: TaggedMesh, scene: Scene):
         tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
         self.tagged, self.scene = tagged, scene
+        self.times = PhaseTimes()
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
         self.kin = Kinematics(scene.kinematics)
@@ -147,6 +149,10 @@ class ViscoplasticProblem:
 
     def update_viscosity(self) -> None:
         """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
+        with self.times("viscosity"):
+            self._update_viscosity()
+
+    def _update_viscosity(self) -> None:
         mesh = self.tagged.mesh
         for cells, expr in self._materials:
             dofs = self._dof_of_cell[cells]
@@ -170,6 +176,10 @@ class ViscoplasticProblem:
 
     def assemble(self) -> None:
         """Reassemble K(mu) and f (with the lifting of prescribed velocities) in place."""
+        with self.times("assembly"):
+            self._assemble()
+
+    def _assemble(self) -> None:
         self.A.zeroEntries()
         dolfinx.fem.petsc.assemble_matrix(self.A, self.a, bcs=self.bcs)
         self.A.assemble()
@@ -182,7 +192,8 @@ class ViscoplasticProblem:
 
     def solve(self) -> None:
         """Solve K(mu) a = f for the velocity; raise SolverError on breakdown."""
-        self.ksp.solve(self.b, self.u.x.petsc_vec)
+        with self.times("solve"):
+            self.ksp.solve(self.b, self.u.x.petsc_vec)
         reason = self.ksp.getConvergedReason()
         self.u.x.scatter_forward()
         if reason < 0:

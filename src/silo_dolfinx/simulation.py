@@ -76,6 +76,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     """
     start = time.perf_counter()
     tagged = build_mesh(scene, comm)
+    mesh_time = time.perf_counter() - start
     num = scene.numerics
     if num.solver == "picard":
         problem = ViscoplasticProblem(tagged, scene)
@@ -88,6 +89,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
     qoi = quantities.quantities_of_interest(wall, axis, discharge, problem.kin.axisymmetric)
+    problem.times["mesh"] = mesh_time
     if not all(math.isfinite(v) for v in qoi.values()):
         raise SolverError(f"quantities of interest are not finite: {qoi}")
     return RunResult(scene, problem, solve, wall, axis, qoi, top_flux, time.perf_counter() - start)

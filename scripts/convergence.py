@@ -1,0 +1,59 @@
+"""Error against run time for the silo or the hopper.
+
+``mpiexec -n 2 python scripts/convergence.py --scene silo --out DIR [--levels 1,2,4,8]``
+
+A mesh series solved to convergence and with the paper's protocol, Richardson references from
+the three finest levels, and a sensitivity to the wall-layer thickness and the viscosity guards.
+Writes ``convergence.csv``, ``convergence.png`` and ``convergence.md``.
+"""
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+from mpi4py import MPI
+
+from silo_dolfinx import accuracy
+
+SENSITIVITY = {
+    "layer_thickness": (0.01, 0.02, 0.04),
+    "mu_max": (1e3, 1e4, 1e5),
+    "dii_floor": (1e-14, 1e-12, 1e-10),
+}
+
+
+def main(argv=None) -> int:
+    """Entry point."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", choices=("silo", "hopper"), required=True)
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--levels", default="1,2,4,8")
+    ap.add_argument("--sensitivity-level", type=int, default=2)
+    args = ap.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    levels = [int(v) for v in args.levels.split(",")]
+    rows = [accuracy.measure(args.scene, r, s) for r in levels for s in ("newton", "picard")]
+    refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
+    accuracy.add_errors(rows, refs)
+    sens = []
+    for parameter, values in SENSITIVITY.items():
+        for v in values:
+            row = accuracy.measure(args.scene, args.sensitivity_level, "newton", **{parameter: v})
+            sens.append({**row, "parameter": parameter, "value": v})
+    if comm.rank == 0:
+        args.out.mkdir(parents=True, exist_ok=True)
+        keys = sorted({k for r in rows + sens for k in r})
+        with open(args.out / "convergence.csv", "w", newline="") as f:
+            writer = csv.DictWriter(f, keys)
+            writer.writeheader()
+            writer.writerows(rows + sens)
+        accuracy.plot(rows, args.out / "convergence.png", args.scene)
+        text = accuracy.report(args.scene, rows, refs, sens, comm.size)
+        (args.out / "convergence.md").write_text(text)
+        print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,199 @@
+"""Error against run time for a scene: mesh series, Richardson references, and the report.
+
+Units: m, kPa, s. Errors are relative to a reference from Richardson extrapolation of the three
+finest levels (tightly converged), or to the finest level where the series shows no asymptotic
+behaviour (said so in the report).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from mpi4py import MPI
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from .cases import paper_scene  # noqa: E402
+from .problem import SolverError  # noqa: E402
+from .simulation import run  # noqa: E402
+from .verification import richardson  # noqa: E402
+
+QOI = {
+    "max_wall_stress_kPa": "peak wall normal stress",
+    "discharge": "outlet discharge",
+    "axis_velocity_outlet_m_s": "outlet axis velocity",
+}
+PHASES = ("mesh", "assembly", "solve", "viscosity")
+#: Below this observed order a Richardson extrapolation is not trusted.
+MIN_ORDER = 0.3
+
+
+def measure(
+    case: str, refinement: int, solver: str, comm: MPI.Comm = MPI.COMM_WORLD, **params
+) -> dict:
+    """One run as a CSV row: ndofs, cells, iterations, times per phase and the qoi."""
+    scene = paper_scene(case, refinement=refinement, solver=solver, **params)
+    row = dict(case=case, refinement=refinement, solver=solver, **params)
+    try:
+        r = run(scene, comm)
+    except (SolverError, ValueError) as exc:
+        return {**row, "converged": False, "reason": str(exc)}
+    q = dict(r.qoi)
+    q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
+    row.update(
+        ncells=r.problem.tagged.mesh.topology.index_map(2).size_global,
+        ndofs=r.problem.ndofs,
+        ndofs_total=getattr(r.problem, "ndofs_total", r.problem.ndofs),
+        iterations=r.solve.iterations,
+        linear_solves=r.solve.linear_solves,
+        converged=r.solve.converged,
+        reason=r.solve.reason,
+        residual=r.solve.residual,
+        wall_time_s=r.wall_time_s,
+        **{f"time_{p}_s": r.problem.times.get(p, 0.0) for p in PHASES},
+        **q,
+    )
+    return row
+
+
+def references(tight: list[dict]) -> dict:
+    """Per qoi: (reference value, observed order or None, how it was obtained)."""
+    out = {}
+    for key in QOI:
+        values = [r[key] for r in tight if r.get("converged")]
+        try:
+            ref, order = richardson(values)
+            out[key] = (
+                ref,
+                order,
+                f"Richardson extrapolation of the 3 finest levels, observed order {order:.2f}",
+            )
+        except ValueError as exc:
+            out[key] = (
+                values[-1] if values else math.nan,
+                None,
+                f"finest level (no Richardson: {exc})",
+            )
+    return out
+
+
+def add_errors(rows: list[dict], refs: dict) -> None:
+    """Relative error of every qoi against its reference, in %, added to the rows."""
+    for r in rows:
+        for key, (ref, _order, _how) in refs.items():
+            if key in r and ref:
+                r[f"error_{key}_percent"] = 100.0 * abs(r[key] - ref) / abs(ref)
+
+
+def plot(rows: list[dict], path: Path, case: str) -> None:
+    """Log-log relative error of each qoi against the wall time of the run."""
+    fig, ax = plt.subplots(figsize=(7.5, 5.0), layout="constrained")
+    for i, (key, name) in enumerate(QOI.items()):
+        for solver, ls, tag in (
+            ("newton", "-", "converged"),
+            ("picard", "--", "paper protocol eps = 0.01"),
+        ):
+            pts = [
+                (r["wall_time_s"], r[f"error_{key}_percent"], r["refinement"])
+                for r in rows
+                if r["solver"] == solver
+                and f"error_{key}_percent" in r
+                and r[f"error_{key}_percent"] > 0
+            ]
+            if not pts:
+                continue
+            t, e, ref = zip(*pts, strict=True)
+            ax.plot(t, e, ls, color=f"C{i}", marker="o", label=f"{name} ({tag})")
+            for x, y, k in pts:
+                ax.annotate(
+                    f"r{k}", (x, y), fontsize="x-small", xytext=(3, 3), textcoords="offset points"
+                )
+    ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("wall time of the run (s)")
+    ax.set_ylabel("relative error against the reference (%)")
+    ax.set_title(f"{case}: error against run time (markers: refinement factor)", fontsize="medium")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="x-small")
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], size: int) -> str:
+    """convergence.md: the table, the references and the plain-language answer."""
+    tight = [r for r in rows if r["solver"] == "newton"]
+    paper = [r for r in rows if r["solver"] == "picard"]
+    lines = [
+        f"# Error against run time: {case}",
+        "",
+        f"Measured on {size} MPI rank(s). 'converged' runs use the Newton-Krylov solver to a "
+        "true residual of 1e-8; 'paper' runs the paper's Picard protocol (epsilon = 0.01).",
+        "",
+        "References:",
+        "",
+    ]
+    lines += [f"- {QOI[k]}: {v[0]:.6g} ({v[2]})" for k, v in refs.items()]
+    lines += [
+        "",
+        "| refinement | cells | velocity dofs | solver | iterations | linear solves | "
+        "wall time s | mesh / assembly / solve / viscosity s | peak wall stress kPa (err %) "
+        "| discharge (err %) | outlet axis velocity m/s (err %) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for r in rows:
+        if "ndofs" not in r:
+            lines.append(f"| {r['refinement']} | - | - | {r['solver']} | failed: {r['reason']} |")
+            continue
+        ph = " / ".join(f"{r[f'time_{p}_s']:.2f}" for p in PHASES)
+        q = " | ".join(f"{r[k]:.5g} ({r.get(f'error_{k}_percent', math.nan):.2f})" for k in QOI)
+        solver = "converged" if r["solver"] == "newton" else "paper"
+        conv = "" if r["converged"] else " (not converged)"
+        lines.append(
+            f"| {r['refinement']} | {r['ncells']} | {r['ndofs']} | {solver}{conv} | "
+            f"{r['iterations']} | {r['linear_solves']} | {r['wall_time_s']:.2f} | {ph} | "
+            f"{q} |"
+        )
+    lines += ["", "## In plain words", ""]
+    for key, name in QOI.items():
+        ok = [r for r in tight if r.get(f"error_{key}_percent", math.inf) <= 1.0]
+        if ok:
+            r = ok[0]
+            lines.append(
+                f"- To get the {name} within 1 % you need {r['ncells']} elements "
+                f"(refinement {r['refinement']}) and {r['wall_time_s']:.1f} s on this "
+                f"machine."
+            )
+        else:
+            lines.append(f"- No level of this series gets the {name} within 1 % of the reference.")
+        p1 = next((r for r in paper if r["refinement"] == 1 and f"error_{key}_percent" in r), None)
+        if p1 is not None:
+            lines.append(
+                f"  The paper's 130-element, epsilon = 0.01 setting is "
+                f"{p1[f'error_{key}_percent']:.1f} % off."
+            )
+    if sensitivity:
+        lines += [
+            "",
+            "## Sensitivity to modelling choices (converged, finest sensitivity level)",
+            "",
+            "The wall-layer thickness is a modelling choice and the viscosity guards "
+            "are regularisation parameters; both change the answer:",
+            "",
+            "| parameter | value | refinement | peak wall stress kPa | discharge | "
+            "outlet axis velocity m/s |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for r in sensitivity:
+            if "ndofs" not in r:
+                continue
+            lines.append(
+                f"| {r['parameter']} | {r['value']:g} | {r['refinement']} | "
+                + " | ".join(f"{r[k]:.5g}" for k in QOI)
+                + " |"
+            )
+    return "\n".join(lines) + "\n"
