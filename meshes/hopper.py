@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from mpi4py import MPI
 
 from . import checks
-from .groups import GmshSession, TaggedMesh, from_gmsh_model
-from .profile import Profile, build_profile
+from .groups import TaggedMesh
+from .profile import Profile, mesh_profile
 
 
 @dataclass(frozen=True)
@@ -76,19 +76,7 @@ class HopperGeometry:
 
     def profile(self) -> Profile:
         """The meridian-section profile of this hopper."""
-        r = self.refinement
-        return Profile(
-            outlet_half=self.outlet_radius,
-            hopper_height=self.cone_height,
-            bin_half=self.top_radius,
-            bin_height=self.bin_height,
-            layer_thickness=self.layer_thickness,
-            layer_rows=self.layer_rows * r,
-            n_across=self.n_across * r,
-            n_hopper=self.n_hopper * r,
-            n_bin=self.n_bin * r,
-            order=self.order,
-        )
+        return Profile.of(self, self.outlet_radius, self.cone_height, self.top_radius)
 
     @property
     def height(self) -> float:
@@ -103,7 +91,4 @@ class HopperGeometry:
 
 def build_hopper(geometry: HopperGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the hopper with gmsh on rank 0 and distribute it over ``comm``."""
-    with GmshSession(comm) as active:
-        if active:
-            build_profile(geometry.profile())
-        return from_gmsh_model(comm)
+    return mesh_profile(geometry.profile(), comm)

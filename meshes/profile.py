@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import gmsh
 
-from .groups import set_order
+from .groups import GmshSession, TaggedMesh, from_gmsh_model, set_order
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,23 @@ class Profile:
     n_hopper: int
     n_bin: int
     order: int = 1
+
+    @classmethod
+    def of(cls, geometry, outlet_half: float, hopper_height: float, bin_half: float) -> Profile:
+        """The profile of a geometry dataclass with the common resolution fields, refined."""
+        g, r = geometry, geometry.refinement
+        return cls(
+            outlet_half,
+            hopper_height,
+            bin_half,
+            g.bin_height,
+            g.layer_thickness,
+            g.layer_rows * r,
+            g.n_across * r,
+            g.n_hopper * r,
+            g.n_bin * r,
+            g.order,
+        )
 
     @property
     def wall_direction(self) -> tuple[float, float]:
@@ -58,6 +75,14 @@ def _offset_point(p: Profile, y: float | None = None, x: float | None = None):
     ox, oy = p.outlet_half + p.layer_thickness * nx, p.layer_thickness * ny
     s = (y - oy) / dy if y is not None else (x - ox) / dx
     return ox + s * dx, oy + s * dy
+
+
+def mesh_profile(p: Profile, comm) -> TaggedMesh:
+    """Mesh a profile with gmsh on rank 0 of ``comm`` and distribute it."""
+    with GmshSession(comm) as active:
+        if active:
+            build_profile(p)
+        return from_gmsh_model(comm)
 
 
 def build_profile(p: Profile) -> None:

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from mpi4py import MPI
 
 from . import checks
-from .groups import GmshSession, TaggedMesh, from_gmsh_model
-from .profile import Profile, build_profile
+from .groups import TaggedMesh
+from .profile import Profile, mesh_profile
 
 
 @dataclass(frozen=True)
@@ -63,19 +63,7 @@ class SiloGeometry:
 
     def profile(self) -> Profile:
         """The half-domain profile of this silo."""
-        r = self.refinement
-        return Profile(
-            outlet_half=self.outlet_width / 2,
-            hopper_height=self.hopper_height,
-            bin_half=self.bin_width / 2,
-            bin_height=self.bin_height,
-            layer_thickness=self.layer_thickness,
-            layer_rows=self.layer_rows * r,
-            n_across=self.n_across * r,
-            n_hopper=self.n_hopper * r,
-            n_bin=self.n_bin * r,
-            order=self.order,
-        )
+        return Profile.of(self, self.outlet_width / 2, self.hopper_height, self.bin_width / 2)
 
     @property
     def height(self) -> float:
@@ -90,7 +78,4 @@ class SiloGeometry:
 
 def build_silo(geometry: SiloGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the plane silo with gmsh on rank 0 and distribute it over ``comm``."""
-    with GmshSession(comm) as active:
-        if active:
-            build_profile(geometry.profile())
-        return from_gmsh_model(comm)
+    return mesh_profile(geometry.profile(), comm)
