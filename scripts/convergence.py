@@ -29,7 +29,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", choices=("silo", "hopper"), required=True)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="1,2,4,8")
-    ap.add_argument("--sensitivity-level", type=int, default=2)
+    ap.add_argument("--sensitivity-levels", default="1,2,4")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
     levels = [int(v) for v in args.levels.split(",")]
@@ -37,10 +37,11 @@ def main(argv=None) -> int:
     refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
     accuracy.add_errors(rows, refs)
     sens = []
-    for parameter, values in SENSITIVITY.items():
-        for v in values:
-            row = accuracy.measure(args.scene, args.sensitivity_level, "newton", **{parameter: v})
-            sens.append({**row, "parameter": parameter, "value": v})
+    for level in (int(v) for v in args.sensitivity_levels.split(",")):
+        for parameter, values in SENSITIVITY.items():
+            for v in values:
+                row = accuracy.measure(args.scene, level, "newton", **{parameter: v})
+                sens.append({**row, "parameter": parameter, "value": v})
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
         keys = sorted({k for r in rows + sens for k in r})

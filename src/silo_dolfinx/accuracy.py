@@ -179,7 +179,7 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
     if sensitivity:
         lines += [
             "",
-            "## Sensitivity to modelling choices (converged, finest sensitivity level)",
+            "## Sensitivity to modelling choices (converged, the coarse end of the series)",
             "",
             "The wall-layer thickness is a modelling choice and the viscosity guards "
             "are regularisation parameters; both change the answer:",
@@ -188,11 +188,16 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
             "outlet axis velocity m/s |",
             "| --- | --- | --- | --- | --- | --- |",
         ]
-        for r in sensitivity:
+        for r in sorted(sensitivity, key=lambda r: (r["parameter"], r["value"], r["refinement"])):
             if "ndofs" not in r:
+                lines.append(
+                    f"| {r['parameter']} | {r['value']:g} | {r['refinement']} | "
+                    f"failed: {r['reason']} | | |"
+                )
                 continue
+            conv = "" if r["converged"] else " (not converged)"
             lines.append(
-                f"| {r['parameter']} | {r['value']:g} | {r['refinement']} | "
+                f"| {r['parameter']} | {r['value']:g} | {r['refinement']}{conv} | "
                 + " | ".join(f"{r[k]:.5g}" for k in QOI)
                 + " |"
             )
