@@ -43,9 +43,9 @@ def test_newton_and_picard_agree():
 
 def test_superlinear_convergence():
     result = run(paper_scene("silo", rtol=1e-11, **SMALL), MPI.COMM_WORLD)
-    res = [h.residual for h in result.solve.history if h.method == "newton"]
+    res = [h.residual for h in result.solve.history if h.method.startswith("newton")]
     assert result.solve.converged and res[-1] <= 1e-11
-    # observed order log(r_k+1) / log(r_k) of the last two steps (Eisenstat-Walker Newton)
+    # observed order log(r_k+1) / log(r_k) of the last two steps (exact Newton at the end)
     orders = [math.log(res[i + 1]) / math.log(res[i]) for i in (-3, -2)]
     assert min(orders) >= 1.3, (res[-4:], orders)
 

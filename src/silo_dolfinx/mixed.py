@@ -259,6 +259,28 @@ class MixedProblem:
                 dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
                 mat.assemble()
 
+    def newton_step(self, x: PETSc.Vec) -> None:
+        """One exact Newton step on F(w; M(w)) = 0 in (u, p) (in place, one factorisation).
+
+        The Jacobian is dF/dw at mu = M(w) plus C H, the viscosity's dependence on (u, p);
+        both share the Picard matrix's sparsity, so the factorisation is only refreshed.
+        """
+        self.set_state(x)
+        self.set_viscosity(self.viscosity_means())
+        self.residual(x, self.R)
+        with self.times("assembly"):
+            self.A.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
+            self.A.assemble()
+        self.linearise()
+        with self.times("assembly"):
+            self._CH = self.C.matMult(self.H, result=getattr(self, "_CH", None))
+            self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+        with self.times("solve"):
+            self.ksp.solve(self.R, self._dx)
+        x.axpy(-1.0, self._dx)
+        self.set_state(x)
+
     def all_finite(self, *arrays: np.ndarray) -> bool:
         """True on every rank if all local values are finite (collective)."""
         ok = all(bool(np.isfinite(a).all()) for a in arrays)

@@ -65,8 +65,10 @@ def solve_newton(
     max_iterations: int = 100,
     shift0: float = 1.0,
     krylov_rtol: float = 1e-2,
+    krylov_rtol_min: float = 1e-4,
     krylov_max: int = 100,
     stall_window: int = 100,
+    switch: float = 1e-2,
     max_rejections: int = 6,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
@@ -80,7 +82,12 @@ def solve_newton(
         shift0: initial pseudo-time shift s_0 = 1 / dt_0.
         krylov_rtol: largest relative tolerance of the GMRES solve of a step (Eisenstat-Walker
             forcing terms below it).
+        krylov_rtol_min: smallest forcing term: tighter Krylov solves cost back-substitutions
+            (the dominant cost on large meshes) and gain nothing at rtol >= 1e-10.
         krylov_max: GMRES iteration limit per step.
+        switch: below this true residual, take exact Newton steps in (u, p) instead (one
+            factorisation each, no Krylov iterations); a step that does not lower the residual
+            returns to the pseudo-time steps.
         stall_window: stop as stalled when the best residual has not halved in this many steps.
         max_rejections: stop as diverged after this many rejected steps in a row.
 
@@ -180,6 +187,8 @@ def solve_newton(
     rhs, dy = jac.createVecRight(), jac.createVecRight()
 
     shift, rejections, best = shift0, 0, [res]
+    stale = False
+    x_try = x.duplicate()
     eta = krylov_rtol
     while True:
         k = result.iterations + 1
@@ -200,6 +209,28 @@ def solve_newton(
             )
             break
         tic = time.perf_counter()
+        if res <= switch:
+            # Close to the solution: exact Newton in (u, p), quadratic, no Krylov iterations.
+            x.copy(x_try)
+            pb.newton_step(x_try)
+            solves += 1
+            means_try = pb.viscosity_means()
+            res_try = pb.true_residual(x_try) if pb.all_finite(x_try.array_r) else math.inf
+            if res_try < res:
+                x_try.copy(x)
+                means, res = means_try, res_try
+                y = np.clip(np.log(means), lo, hi)
+                stale = True  # the factorisation is no longer the Picard one at exp(y)
+                best.append(min(best[-1], res))
+                record(k, rel_change(), res, "newton-w", math.inf, 0, tic)
+                continue
+            switch = 0.0  # back to pseudo-time steps for good
+            pb.set_state(x)
+        if stale:
+            g, res, means = evaluate(y)
+            r = y - g
+            rnorm = norm(r)
+            stale = False
         # Newton-Krylov step at (y, w = S(exp y)); the factorisation of J(exp y) is current.
         pb.linearise()
         op.shift, op.mu, op.means = shift, np.exp(y), means
@@ -231,7 +262,7 @@ def solve_newton(
         eta_ew = 0.9 * (rnorm_new / rnorm) ** 2
         if 0.9 * eta**2 > 0.1:
             eta_ew = max(eta_ew, 0.9 * eta**2)
-        eta = min(krylov_rtol, max(eta_ew, 1e-10))
+        eta = min(krylov_rtol, max(eta_ew, krylov_rtol_min))
         # Switched evolution relaxation; an accepted step that raised ||R|| keeps the step size.
         shift *= min(rnorm_new / rnorm, 1.0)
         y, g, r, rnorm, res, means = y_new, g_new, r_new, rnorm_new, res_new, means_new
@@ -250,6 +281,6 @@ def solve_newton(
     pb.finalise_fields()
     result.wall_time_s = time.perf_counter() - start
     result.linear_solves = solves
-    for obj in (x, x_old, rhs, dy, jac, gmres):
+    for obj in (x, x_old, x_try, rhs, dy, jac, gmres):
         obj.destroy()
     return result
