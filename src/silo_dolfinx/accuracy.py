@@ -101,6 +101,7 @@ def plot(rows: list[dict], path: Path, case: str) -> None:
                 (r["wall_time_s"], r[f"error_{key}_percent"], r["refinement"])
                 for r in rows
                 if r["solver"] == solver
+                and r.get("converged")
                 and f"error_{key}_percent" in r
                 and r[f"error_{key}_percent"] > 0
             ]
@@ -126,8 +127,9 @@ def plot(rows: list[dict], path: Path, case: str) -> None:
 
 def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], size: int) -> str:
     """convergence.md: the table, the references and the plain-language answer."""
-    tight = [r for r in rows if r["solver"] == "newton"]
+    tight = [r for r in rows if r["solver"] == "newton" and r.get("converged")]
     paper = [r for r in rows if r["solver"] == "picard"]
+    failed = [r for r in rows if r["solver"] == "newton" and not r.get("converged")]
     lines = [
         f"# Error against run time: {case}",
         "",
@@ -159,6 +161,11 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
             f"{q} |"
         )
     lines += ["", "## In plain words", ""]
+    for r in failed:
+        lines.append(
+            f"- Refinement {r['refinement']} did not converge ({r.get('reason')}); it is "
+            f"left out of the references, the plot and the answers below."
+        )
     for key, name in QOI.items():
         ok = [r for r in tight if r.get(f"error_{key}_percent", math.inf) <= 1.0]
         if ok:
