@@ -28,8 +28,8 @@ QOI = {
     "axis_velocity_outlet_m_s": "outlet axis velocity",
 }
 PHASES = ("mesh", "assembly", "solve", "viscosity")
-#: Below this observed order a Richardson extrapolation is not trusted.
-MIN_ORDER = 0.3
+#: Outside these observed orders a Richardson extrapolation is not trusted (Q2: at most ~4).
+MIN_ORDER, MAX_ORDER = 0.3, 4.5
 
 
 def measure(
@@ -67,17 +67,29 @@ def references(tight: list[dict]) -> dict:
         values = [r[key] for r in tight if r.get("converged")]
         try:
             ref, order = richardson(values)
-            out[key] = (
-                ref,
-                order,
-                f"Richardson extrapolation of the 3 finest levels, observed order {order:.2f}",
-            )
         except ValueError as exc:
             out[key] = (
                 values[-1] if values else math.nan,
                 None,
-                f"finest level (no Richardson: {exc})",
+                f"finest converged level; no Richardson extrapolation: {exc}",
             )
+            continue
+        if not MIN_ORDER <= order <= MAX_ORDER:
+            out[key] = (
+                values[-1],
+                None,
+                f"finest converged level; the observed order "
+                f"{order:.2f} is outside [{MIN_ORDER}, {MAX_ORDER}], so the levels are "
+                f"not in the asymptotic range and no extrapolation is trusted",
+            )
+            continue
+        caveat = "" if order >= 1 else "; order below 1: singular behaviour, reference uncertain"
+        out[key] = (
+            ref,
+            order,
+            f"Richardson extrapolation of the 3 finest converged levels, "
+            f"observed order {order:.2f}{caveat}",
+        )
     return out
 
 
@@ -175,8 +187,22 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
                 f"(refinement {r['refinement']}) and {r['wall_time_s']:.1f} s on this "
                 f"machine."
             )
+        elif refs[key][1] is None:
+            lines.append(
+                f"- No converged level of this series gets the {name} within 1 % of "
+                f"its reference, and that reference is only the {refs[key][2]}."
+            )
         else:
-            lines.append(f"- No level of this series gets the {name} within 1 % of the reference.")
+            finest, order = tight[-1], refs[key][1]
+            err = finest[f"error_{key}_percent"]
+            factor = finest["refinement"] * err ** (1.0 / order)
+            lines.append(
+                f"- No converged level gets the {name} within 1 %: the finest "
+                f"({finest['ncells']} elements, {finest['wall_time_s']:.1f} s) is "
+                f"{err:.1f} % off; at the observed order {order:.2f} about "
+                f"{130 * factor**2:.2g} elements (refinement {factor:.0f}) would be "
+                f"needed."
+            )
         p1 = next((r for r in paper if r["refinement"] == 1 and f"error_{key}_percent" in r), None)
         if p1 is not None:
             lines.append(
