@@ -30,12 +30,35 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="1,2,4,8")
     ap.add_argument("--sensitivity-levels", default="1,2,4")
+    ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="re-render convergence.md and .png from DIR/convergence.csv",
+    )
+    ap.add_argument(
+        "--ranks",
+        type=int,
+        default=None,
+        help="with --report-only: MPI ranks of the measurement, if the CSV lacks it",
+    )
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
+    if args.report_only:
+        if comm.rank == 0:
+            every = accuracy.read_rows(args.out / "convergence.csv")
+            rows = [r for r in every if "parameter" not in r]
+            sens = [r for r in every if "parameter" in r]
+            size = args.ranks or rows[0].get("mpi_size")
+            if size is None:
+                print(
+                    "convergence: error: --report-only needs --ranks (the CSV does not say)",
+                    file=sys.stderr,
+                )
+                return 2
+            write(args, rows, sens, size)
+        return 0
     levels = [int(v) for v in args.levels.split(",")]
     rows = [accuracy.measure(args.scene, r, s) for r in levels for s in ("newton", "picard")]
-    refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
-    accuracy.add_errors(rows, refs)
     sens = []
     for level in (int(v) for v in args.sensitivity_levels.split(",")):
         for parameter, values in SENSITIVITY.items():
@@ -49,11 +72,18 @@ def main(argv=None) -> int:
             writer = csv.DictWriter(f, keys)
             writer.writeheader()
             writer.writerows(rows + sens)
-        accuracy.plot(rows, args.out / "convergence.png", args.scene)
-        text = accuracy.report(args.scene, rows, refs, sens, comm.size)
-        (args.out / "convergence.md").write_text(text)
-        print(text)
+        write(args, rows, sens, comm.size)
     return 0
+
+
+def write(args, rows, sens, size) -> None:
+    """References, errors, plot and report from the measured rows (rank 0)."""
+    refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
+    accuracy.add_errors(rows, refs)
+    accuracy.plot(rows, args.out / "convergence.png", args.scene)
+    text = accuracy.report(args.scene, rows, refs, sens, size)
+    (args.out / "convergence.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

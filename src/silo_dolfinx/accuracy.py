@@ -37,7 +37,7 @@ def measure(
 ) -> dict:
     """One run as a CSV row: ndofs, cells, iterations, times per phase and the qoi."""
     scene = paper_scene(case, refinement=refinement, solver=solver, **params)
-    row = dict(case=case, refinement=refinement, solver=solver, **params)
+    row = dict(case=case, refinement=refinement, solver=solver, mpi_size=comm.size, **params)
     try:
         r = run(scene, comm)
     except (SolverError, ValueError) as exc:
@@ -91,6 +91,26 @@ def references(tight: list[dict]) -> dict:
             f"observed order {order:.2f}{caveat}",
         )
     return out
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a convergence.csv, with numbers and booleans restored."""
+    import csv
+
+    def value(text: str):
+        if text in ("True", "False"):
+            return text == "True"
+        try:
+            return int(text)
+        except ValueError:
+            pass
+        try:
+            return float(text)
+        except ValueError:
+            return text
+
+    with open(path, newline="") as f:
+        return [{k: value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
 
 
 def add_errors(rows: list[dict], refs: dict) -> None:
@@ -180,7 +200,7 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
         )
     for key, name in QOI.items():
         ok = [r for r in tight if r.get(f"error_{key}_percent", math.inf) <= 1.0]
-        if ok:
+        if ok and refs[key][1] is not None:
             r = ok[0]
             lines.append(
                 f"- To get the {name} within 1 % you need {r['ncells']} elements "

@@ -344,7 +344,8 @@ def report(outcomes: list[Outcome], pngs: list[str], wall_time: float, size: int
             f"| {r['case']} | {r['parameter']} | {r['value']:g} | {paper} | {ours} | "
             f"{r.get('paper_residual', math.nan):.2g} | "
             f"{r.get('converged_linear_solves', '-')} "
-            f"({'converged' if r.get('converged_converged') else 'NOT converged'}) |"
+            f"({'converged' if r.get('converged_converged') else 'NOT converged'}"
+            f"{_rigid(r)}) |"
         )
     lines += [
         "",
@@ -400,6 +401,11 @@ def report(outcomes: list[Outcome], pngs: list[str], wall_time: float, size: int
     return "\n".join(lines) + "\n"
 
 
+def _rigid(row) -> str:
+    share = row.get("converged_cells_at_mu_max_percent", 0.0)
+    return f"; nearly rigid: {share:.0f} % of the cells at mu_max" if share > 80 else ""
+
+
 def _get(rows, case, parameter, value, key):
     for r in rows:
         if (r["case"], r["parameter"], r["value"]) == (case, parameter, value):
@@ -412,6 +418,12 @@ def trends(rows) -> list[str]:
     out = []
 
     def line(text, values_p, values_c, ok_p, ok_c):
+        if ok_c is None:  # a statement about the paper's protocol only
+            out.append(
+                f"| {text} | {values_p} | {values_c} | "
+                f"{'reproduced' if ok_p else 'not reproduced'} |"
+            )
+            return
         verdict = {
             (True, True): "reproduced",
             (True, False): "reproduced by the paper's protocol only",
@@ -463,7 +475,7 @@ def trends(rows) -> list[str]:
     p, c = (
         series("silo", "gamma", (0.1, 1.0, 10.0), "iterations", k) for k in ("paper", "converged")
     )
-    line("silo: iterations grow with gamma (21, 27, 35)", fmt(p), "-", increasing(p), False)
+    line("silo: iterations grow with gamma (21, 27, 35)", fmt(p), "-", increasing(p), None)
     p, c = (
         series("hopper", "m", (0.65, 1.0, 1.5, 1.65), "max_wall_stress_kPa", k)
         for k in ("paper", "converged")
