@@ -192,6 +192,10 @@ def solve_newton(
     eta = krylov_rtol
     while True:
         k = result.iterations + 1
+        if not pb.nonlinear:  # constant viscosity: the second solve was already exact
+            result.converged = True
+            result.reason = f"linear problem (constant viscosity): true residual {res:.3e}"
+            break
         if res <= rtol or res <= floor_f:
             result.converged = True
             result.reason = f"true residual {res:.3e} <= rtol {rtol:g}"
