@@ -280,8 +280,3 @@ class MixedProblem:
             self.ksp.solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)
         self.set_state(x)
-
-    def all_finite(self, *arrays: np.ndarray) -> bool:
-        """True on every rank if all local values are finite (collective)."""
-        ok = all(bool(np.isfinite(a).all()) for a in arrays)
-        return bool(self.comm.allreduce(ok, op=MPI.LAND))

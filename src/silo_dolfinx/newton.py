@@ -29,7 +29,7 @@ import numpy as np
 
 from .history import Iteration, SolveResult
 from .mixed import MixedProblem
-from .problem import SolverError
+from .problem import SolverError, all_finite
 
 logger = logging.getLogger(__name__)
 
@@ -114,7 +114,7 @@ def solve_newton(
         pb.solve_frozen(x)
         solves += 1
         means = pb.viscosity_means()
-        if not pb.all_finite(x.array_r, means):
+        if not all_finite(comm, x.array_r, means):
             raise SolverError(f"NaN caught: velocity or viscosity not finite after solve {solves}")
         res = pb.true_residual(x)
         return np.log(means), res, means
@@ -219,7 +219,7 @@ def solve_newton(
             pb.newton_step(x_try)
             solves += 1
             means_try = pb.viscosity_means()
-            res_try = pb.true_residual(x_try) if pb.all_finite(x_try.array_r) else math.inf
+            res_try = pb.true_residual(x_try) if all_finite(comm, x_try.array_r) else math.inf
             if res_try < res:
                 x_try.copy(x)
                 means, res = means_try, res_try

@@ -15,7 +15,7 @@ from mpi4py import MPI
 import numpy as np
 
 from .history import Iteration, SolveResult
-from .problem import SolverError, ViscoplasticProblem
+from .problem import SolverError, ViscoplasticProblem, all_finite
 
 logger = logging.getLogger(__name__)
 
@@ -64,7 +64,7 @@ def solve_picard(
         problem.update_pressure()  # eq. 46 with the alpha_e of this solve
         problem.update_viscosity()
         mu = problem.mu.x.array
-        if not problem.all_finite(mu):
+        if not all_finite(problem.comm, mu):
             raise SolverError(f"viscosity is NaN/Inf after iteration {k} (Picard)")
         problem.assemble()
         residual = problem.residual()

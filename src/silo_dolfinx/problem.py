@@ -52,6 +52,12 @@ def configure_ksp(ksp: PETSc.KSP, prefix: str, options: dict) -> PETSc.KSP:
     return ksp
 
 
+def all_finite(comm: MPI.Comm, *arrays: np.ndarray) -> bool:
+    """True on every rank if all local values of all arrays are finite (collective)."""
+    ok = all(bool(np.isfinite(a).all()) for a in arrays)
+    return bool(comm.allreduce(ok, op=MPI.LAND))
+
+
 class SolverError(RuntimeError):
     """The nonlinear or linear solve failed (NaN/Inf, linear solver breakdown)."""
 
@@ -205,8 +211,3 @@ class ViscoplasticProblem:
         self._r.axpy(-1.0, self.b)
         fnorm = self.b.norm()
         return self._r.norm() / fnorm if fnorm > 0 else self._r.norm()
-
-    def all_finite(self, *arrays: np.ndarray) -> bool:
-        """True on every rank if all local values of all arrays are finite (collective)."""
-        ok = all(bool(np.isfinite(a).all()) for a in arrays)
-        return bool(self.comm.allreduce(ok, op=MPI.LAND))

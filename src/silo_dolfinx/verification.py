@@ -22,7 +22,6 @@ from mpi4py import MPI
 
 import basix.ufl
 import dolfinx.fem.petsc
-import numpy as np
 import ufl
 from dolfinx import fem, mesh
 
@@ -267,4 +266,4 @@ def richardson(values, ratio: float = 2.0) -> tuple[float, float]:
     return f3 + d2 / (ratio**order - 1.0), order
 
 
-__all__ = ["MMSResult", "MMS_MATERIAL", "observed_rates", "richardson", "solve_mms", "np"]
+__all__ = ["MMSResult", "MMS_MATERIAL", "observed_rates", "richardson", "solve_mms"]
