@@ -18,7 +18,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx.cases import paper_scene
-from silo_dolfinx.problem import SolverError
+from silo_dolfinx.errors import SolverError
 from silo_dolfinx.simulation import run
 
 MATRIX = [

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.errors import SolverError
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
 from silo_dolfinx.mixed import MixedProblem
 from silo_dolfinx.newton import solve_newton
-from silo_dolfinx.problem import SolverError
 from silo_dolfinx.scene import Scene
 from silo_dolfinx.simulation import build_mesh, run
 
@@ -82,8 +82,14 @@ def test_named_stop_stalled():
 
 
 def test_named_stop_diverged():
-    # no damping at all (dt = 1e12) from the first Picard iterate and no rejection allowed
-    result = solve_newton(mixed_problem(small=False), mu0=150.0, shift0=1e-12, max_rejections=0)
+    # no damping at all (dt = 1e12, no step cap) from the first Picard iterate, no rejection
+    result = solve_newton(
+        mixed_problem(small=False),
+        mu0=150.0,
+        shift0=1e-12,
+        max_rejections=0,
+        max_log_step=math.inf,
+    )
     assert not result.converged and result.reason.startswith("diverged")
 
 

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.errors import SolverError
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry, HopperGeometry, SiloGeometry, read_msh
-from silo_dolfinx.problem import SolverError, ViscoplasticProblem
+from silo_dolfinx.problem import ViscoplasticProblem
 from silo_dolfinx.scene import Numerics, Scene
 from silo_dolfinx.simulation import build_mesh, run
 

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from .cases import paper_scene  # noqa: E402
-from .problem import SolverError  # noqa: E402
+from .errors import SolverError  # noqa: E402
 from .simulation import run  # noqa: E402
 from .verification import richardson  # noqa: E402
 
@@ -27,7 +27,7 @@ QOI = {
     "discharge": "outlet discharge",
     "axis_velocity_outlet_m_s": "outlet axis velocity",
 }
-PHASES = ("mesh", "assembly", "solve", "viscosity")
+PHASES = ("mesh", "assembly", "residual", "solve", "viscosity")
 #: Outside these observed orders a Richardson extrapolation is not trusted (Q2: at most ~4).
 MIN_ORDER, MAX_ORDER = 0.3, 4.5
 

@@ -33,8 +33,8 @@ from dolfinx import fem
 
 from .forms import penalty
 from .forms.kinematics import Kinematics
+from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
-from .problem import OPTIONS_PREFIX, SolverError, configure_ksp
 from .scene import Scene
 from .timing import PhaseTimes
 
@@ -49,11 +49,14 @@ class MixedProblem:
     Args:
         tagged: the mesh with its named groups.
         scene: the validated scene.
+        reuse: keep one matrix and one factorisation object for the whole solve (the symbolic
+            factorisation is done once). ``False`` is the plain path, kept to check the fast
+            one: a new matrix and linear solver for every linear solve.
     """
 
-    def __init__(self, tagged: TaggedMesh, scene: Scene):
+    def __init__(self, tagged: TaggedMesh, scene: Scene, reuse: bool = True):
         tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
-        self.tagged, self.scene = tagged, scene
+        self.tagged, self.scene, self.reuse = tagged, scene, reuse
         self.times = PhaseTimes()
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
@@ -147,18 +150,63 @@ class MixedProblem:
         self.mu_bounds = (min(lows), max(highs))
         self.nonlinear = mean_form is not None
 
-        # Linear algebra, created once: matrix, vectors, KSP (MUMPS LU by default).
-        self.A = dolfinx.fem.petsc.create_matrix(self.J)
+        # Linear algebra, created once: matrix, vectors, linear solver (MUMPS LU by default).
+        # An iterative field-split solver gets the velocity/pressure index sets and a
+        # preconditioning matrix whose pressure block is the 1/mu-weighted pressure mass
+        # matrix, the standard spectral match of the Schur complement for variable viscosity.
         self.R = dolfinx.fem.petsc.create_vector(W)
         self._dx = self.R.duplicate()
-        self.ksp = configure_ksp(PETSc.KSP().create(self.comm), OPTIONS_PREFIX, num.petsc_options)
-        self.ksp.setOperators(self.A)
+        self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
+        self._P_form = None
+        if num.petsc_options.get("pc_type") == "fieldsplit":
+            du, dp = ufl.TrialFunctions(W)
+            fluidity = 1 / mu + (1 / (zeta * mu) if math.isfinite(num.zeta) else 0)
+            self._P_form = fem.form(
+                2 * mu * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * wt * dxf
+                - mu_s * q * dp * fluidity * wt * dxr
+            )
+        self.A = self.P = None
+        self._new_linear_solver()
         if self.nonlinear:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
             self.dM_dw = fem.form(ufl.derivative(mean_form, self.w, dw))
             self.C = dolfinx.fem.petsc.create_matrix(self.dF_dmu)
             self.H = dolfinx.fem.petsc.create_matrix(self.dM_dw)
         self.load_norm = self._load_norm()
+
+    def _index_set(self, sub) -> PETSc.IS:
+        """Global indices of the owned dofs of a subspace (or of a collapse map) in W."""
+        local = np.asarray(sub if isinstance(sub, list | np.ndarray) else sub.collapse()[1])
+        imap = self.W.dofmap.index_map
+        owned = local[local < imap.size_local] + imap.local_range[0]
+        return PETSc.IS().createGeneral(owned.astype(PETSc.IntType), comm=self.comm)
+
+    def _new_linear_solver(self) -> None:
+        """Create the matrices and the linear solver (once, or per solve on the plain path)."""
+        for obj in (getattr(self, "linear", None), self.A, self.P):
+            if obj is not None:
+                obj.destroy()
+        self.A = dolfinx.fem.petsc.create_matrix(self.J)
+        self.P = dolfinx.fem.petsc.create_matrix(self._P_form) if self._P_form else None
+        self.linear = LinearSolver(
+            self.comm, self.A, self.scene.numerics.petsc_options, P=self.P, fields=self._fields
+        )
+
+    @property
+    def ksp(self) -> PETSc.KSP:
+        """The KSP holding the current factorisation (back-substitutions reuse it)."""
+        return self.linear.ksp
+
+    def _assemble_operators(self) -> None:
+        """A <- dF/dw at the current mu (the Picard matrix), and P if an iterative solver."""
+        if not self.reuse:
+            self._new_linear_solver()
+        with self.times("assembly"):
+            for mat, form in ((self.A, self.J), (self.P, self._P_form)):
+                if mat is not None:
+                    mat.zeroEntries()
+                    dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
+                    mat.assemble()
 
     # -- sizes and fields ----------------------------------------------------------------------
 
@@ -219,7 +267,7 @@ class MixedProblem:
     def residual(self, x: PETSc.Vec, F: PETSc.Vec) -> None:
         """F(x; mu) at the current mu; Dirichlet rows hold x - g."""
         self.set_state(x)
-        with self.times("assembly"):
+        with self.times("residual"):
             with F.localForm() as loc:
                 loc.set(0.0)
             dolfinx.fem.petsc.assemble_vector(F, self.F)
@@ -239,15 +287,9 @@ class MixedProblem:
     def solve_frozen(self, x: PETSc.Vec) -> None:
         """X <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
         self.residual(x, self.R)
-        with self.times("assembly"):
-            self.A.zeroEntries()
-            dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
-            self.A.assemble()
+        self._assemble_operators()
         with self.times("solve"):
-            self.ksp.solve(self.R, self._dx)
-        reason = self.ksp.getConvergedReason()
-        if reason < 0:
-            raise SolverError(f"linear solver failed: KSP converged reason {reason}")
+            self.linear.solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)
         self.set_state(x)
 
@@ -259,6 +301,23 @@ class MixedProblem:
                 dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
                 mat.assemble()
 
+    def shifted_solve(self, d: np.ndarray, rhs: PETSc.Vec, out: PETSc.Vec) -> None:
+        """Out <- (J + C diag(d) H)^-1 rhs, J the Picard matrix at the current mu (one LU).
+
+        Needs :meth:`solve_frozen` (J assembled) and :meth:`linearise` (C, H) at the current state.
+        ``d`` holds one owned value per cell. The matrix shares J's sparsity pattern.
+        """
+        with self.times("assembly"):
+            self._Hs = self.H.copy(result=getattr(self, "_Hs", None))
+            scale = self.mu.x.petsc_vec.duplicate()
+            scale.array[:] = d
+            self._Hs.diagonalScale(L=scale)
+            scale.destroy()
+            self._CH = self.C.matMult(self._Hs, result=getattr(self, "_CH", None))
+            self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+        with self.times("solve"):
+            self.linear.solve(rhs, out)
+
     def newton_step(self, x: PETSc.Vec) -> None:
         """One exact Newton step on F(w; M(w)) = 0 in (u, p) (in place, one factorisation).
 
@@ -268,15 +327,12 @@ class MixedProblem:
         self.set_state(x)
         self.set_viscosity(self.viscosity_means())
         self.residual(x, self.R)
-        with self.times("assembly"):
-            self.A.zeroEntries()
-            dolfinx.fem.petsc.assemble_matrix(self.A, self.J, bcs=self.bcs)
-            self.A.assemble()
+        self._assemble_operators()
         self.linearise()
         with self.times("assembly"):
             self._CH = self.C.matMult(self.H, result=getattr(self, "_CH", None))
             self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
         with self.times("solve"):
-            self.ksp.solve(self.R, self._dx)
+            self.linear.solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)
         self.set_state(x)

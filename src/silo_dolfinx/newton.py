@@ -27,9 +27,10 @@ from petsc4py import PETSc
 
 import numpy as np
 
+from .errors import SolverError
 from .history import Iteration, SolveResult
 from .mixed import MixedProblem
-from .problem import SolverError, all_finite
+from .problem import all_finite
 
 logger = logging.getLogger(__name__)
 
@@ -70,6 +71,8 @@ def solve_newton(
     stall_window: int = 100,
     switch: float = 1e-2,
     max_rejections: int = 6,
+    max_log_step: float = 2.0,
+    step: str = "direct",
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -90,6 +93,12 @@ def solve_newton(
             returns to the pseudo-time steps.
         stall_window: stop as stalled when the best residual has not halved in this many steps.
         max_rejections: stop as diverged after this many rejected steps in a row.
+        max_log_step: largest change of a log-viscosity in one step (2: a factor e^2 = 7.4);
+            a longer step is scaled down as a whole. Without it, refined silos (r = 16) send
+            the outlet-corner viscosities to mu_min and the residual up 20x within 4 steps.
+        step: ``"direct"``: each pseudo-time step solved exactly through the Woodbury identity
+            (one factorisation of J + C diag(mu / (M (1 + s))) H, see the module docstring);
+            ``"krylov"``: GMRES on the shell operator with back-substitutions of J.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -185,6 +194,8 @@ def solve_newton(
     gmres.setTolerances(rtol=krylov_rtol, max_it=krylov_max)
     gmres.setGMRESRestart(krylov_max)
     rhs, dy = jac.createVecRight(), jac.createVecRight()
+    cw, sw, hq = pb.R.duplicate(), pb.R.duplicate(), pb.mu.x.petsc_vec.duplicate()
+    pb.dmu_vec = pb.mu.x.petsc_vec.duplicate()
 
     shift, rejections, best = shift0, 0, [res]
     stale = False
@@ -235,17 +246,37 @@ def solve_newton(
             r = y - g
             rnorm = norm(r)
             stale = False
-        # Newton-Krylov step at (y, w = S(exp y)); the factorisation of J(exp y) is current.
+        # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
         pb.linearise()
-        op.shift, op.mu, op.means = shift, np.exp(y), means
-        rhs.array[:] = -r
-        dy.set(0.0)
-        gmres.setTolerances(rtol=eta)
-        with pb.times("solve"):
-            gmres.solve(rhs, dy)
-        if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
-            raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
-        y_new = np.clip(y + dy.array_r, lo, hi)
+        mu = np.exp(y)
+        if step == "direct":
+            # Woodbury: ((1+s) I + U J^-1 V)^-1 with U = diag(1/M) H, V = C diag(mu):
+            # dy = -r/a + U (J + V U / a)^-1 V r / a^2,  a = 1 + s.
+            a = 1.0 + shift
+            pb.dmu_vec.array[:] = mu * r
+            pb.C.mult(pb.dmu_vec, cw)
+            pb.shifted_solve(mu / (means * a), cw, sw)
+            solves += 1
+            pb.H.mult(sw, hq)
+            dy.array[:] = -r / a + hq.array_r / (means * a * a)
+            krylov_its = 0
+        else:
+            op.shift, op.mu, op.means = shift, mu, means
+            rhs.array[:] = -r
+            dy.set(0.0)
+            gmres.setTolerances(rtol=eta)
+            with pb.times("solve"):
+                gmres.solve(rhs, dy)
+            if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
+                raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
+            krylov_its = gmres.getIterationNumber()
+        if not all_finite(comm, dy.array_r):
+            raise SolverError(f"NaN caught in the linearisation at step {k}")
+        step_y = dy.array_r
+        big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
+        if big > max_log_step:
+            step_y = step_y * (max_log_step / big)
+        y_new = np.clip(y + step_y, lo, hi)
         g_new, res_new, means_new = evaluate(y_new)
         r_new = y_new - g_new
         rnorm_new = norm(r_new)
@@ -277,7 +308,7 @@ def solve_newton(
             res,
             "newton",
             1.0 / shift if shift > 0 else math.inf,
-            gmres.getIterationNumber(),
+            krylov_its,
             tic,
         )
 
@@ -285,6 +316,6 @@ def solve_newton(
     pb.finalise_fields()
     result.wall_time_s = time.perf_counter() - start
     result.linear_solves = solves
-    for obj in (x, x_old, x_try, rhs, dy, jac, gmres):
+    for obj in (x, x_old, x_try, rhs, dy, jac, gmres, cw, sw, hq, pb.dmu_vec):
         obj.destroy()
     return result

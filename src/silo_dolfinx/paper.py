@@ -19,7 +19,7 @@ import numpy as np
 
 from . import figures, quantities
 from .cases import paper_scene
-from .problem import SolverError
+from .errors import SolverError
 from .simulation import run
 from .standards import HopperSlice, JanssenBin
 

@@ -14,8 +14,9 @@ from mpi4py import MPI
 
 import numpy as np
 
+from .errors import SolverError
 from .history import Iteration, SolveResult
-from .problem import SolverError, ViscoplasticProblem, all_finite
+from .problem import ViscoplasticProblem, all_finite
 
 logger = logging.getLogger(__name__)
 

@@ -20,46 +20,17 @@ from dolfinx import fem
 
 from .forms import penalty
 from .forms.kinematics import Kinematics
+from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
 
 logger = logging.getLogger(__name__)
 
-#: Default linear solver: MUMPS LU (overridable with PETSc options, prefix ``silo_``).
-DEFAULT_PETSC_OPTIONS = {
-    "ksp_type": "preonly",
-    "pc_type": "lu",
-    "pc_factor_mat_solver_type": "mumps",
-}
-OPTIONS_PREFIX = "silo_"
-
-
-def configure_ksp(ksp: PETSc.KSP, prefix: str, options: dict) -> PETSc.KSP:
-    """Set a KSP from the defaults (MUMPS LU) overridden by ``options`` (prefix ``prefix``).
-
-    The options are removed from PETSc's global database afterwards, so that one problem's
-    options never leak into the next one's.
-    """
-    ksp.setOptionsPrefix(prefix)
-    opts = PETSc.Options()
-    chosen = {**DEFAULT_PETSC_OPTIONS, **options}
-    for key, value in chosen.items():
-        opts[prefix + key] = value
-    ksp.setFromOptions()
-    for key in chosen:
-        del opts[prefix + key]
-    return ksp
-
-
 def all_finite(comm: MPI.Comm, *arrays: np.ndarray) -> bool:
     """True on every rank if all local values of all arrays are finite (collective)."""
     ok = all(bool(np.isfinite(a).all()) for a in arrays)
     return bool(comm.allreduce(ok, op=MPI.LAND))
-
-
-class SolverError(RuntimeError):
-    """The nonlinear or linear solve failed (NaN/Inf, linear solver breakdown)."""
 
 
 class ViscoplasticProblem:
@@ -135,10 +106,7 @@ class ViscoplasticProblem:
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
         self.b = dolfinx.fem.petsc.create_vector(V)
         self._r = self.b.duplicate()
-        self.ksp = configure_ksp(
-            PETSc.KSP().create(self.comm), OPTIONS_PREFIX, scene.numerics.petsc_options
-        )
-        self.ksp.setOperators(self.A)
+        self.linear = LinearSolver(self.comm, self.A, scene.numerics.petsc_options)
 
     @property
     def ndofs(self) -> int:
@@ -199,11 +167,8 @@ class ViscoplasticProblem:
     def solve(self) -> None:
         """Solve K(mu) a = f for the velocity; raise SolverError on breakdown."""
         with self.times("solve"):
-            self.ksp.solve(self.b, self.u.x.petsc_vec)
-        reason = self.ksp.getConvergedReason()
+            self.linear.solve(self.b, self.u.x.petsc_vec)
         self.u.x.scatter_forward()
-        if reason < 0:
-            raise SolverError(f"linear solver failed: KSP converged reason {reason}")
 
     def residual(self) -> float:
         """Relative residual ||K(mu) a - f|| / ||f|| with the current matrix and velocity."""

@@ -41,9 +41,9 @@ class Numerics:
         atol: absolute floor on the true residual, kPa m^2 (newton), >= 0.
         mu0: initial viscosity everywhere, kPa s, > 0.
         max_iterations: iteration limit, >= 1; reaching it is reported as not converged.
-        petsc_options: extra PETSc options for the linear solver, prefix ``silo_`` (default
+        petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
-            "pc_factor_mat_solver_type": "mumps"}``).
+            "pc_factor_mat_solver_type": "mumps"}``; see :mod:`silo_dolfinx.linear_solver`).
     """
 
     zeta: float = 1e7

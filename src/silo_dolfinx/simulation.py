@@ -12,6 +12,7 @@ from mpi4py import MPI
 import numpy as np
 
 from . import quantities
+from .errors import SolverError
 from .history import SolveResult
 from .meshes import (
     ChannelGeometry,
@@ -26,7 +27,7 @@ from .meshes import (
 from .mixed import MixedProblem
 from .newton import solve_newton
 from .picard import solve_picard
-from .problem import SolverError, ViscoplasticProblem
+from .problem import ViscoplasticProblem
 from .scene import Scene
 
 

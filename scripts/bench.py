@@ -1,0 +1,50 @@
+"""Speed and scale of the plane silo: phases per iteration, memory, exponents, 1 vs 2 ranks.
+
+``python scripts/bench.py --out DIR [--levels 1,3,8,16,25] [--ranks 1,2] [--timeout 900]``
+
+Each (refinement, ranks) pair runs as its own ``mpiexec`` job (clean peak memory per rank);
+``--linear-levels`` adds the iterative field-split option against MUMPS on the Picard system at
+the converged viscosity. Writes ``bench.csv``, ``linear.csv`` and ``bench.md``.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from silo_dolfinx import benchmark
+
+
+def main(argv=None) -> int:
+    """Entry point (serial: it launches the MPI jobs itself)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--levels", default="1,3,8,16,25", help="refinement factors")
+    ap.add_argument("--ranks", default="1,2", help="MPI ranks per measurement")
+    ap.add_argument("--linear-levels", default="1,2,4", help="'' to skip the linear study")
+    ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per measurement")
+    ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
+    args = ap.parse_args(argv)
+    if args.report_only:
+        rows = benchmark.read_csv(args.out / "bench.csv")
+        linear = benchmark.read_csv(args.out / "linear.csv")
+    else:
+        levels = [int(v) for v in args.levels.split(",") if v]
+        ranks = [int(v) for v in args.ranks.split(",") if v]
+        rows = benchmark.run_series(levels, ranks, args.timeout)
+        linear = [
+            row
+            for level in (int(v) for v in args.linear_levels.split(",") if v)
+            for row in benchmark.run_linear(level, args.timeout)
+        ]
+        args.out.mkdir(parents=True, exist_ok=True)
+        benchmark.write_csv(rows, args.out / "bench.csv")
+        benchmark.write_csv(linear, args.out / "linear.csv")
+    text = benchmark.report(rows, linear)
+    (args.out / "bench.md").write_text(text)
+    print(text)
+    failed = [r for r in rows if not r.get("converged")]
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,91 @@
+"""The persistent linear solver of a problem: a PETSc KSP configured from options, set up once.
+
+MUMPS LU by default. Its matrix keeps its sparsity pattern, so PETSc performs the symbolic
+factorisation (MUMPS analysis) once and only a numeric factorisation per new matrix (measured by
+the ``MatLUFactorSym`` / ``MatLUFactorNum`` events in ``scripts/bench.py``).
+
+Options are given without prefix (``{"pc_type": "lu", "mat_mumps_icntl_14": 50}``). PETSc reads
+some of them only when the solver is set up (the MUMPS controls, field-split sub-solvers), so
+they stay in the options database under a prefix of this solver alone until the first solve,
+and are removed then: one problem's options never leak into another's.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+from petsc4py import PETSc
+
+from .errors import SolverError
+
+_COUNTER = itertools.count()
+
+#: Default linear solver: MUMPS LU (overridable with PETSc options).
+DEFAULT_PETSC_OPTIONS = {
+    "ksp_type": "preonly",
+    "pc_type": "lu",
+    "pc_factor_mat_solver_type": "mumps",
+}
+
+
+class LinearSolver:
+    """A KSP with operators ``A`` (and preconditioning matrix ``P``), options from a dict.
+
+    Args:
+        comm: the communicator.
+        A: the system matrix (its values may change between solves, not its pattern).
+        options: PETSc options without prefix, overriding :data:`DEFAULT_PETSC_OPTIONS`.
+        P: the matrix to build the preconditioner from (default ``A``).
+        fields: named index sets for ``pc_type fieldsplit`` (e.g. velocity and pressure).
+    """
+
+    def __init__(
+        self,
+        comm,
+        A: PETSc.Mat,
+        options: dict,
+        P: PETSc.Mat | None = None,
+        fields: dict[str, PETSc.IS] | None = None,
+    ):
+        self.prefix = f"silo{next(_COUNTER)}_"
+        self.options = {**DEFAULT_PETSC_OPTIONS, **options}
+        db = PETSc.Options()
+        for key, value in self.options.items():
+            db[self.prefix + key] = value
+        self.ksp = PETSc.KSP().create(comm)
+        self.ksp.setOptionsPrefix(self.prefix)
+        self.ksp.setOperators(A, P if P is not None else A)
+        self.ksp.setFromOptions()
+        pc = self.ksp.getPC()
+        if pc.getType() == PETSc.PC.Type.FIELDSPLIT:
+            if not fields:
+                raise ValueError("petsc_options: pc_type fieldsplit needs the problem's fields")
+            pc.setFieldSplitIS(*fields.items())
+        self._pending = True
+        self.iterations: list[int] = []
+
+    @property
+    def iterative(self) -> bool:
+        """True unless the solver is a single application of a direct factorisation."""
+        return not (
+            self.ksp.getType() == PETSc.KSP.Type.PREONLY
+            and self.ksp.getPC().getType() in (PETSc.PC.Type.LU, PETSc.PC.Type.CHOLESKY)
+        )
+
+    def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> None:
+        """X <- A^-1 b; raises SolverError when PETSc reports a breakdown or no convergence."""
+        if self._pending:
+            self.ksp.setUp()  # reads the set-up-time options, then they are dropped
+            db = PETSc.Options()
+            for key in self.options:
+                db.delValue(self.prefix + key)
+            self._pending = False
+        self.ksp.solve(b, x)
+        reason = self.ksp.getConvergedReason()
+        self.iterations.append(self.ksp.getIterationNumber())
+        if reason < 0:
+            raise SolverError(f"linear solver failed: KSP converged reason {reason}")
+
+    def destroy(self) -> None:
+        """Free the KSP (and the factorisation)."""
+        self.ksp.destroy()

@@ -1,0 +1,69 @@
+"""The benchmark runs on a tiny mesh, and the fast path (reuse) equals the plain path."""
+
+import runpy
+from pathlib import Path
+
+from mpi4py import MPI
+
+import numpy as np
+import pytest
+
+from silo_dolfinx import benchmark, quantities
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.newton import solve_newton
+from silo_dolfinx.simulation import build_mesh
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
+
+
+def test_measure_counts_one_symbolic_factorisation():
+    comm = MPI.COMM_WORLD
+    row = benchmark.measure(1, comm)
+    assert row["converged"] and row["ranks"] == comm.size
+    assert row["symbolic_count"] == 1  # the MUMPS analysis is reused by every solve
+    assert row["numeric_count"] == row["linear_solves"] > row["iterations"]
+    per_it = [row[f"{p}_s_per_it"] for p in benchmark.PHASES if p != "krylov"]
+    assert all(v >= 0 for v in per_it) and row["numeric_s_per_it"] > 0
+    assert 0 < row["overhead_ratio"] < 100 and row["peak_mb_max"] > 10
+
+
+def test_fit_exponent_recovers_a_power_law():
+    n = np.array([1e3, 1e4, 1e5])
+    assert benchmark.fit_exponent(n, 3e-7 * n**1.5) == pytest.approx(1.5, abs=1e-12)
+    assert np.isnan(benchmark.fit_exponent([1e3], [1.0]))
+
+
+def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
+    comm = MPI.COMM_WORLD
+    out = mpi_tmp_path / "bench"
+    code = None
+    if comm.rank == 0:  # the script launches its own mpiexec jobs (1 and 2 ranks)
+        main = runpy.run_path(str(SCRIPT))["main"]
+        code = main(["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"])
+    code = comm.bcast(code, root=0)
+    assert code == 0
+    rows = benchmark.read_csv(out / "bench.csv")
+    assert [(r["ranks"], r["converged"]) for r in rows] == [(1, True), (2, True)]
+    assert rows[0]["ndofs"] == rows[1]["ndofs"]
+    # the same discrete problem on 1 and 2 ranks
+    rel = abs(rows[0]["max_wall_stress_kPa"] / rows[1]["max_wall_stress_kPa"] - 1)
+    assert rel < 1e-8
+    linear = benchmark.read_csv(out / "linear.csv")
+    assert {r["viscosity"] for r in linear} == {"constant mu0", "converged"}
+    text = (out / "bench.md").read_text()
+    assert "## Cost exponents" in text and "| 1 | 2 | 1654 |" in text
+
+
+def test_fast_path_equals_plain_path():
+    scene = paper_scene("silo")
+    qoi = []
+    for reuse in (True, False):
+        pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene, reuse=reuse)
+        res = solve_newton(pb, scene.numerics.mu0)
+        assert res.converged
+        wall, axis = quantities.wall_stress(pb), quantities.axis_velocity(pb)
+        flux = quantities.boundary_flux(pb, "outlet")
+        values = quantities.quantities_of_interest(wall, axis, flux, False)
+        qoi.append(np.array(list(values.values())))
+    assert np.allclose(qoi[0], qoi[1], rtol=1e-10, atol=0)
