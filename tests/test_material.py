@@ -21,7 +21,7 @@ def hand_mu(dii, p, phi, m, gamma, c):
     [(1e-2, 10.0, 0.0), (0.25, 3.0, 0.0), (1e-2, 10.0, 2.0), (4.0, 0.5, 0.0)],
 )
 def test_eq19_hand_values(dii, p, c):
-    mat = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0, c=c, reg=Regularisation(mu_max=1e9))
+    mat = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0, c=c, reg=Regularisation(mu_max=1e9, cap="hard"))
     assert mat.viscosity_numpy(dii, p) == pytest.approx(
         hand_mu(dii, p, 33.0, 0.65, 1.0, c), rel=1e-14
     )
@@ -30,14 +30,14 @@ def test_eq19_hand_values(dii, p, c):
 def test_eq19_explicit_numbers():
     # D_II = 0.01, p = 10 kPa, c = 0, m = 0.65, gamma = 1, phi = 33 deg, worked by hand:
     # radicand = 2 * 0.1 + 0.296632 * 10**1.65 = 0.2 + 13.2502 = 13.4502; mu = sqrt(13.4502/0.04)
-    mat = GrayStiles(33.0, 0.65, 1.0)
+    mat = GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(cap="hard"))
     radicand = 0.2 + K2_33 * 10**1.65
     assert mat.viscosity_numpy(0.01, 10.0) == pytest.approx(math.sqrt(radicand / 0.04), rel=1e-14)
     assert mat.viscosity_numpy(0.01, 10.0) == pytest.approx(18.3372, rel=1e-5)
 
 
 def test_cohesion_below_c_and_macaulay():
-    reg = Regularisation(mu_min=1e-3, mu_max=1e9)
+    reg = Regularisation(mu_min=1e-3, mu_max=1e9, cap="hard")
     mat = GrayStiles(30.0, 1.0, 1.0, c=5.0, reg=reg)
     # 0 < p < c: (p - c) < 0 lowers mu below the purely viscous value
     viscous = math.sqrt(2 * math.sqrt(1.0) / 4.0)
@@ -53,17 +53,24 @@ def test_cohesion_below_c_and_macaulay():
 def test_dii_floor_and_bounds():
     reg = Regularisation(dii_floor=1e-6, mu_min=1e-2, mu_max=1e4)
     mat = GrayStiles(33.0, 0.65, 1.0, reg=reg)
-    at_floor = hand_mu(1e-6, 1.0, 33, 0.65, 1.0, 0.0)
+    raw_floor = hand_mu(1e-6, 1.0, 33, 0.65, 1.0, 0.0)
+    at_floor = raw_floor * reg.mu_max / (raw_floor + reg.mu_max)
     assert mat.viscosity_numpy(0.0, 1.0) == pytest.approx(at_floor, rel=1e-14)
     assert mat.viscosity_numpy(1e-9, 1.0) == pytest.approx(at_floor, rel=1e-14)
-    assert mat.viscosity_numpy(1e-12, 1e4) == pytest.approx(reg.mu_max)
+    raw = hand_mu(1e-6, 1e4, 33, 0.65, 1.0, 0.0)
+    assert raw > 10 * reg.mu_max  # mu_max in series: mu = raw mu_max / (raw + mu_max)
+    smooth = mat.viscosity_numpy(1e-12, 1e4)
+    assert smooth == pytest.approx(raw * reg.mu_max / (raw + reg.mu_max), rel=1e-13)
+    hard = GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(1e-6, 1e-2, 1e4, cap="hard"))
+    assert hard.viscosity_numpy(1e-12, 1e4) == reg.mu_max
+    assert hard.viscosity_numpy(1.0, 1.0) == pytest.approx(hand_mu(1.0, 1.0, 33, 0.65, 1.0, 0.0))
     values = mat.viscosity_numpy(np.array([0.0, 1e300, 1e-300]), np.array([-1e300, 1e100, 1e3]))
     assert np.isfinite(values).all()
 
 
 @pytest.mark.parametrize("c, m", [(0.0, 0.65), (3.0, 1.5), (1.0, 2.0)])
 def test_eq19_satisfies_eq17(c, m):
-    mat = GrayStiles(25.0, m, 0.7, c=c, reg=Regularisation(mu_min=1e-12, mu_max=1e12))
+    mat = GrayStiles(25.0, m, 0.7, c=c, reg=Regularisation(mu_min=1e-12, mu_max=1e12, cap="hard"))
     dii = np.array([1e-4, 1e-2, 1.0, 30.0])
     p = np.array([15.0, 4.0, 8.0, 20.0])
     mu = mat.viscosity_numpy(dii, p)
@@ -114,5 +121,7 @@ def test_regularisation_range_errors():
         Regularisation(dii_floor=0.0)
     with pytest.raises(ValueError, match="mu_max"):
         Regularisation(mu_min=10.0, mu_max=1.0)
+    with pytest.raises(ValueError, match="cap = 'soft' is out of range"):
+        Regularisation(cap="soft")
     with pytest.raises(ValueError, match="^mu = "):
         Newtonian(-1.0)

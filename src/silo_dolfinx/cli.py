@@ -78,6 +78,12 @@ def parser() -> argparse.ArgumentParser:
         )
         m.add_argument("--mu-min", type=float, default=reg.mu_min, help="kPa s")
         m.add_argument("--mu-max", type=float, default=reg.mu_max, help="kPa s")
+        m.add_argument(
+            "--cap",
+            choices=("smooth", "hard"),
+            default=reg.cap,
+            help="mu_max in series (smooth, default) or clipped (hard)",
+        )
         n = p.add_argument_group("numerics")
         n.add_argument(
             "--solver",
@@ -139,6 +145,7 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         "dii_floor",
         "mu_min",
         "mu_max",
+        "cap",
         "zeta",
         "epsilon",
         "mu0",

@@ -32,16 +32,35 @@ class Regularisation:
             offers only this residual viscosity.
         mu_max: upper bound on mu, kPa s. Caps the viscosity of nearly rigid zones so that the
             penalty alpha_e = zeta mu_e and the matrix conditioning stay bounded.
+        cap: how mu_max is applied. ``"smooth"`` (default): mu_max in series,
+            mu = mu_raw mu_max / (mu_raw + mu_max), smooth in mu_raw, so that Newton's method
+            sees no kink where a cell turns rigid; on refined meshes the clipped variant stalls
+            (silo r = 16, hopper r = 8, docs/solvers.md). ``"hard"``: min(mu_raw, mu_max), the
+            earlier default. Both tend to the rigid-plastic limit as mu_max grows; the series
+            form lowers mu by mu^2 / (mu + mu_max), i.e. 9 % at mu = mu_max / 10.
     """
 
     dii_floor: float = 1e-12
     mu_min: float = 1e-2
     mu_max: float = 1e4
+    cap: str = "smooth"
 
     def __post_init__(self):
         _require("dii_floor", self.dii_floor, self.dii_floor > 0, "dii_floor > 0 (1/s^2)")
         _require("mu_min", self.mu_min, self.mu_min > 0, "mu_min > 0 (kPa s)")
         _require("mu_max", self.mu_max, self.mu_max > self.mu_min, "mu_max > mu_min (kPa s)")
+        if self.cap not in ("smooth", "hard"):
+            raise ValueError(f"cap = {self.cap!r} is out of range: allowed 'smooth' or 'hard'")
+
+    @property
+    def rigid_viscosity(self) -> float:
+        """Viscosity above which a cell counts as rigid (raw eq. 19 value >= mu_max), kPa s."""
+        return 0.5 * self.mu_max if self.cap == "smooth" else 0.999 * self.mu_max
+
+    def bound(self, mu, mu_min, mu_max, minimum, maximum):
+        """Mu_max (in series or clipped), then the floor mu_min; UFL or numpy min/max."""
+        mu = mu * mu_max / (mu + mu_max) if self.cap == "smooth" else minimum(mu, mu_max)
+        return maximum(mu, mu_min)
 
 
 @dataclass(frozen=True)
@@ -125,7 +144,7 @@ class GrayStiles:
         radicand = 2 / q.gamma * ufl.sqrt(d) + self._yield_term_ufl(p, q)
         # eq. 19; a negative radicand gives mu_min (as a conditional, for a finite derivative)
         mu = ufl.conditional(ufl.gt(radicand, 0.0), ufl.sqrt(radicand / (4 * d)), 0.0)
-        return ufl.min_value(ufl.max_value(mu, q.mu_min), q.mu_max)
+        return self.reg.bound(mu, q.mu_min, q.mu_max, ufl.min_value, ufl.max_value)
 
     def viscosity_numpy(self, dii, p) -> np.ndarray:
         """Eq. 19 in numpy, identical to :meth:`viscosity`."""
@@ -133,7 +152,7 @@ class GrayStiles:
         d = np.maximum(np.asarray(dii, dtype=float), r.dii_floor)
         p = np.asarray(p, dtype=float)
         radicand = np.maximum(2 / self.gamma * np.sqrt(d) + self._yield_term(p, np.maximum), 0.0)
-        return np.clip(np.sqrt(radicand / (4 * d)), r.mu_min, r.mu_max)
+        return r.bound(np.sqrt(radicand / (4 * d)), r.mu_min, r.mu_max, np.minimum, np.maximum)
 
     def viscosity_from_stress(self, s_ii, p) -> np.ndarray:
         """Eq. 17: mu from the deviatoric invariant S_II (kPa^2) and p, for checks of eq. 19."""

@@ -8,12 +8,24 @@ solver applies Newton's method to R(y) = y - G(y), globalised by pseudo-transien
 
     (s_k I + I - G'(y_k)) dy = -R(y_k),   s_{k+1} = s_k ||R_{k+1}|| / ||R_k||  (SER),
 
-with G' dy = -diag(1/M) H J^{-1} C diag(mu) dy exact (C = dF/dmu, H = dM/dw) and J^{-1} the
-factorisation of the Picard matrix that computing S(exp y_k) already made. One factorised solve
-per step; the Krylov iterations (GMRES, PETSc) are back-substitutions. Newton in the velocity
-variables instead overshoots badly (the rate depends on the stress like D ~ S^(1/gamma-term)), and
-PETSc's SNES (newtonls, newtontr, anderson, ngmres, NPC compositions) was measured slower or
-failing on refined meshes; see the README.
+with G' dy = -U J^{-1} V dy exact, U = diag(1/M) H, V = C diag(mu) (C = dF/dmu, H = dM/dw)
+and J the Picard matrix at exp(y). A step is solved in one of two ways:
+
+- Krylov: GMRES on the shell operator; each iteration is a back-substitution with the
+  factorisation that computing S(exp y_k) already made (cheap on small meshes);
+- direct: by the Woodbury identity, with a = 1 + s,
+  ((a I + U J^{-1} V)^{-1} r = r / a - U (J + V U / a)^{-1} V r / a^2,
+  one factorisation of J + C diag(mu / (a M)) H (the pattern of J) and no iterations: cheaper
+  as soon as a step needs more back-substitutions than one factorisation costs (fine meshes,
+  small shifts, where the Krylov iteration counts grow to 100).
+
+The default switches from Krylov to direct when that happens. A step changes no
+log-viscosity by more than 2 (scaled down as a whole), and a step that more than doubles
+||R|| is rejected with a 4x larger shift. Close to the solution the
+solver takes exact Newton steps in (u, p) instead (J + C H at mu = M(w), quadratic). Newton in
+the velocity variables from far away overshoots badly, and PETSc's SNES (newtonls, newtontr,
+anderson, ngmres, NPC compositions) was measured slower or failing on refined meshes; see
+docs/solvers.md.
 """
 
 from __future__ import annotations
@@ -47,12 +59,15 @@ class _FixedPointJacobian:
         self._hq = problem.mu.x.petsc_vec.duplicate()
         self._dmu = problem.mu.x.petsc_vec.duplicate()
         self.back_solves = 0
+        self.back_time = 0.0
 
     def mult(self, mat, dy, out):
         pb = self.pb
         self._dmu.array[:] = self.mu * dy.array_r
         pb.C.mult(self._dmu, self._cw)
+        tic = time.perf_counter()
         pb.ksp.solve(self._cw, self._sw)  # back-substitution with the current factorisation
+        self.back_time += time.perf_counter() - tic
         self.back_solves += 1
         pb.H.mult(self._sw, self._hq)
         out.array[:] = (1.0 + self.shift) * dy.array_r + self._hq.array_r / self.means
@@ -72,7 +87,7 @@ def solve_newton(
     switch: float = 1e-2,
     max_rejections: int = 6,
     max_log_step: float = 2.0,
-    step: str = "direct",
+    step: str = "auto",
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -96,9 +111,11 @@ def solve_newton(
         max_log_step: largest change of a log-viscosity in one step (2: a factor e^2 = 7.4);
             a longer step is scaled down as a whole. Without it, refined silos (r = 16) send
             the outlet-corner viscosities to mu_min and the residual up 20x within 4 steps.
-        step: ``"direct"``: each pseudo-time step solved exactly through the Woodbury identity
-            (one factorisation of J + C diag(mu / (M (1 + s))) H, see the module docstring);
-            ``"krylov"``: GMRES on the shell operator with back-substitutions of J.
+        step: how a pseudo-time step is solved. ``"krylov"``: GMRES on the shell operator,
+            one back-substitution of J per iteration; ``"direct"``: exactly, through the
+            Woodbury identity, with one factorisation of J + C diag(mu / (M (1 + s))) H (see
+            the module docstring); ``"auto"`` (default): Krylov until a step's back-substitutions
+            cost more than a factorisation (fine meshes, small shifts), then direct.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -116,11 +133,15 @@ def solve_newton(
     lo, hi = (math.log(b) for b in pb.mu_bounds)
     solves = 0
 
+    factor_time = [math.inf]
+
     def evaluate(y_local: np.ndarray):
         """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
         nonlocal solves
         pb.set_viscosity(np.exp(y_local))
+        tic = time.perf_counter()
         pb.solve_frozen(x)
+        factor_time[0] = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
         solves += 1
         means = pb.viscosity_means()
         if not all_finite(comm, x.array_r, means):
@@ -131,7 +152,7 @@ def solve_newton(
     def norm(a: np.ndarray) -> float:
         return math.sqrt(comm.allreduce(float(a @ a), op=MPI.SUM))
 
-    def record(k, change, res, method, step, krylov, tic):
+    def record(k, change, res, method, step, krylov, tic, note=""):
         mu = pb.mu.x.array
         it = Iteration(
             k,
@@ -149,7 +170,7 @@ def solve_newton(
         if comm.rank == 0:
             logger.info(
                 "%-6s %3d  residual %.3e  change %.3e  dt %.3g  krylov %3d  mu [%.3g, %.3g]  "
-                "%.3f s",
+                "%.3f s%s",
                 method,
                 k,
                 res,
@@ -159,6 +180,7 @@ def solve_newton(
                 it.mu_min,
                 it.mu_max,
                 it.seconds,
+                note,
             )
 
     def rel_change() -> float:
@@ -197,6 +219,9 @@ def solve_newton(
     cw, sw, hq = pb.R.duplicate(), pb.R.duplicate(), pb.mu.x.petsc_vec.duplicate()
     pb.dmu_vec = pb.mu.x.petsc_vec.duplicate()
 
+    if step not in ("auto", "krylov", "direct"):
+        raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
+    mode = "direct" if step == "direct" else "krylov"
     shift, rejections, best = shift0, 0, [res]
     stale = False
     x_try = x.duplicate()
@@ -249,7 +274,8 @@ def solve_newton(
         # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
         pb.linearise()
         mu = np.exp(y)
-        if step == "direct":
+        used = mode
+        if mode == "direct":
             # Woodbury: ((1+s) I + U J^-1 V)^-1 with U = diag(1/M) H, V = C diag(mu):
             # dy = -r/a + U (J + V U / a)^-1 V r / a^2,  a = 1 + s.
             a = 1.0 + shift
@@ -270,6 +296,9 @@ def solve_newton(
             if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
                 raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
             krylov_its = gmres.getIterationNumber()
+            back = comm.allreduce(op.back_time / max(op.back_solves, 1), op=MPI.MAX)
+            if step == "auto" and krylov_its * back > factor_time[0]:
+                mode = "direct"  # from now on a factorisation is cheaper than the iterations
         if not all_finite(comm, dy.array_r):
             raise SolverError(f"NaN caught in the linearisation at step {k}")
         step_y = dy.array_r
@@ -306,10 +335,11 @@ def solve_newton(
             k,
             rel_change(),
             res,
-            "newton",
+            "newton-d" if used == "direct" else "newton",
             1.0 / shift if shift > 0 else math.inf,
             krylov_its,
             tic,
+            f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}",
         )
 
     pb.set_state(x)

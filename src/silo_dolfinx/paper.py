@@ -112,8 +112,8 @@ def _solve(scene, comm):
     q = dict(r.qoi)
     q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
     mu = r.problem.mu.x.array[: r.problem.tagged.mesh.topology.index_map(2).size_local]
-    cap = max(m.reg.mu_max for m in (scene.bulk, scene.wall))
-    at_cap = comm.allreduce(int(np.sum(mu >= 0.999 * cap)), op=MPI.SUM)
+    rigid = max(m.reg.rigid_viscosity for m in (scene.bulk, scene.wall))
+    at_cap = comm.allreduce(int(np.sum(mu >= rigid)), op=MPI.SUM)
     ncells = r.problem.tagged.mesh.topology.index_map(2).size_global
     info = {
         "converged": r.solve.converged,
