@@ -130,7 +130,7 @@ def report(rows, solvers) -> str:
     lines = [
         "# Stability matrix (measured)",
         "",
-        "Newton: Newton-Krylov with pseudo-transient continuation to a true residual of "
+        "Newton: pseudo-transient Newton on the log viscosities (Krylov or direct Woodbury steps, exact (u, p) Newton at the end) to a true residual of "
         "1e-8. Picard: the paper's protocol (epsilon = 0.01 on the velocity change; its "
         "final true residual is shown). Base scene: the paper's plane silo.",
         "",
