@@ -130,9 +130,10 @@ def report(rows, solvers) -> str:
     lines = [
         "# Stability matrix (measured)",
         "",
-        "Newton: pseudo-transient Newton on the log viscosities (Krylov or direct Woodbury steps, exact (u, p) Newton at the end) to a true residual of "
-        "1e-8. Picard: the paper's protocol (epsilon = 0.01 on the velocity change; its "
-        "final true residual is shown). Base scene: the paper's plane silo.",
+        "Newton: pseudo-transient Newton on the log viscosities (Krylov or direct Woodbury "
+        "steps, exact (u, p) Newton at the end) to a true residual of 1e-8. Picard: the "
+        "paper's protocol (epsilon = 0.01 on the velocity change; its final true residual "
+        "is shown). Base scene: the paper's plane silo.",
         "",
         f"| case | parameter | value | {head} |",
         "| --- | --- | --- |" + " --- |" * len(solvers),

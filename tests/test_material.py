@@ -21,7 +21,9 @@ def hand_mu(dii, p, phi, m, gamma, c):
     [(1e-2, 10.0, 0.0), (0.25, 3.0, 0.0), (1e-2, 10.0, 2.0), (4.0, 0.5, 0.0)],
 )
 def test_eq19_hand_values(dii, p, c):
-    mat = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0, c=c, reg=Regularisation(mu_max=1e9, cap="hard"))
+    mat = GrayStiles(
+        phi_deg=33.0, m=0.65, gamma=1.0, c=c, reg=Regularisation(mu_max=1e9, cap="hard")
+    )
     assert mat.viscosity_numpy(dii, p) == pytest.approx(
         hand_mu(dii, p, 33.0, 0.65, 1.0, c), rel=1e-14
     )

@@ -219,12 +219,20 @@ def run_one(
         try:
             proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
         except subprocess.TimeoutExpired:
-            return dict(refinement=refinement, ranks=ranks, converged=False,
-                        reason=f"timeout after {timeout:g} s")
+            return dict(
+                refinement=refinement,
+                ranks=ranks,
+                converged=False,
+                reason=f"timeout after {timeout:g} s",
+            )
         if proc.returncode != 0 or not out.exists():
             tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-            return dict(refinement=refinement, ranks=ranks, converged=False,
-                        reason=f"exit {proc.returncode}: {' | '.join(tail)}")
+            return dict(
+                refinement=refinement,
+                ranks=ranks,
+                converged=False,
+                reason=f"exit {proc.returncode}: {' | '.join(tail)}",
+            )
         return json.loads(out.read_text())
 
 
@@ -251,6 +259,7 @@ def run_linear(refinement: int, timeout: float | None = None) -> list[dict]:
 
 def read_csv(path: Path) -> list[dict]:
     """Rows of a CSV written by :func:`write_csv`, numbers parsed."""
+
     def parse(v: str):
         if v in ("True", "False"):
             return v == "True"
@@ -301,7 +310,10 @@ def report(rows: list[dict], linear: list[dict]) -> str:
     out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [
-            r.get("refinement"), r.get("ranks"), r.get("ndofs", "-"), r.get("iterations", "-"),
+            r.get("refinement"),
+            r.get("ranks"),
+            r.get("ndofs", "-"),
+            r.get("iterations", "-"),
             f"{r.get('symbolic_count', '-')}/{r.get('numeric_count', '-')}",
             _fmt(r.get("total_s", math.nan), ".1f"),
         ]
@@ -325,8 +337,11 @@ def report(rows: list[dict], linear: list[dict]) -> str:
     worst = max((r["overhead_ratio"] for r in big), default=math.nan)
     out.append(
         "- Overhead <= 0.5 of numeric factorisation + substitutions at >= 1e5 dofs: "
-        + (f"worst {worst:.2f} over {len(big)} runs: {'met' if worst <= 0.5 else 'NOT met'}."
-           if big else "no converged run at >= 1e5 dofs: NOT measured.")
+        + (
+            f"worst {worst:.2f} over {len(big)} runs: {'met' if worst <= 0.5 else 'NOT met'}."
+            if big
+            else "no converged run at >= 1e5 dofs: NOT measured."
+        )
     )
     sym = sorted({r.get("symbolic_count") for r in ok})
     out.append(
@@ -340,8 +355,11 @@ def report(rows: list[dict], linear: list[dict]) -> str:
         met = r.get("converged") and r["total_s"] < 600 and total_mb < 16e3
         out.append(
             f"- 1M dofs on 2 ranks ({r['ndofs']} dofs): "
-            + (f"{r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB summed over ranks: "
-               if r.get("converged") else f"{r.get('reason')}: ")
+            + (
+                f"{r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB summed over ranks: "
+                if r.get("converged")
+                else f"{r.get('reason')}: "
+            )
             + ("met." if met else "NOT met (target < 600 s, < 16 GB).")
         )
     if not million:

@@ -27,6 +27,7 @@ from .timing import PhaseTimes
 
 logger = logging.getLogger(__name__)
 
+
 def all_finite(comm: MPI.Comm, *arrays: np.ndarray) -> bool:
     """True on every rank if all local values of all arrays are finite (collective)."""
     ok = all(bool(np.isfinite(a).all()) for a in arrays)
