@@ -165,7 +165,7 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
     lines = [
         f"# Error against run time: {case}",
         "",
-        f"Measured on {size} MPI rank(s). 'converged' runs use the Newton-Krylov solver to a "
+        f"Measured on {size} MPI rank(s). 'converged' runs use the default Newton solver to a "
         "true residual of 1e-8; 'paper' runs the paper's Picard protocol (epsilon = 0.01).",
         "",
         "References:",
@@ -175,7 +175,7 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
     lines += [
         "",
         "| refinement | cells | velocity dofs | solver | iterations | linear solves | "
-        "wall time s | mesh / assembly / solve / viscosity s | peak wall stress kPa (err %) "
+        f"wall time s | {' / '.join(PHASES)} s | peak wall stress kPa (err %) "
         "| discharge (err %) | outlet axis velocity m/s (err %) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
@@ -199,7 +199,10 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
             f"left out of the references, the plot and the answers below."
         )
     for key, name in QOI.items():
-        ok = [r for r in tight if r.get(f"error_{key}_percent", math.inf) <= 1.0]
+        # the coarsest level from which on every finer level stays within 1 % (a lucky
+        # coarse level of a non-monotone series does not count)
+        within = [r.get(f"error_{key}_percent", math.inf) <= 1.0 for r in tight]
+        ok = [r for i, r in enumerate(tight) if all(within[i:])]
         if ok and refs[key][1] is not None:
             r = ok[0]
             lines.append(

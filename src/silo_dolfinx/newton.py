@@ -223,6 +223,7 @@ def solve_newton(
         raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
     mode = "direct" if step == "direct" else "krylov"
     shift, rejections, best = shift0, 0, [res]
+    weight = np.ones_like(y)
     stale = False
     x_try = x.duplicate()
     eta = krylov_rtol
@@ -278,16 +279,16 @@ def solve_newton(
         if mode == "direct":
             # Woodbury: ((1+s) I + U J^-1 V)^-1 with U = diag(1/M) H, V = C diag(mu):
             # dy = -r/a + U (J + V U / a)^-1 V r / a^2,  a = 1 + s.
-            a = 1.0 + shift
-            pb.dmu_vec.array[:] = mu * r
+            a = 1.0 + shift * weight
+            pb.dmu_vec.array[:] = mu * r / a
             pb.C.mult(pb.dmu_vec, cw)
             pb.shifted_solve(mu / (means * a), cw, sw)
             solves += 1
             pb.H.mult(sw, hq)
-            dy.array[:] = -r / a + hq.array_r / (means * a * a)
+            dy.array[:] = -r / a + hq.array_r / (means * a)
             krylov_its = 0
         else:
-            op.shift, op.mu, op.means = shift, mu, means
+            op.shift, op.mu, op.means = shift * weight, mu, means
             rhs.array[:] = -r
             dy.set(0.0)
             gmres.setTolerances(rtol=eta)
@@ -303,7 +304,13 @@ def solve_newton(
             raise SolverError(f"NaN caught in the linearisation at step {k}")
         step_y = dy.array_r
         big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
-        if big > max_log_step:
+        import os
+        if os.environ.get("LOCAL"):
+            over = np.abs(step_y) > max_log_step
+            weight[over] *= np.abs(step_y[over]) / max_log_step
+            weight[~over] = np.maximum(1.0, weight[~over] * 0.5)
+            step_y = np.clip(step_y, -max_log_step, max_log_step)
+        elif big > max_log_step:
             step_y = step_y * (max_log_step / big)
         y_new = np.clip(y + step_y, lo, hi)
         g_new, res_new, means_new = evaluate(y_new)
