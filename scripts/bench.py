@@ -22,6 +22,11 @@ def main(argv=None) -> int:
     ap.add_argument("--ranks", default="1,2", help="MPI ranks per measurement")
     ap.add_argument("--linear-levels", default="1,2,4", help="'' to skip the linear study")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per measurement")
+    ap.add_argument(
+        "--step-limits",
+        default="",
+        help="LEVEL=N,...: stop those levels after N nonlinear steps (per-step costs only)",
+    )
     ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
     args = ap.parse_args(argv)
     if args.report_only:
@@ -30,7 +35,9 @@ def main(argv=None) -> int:
     else:
         levels = [int(v) for v in args.levels.split(",") if v]
         ranks = [int(v) for v in args.ranks.split(",") if v]
-        rows = benchmark.run_series(levels, ranks, args.timeout)
+        limits = dict(item.split("=") for item in args.step_limits.split(",") if item)
+        limits = {int(k): int(v) for k, v in limits.items()}
+        rows = benchmark.run_series(levels, ranks, args.timeout, limits)
         linear = [
             row
             for level in (int(v) for v in args.linear_levels.split(",") if v)
@@ -42,7 +49,7 @@ def main(argv=None) -> int:
     text = benchmark.report(rows, linear)
     (args.out / "bench.md").write_text(text)
     print(text)
-    failed = [r for r in rows if not r.get("converged")]
+    failed = [r for r in rows if not (r.get("converged") or r.get("step_limit"))]
     return 1 if failed else 0
 
 

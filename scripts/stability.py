@@ -164,6 +164,37 @@ def report(rows, solvers) -> str:
                 f"- {r['solver']}, {r['case']} {r['parameter']} = {r['value']}: "
                 f"{r['outcome']} — {r['reason']}"
             )
+    lines += ["", "## Which regime breaks which method", ""]
+    for s in solvers:
+        done = [
+            r for r in rows if r["solver"] == s and r["outcome"] in ("converged", "round-off floor")
+        ]
+        hardest = sorted(done, key=lambda r: -r["linear_solves"])[:3]
+        names = ", ".join(
+            f"{r['case']} {r['parameter']} = {r['value']} ({r['linear_solves']} solves)"
+            for r in hardest
+        )
+        worst = max((r["residual"] for r in done), default=float("nan"))
+        lines.append(
+            f"- {s}: hardest converged cells {names}; largest final true residual of a "
+            f"converged cell {worst:.1e}."
+        )
+    lines += [
+        "",
+        "The paper's Picard stops on the velocity change, so its 'converged' cells end at a "
+        "true residual of order 1 (the iterate is still far from the discrete solution); it "
+        "fails where the fixed-point map is not contractive (m = 1, high cohesion, refined "
+        "hoppers), reaching the iteration limit. The default solver's defences, each for a "
+        "regime of this matrix: the mixed form (zeta enters as 1/zeta: no round-off at "
+        "zeta = 1e12); the series viscosity cap (no kink where cells turn rigid: stiff "
+        "gamma, thin layers, refined meshes); a step changes no log-viscosity by more than 2 "
+        "and a step that doubles the residual is rejected with a 4x larger pseudo-time shift "
+        "(mu0 far from the solution, c = 20 kPa); direct Woodbury steps once GMRES needs more "
+        "back-substitutions than a factorisation costs (fine meshes); exact Newton in (u, p) "
+        "below a residual of 1e-2 (quadratic end). The hardest regime for it is the "
+        "nearly rigid-plastic limit of large gamma (the rate term 2 sqrt(D_II) / gamma of "
+        "eq. 19 vanishes), where the pseudo-time transient is long.",
+    ]
     return "\n".join(lines) + "\n"
 
 

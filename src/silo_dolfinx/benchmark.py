@@ -236,12 +236,25 @@ def run_one(
         return json.loads(out.read_text())
 
 
-def run_series(levels: list[int], ranks: list[int], timeout: float | None = None) -> list[dict]:
-    """Every (refinement, ranks) pair, one job each, in order; progress on stdout."""
-    rows = []
+def run_series(
+    levels: list[int],
+    ranks: list[int],
+    timeout: float | None = None,
+    step_limits: dict[int, int] | None = None,
+) -> list[dict]:
+    """Every (refinement, ranks) pair, one job each, in order; progress on stdout.
+
+    ``step_limits`` maps a refinement to a number of nonlinear steps after which that run
+    stops: its row then measures the cost per step only (``step_limit`` set).
+    """
+    rows, step_limits = [], step_limits or {}
     for level in levels:
         for n in ranks:
-            row = run_one(level, n, timeout)
+            limit = step_limits.get(level)
+            params = {} if limit is None else {"max_iterations": limit}
+            row = run_one(level, n, timeout, **params)
+            if limit is not None:
+                row["step_limit"] = limit
             rows.append(row)
             print(
                 f"bench: refinement {level:3d}  ranks {n}  ndofs {row.get('ndofs', '-')}  "
@@ -295,6 +308,7 @@ def _fmt(v, spec=".3g") -> str:
 def report(rows: list[dict], linear: list[dict]) -> str:
     """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study."""
     ok = [r for r in rows if r.get("converged")]
+    timed = [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
     out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
     out += [
         "Paper's plane silo solved to the tight tolerance (true relative residual 1e-8, default "
@@ -321,19 +335,25 @@ def report(rows: list[dict], linear: list[dict]) -> str:
         cells += [
             _fmt(r.get("overhead_ratio", math.nan), ".2f"),
             _fmt(r.get("peak_mb_max", math.nan), ".0f"),
-            "converged" if r.get("converged") else r.get("reason", "failed"),
+            "converged"
+            if r.get("converged")
+            else (
+                f"stopped after {r['step_limit']} steps (cost per step only)"
+                if r.get("step_limit") and "total_s" in r
+                else r.get("reason", "failed")
+            ),
         ]
         out.append("| " + " | ".join(str(c) for c in cells) + " |")
     out += ["", "## Cost exponents (time per iteration ~ dofs^k, least squares fit)", ""]
     out += ["| ranks | " + " | ".join(PHASES) + " | total |", "|" + "---|" * (len(PHASES) + 2)]
-    for n in sorted({r["ranks"] for r in ok}):
-        sub = [r for r in ok if r["ranks"] == n]
+    for n in sorted({r["ranks"] for r in timed}):
+        sub = [r for r in timed if r["ranks"] == n]
         dofs = [r["ndofs"] for r in sub]
         ks = [fit_exponent(dofs, [r[f"{p}_s_per_it"] for r in sub]) for p in PHASES]
         ks.append(fit_exponent(dofs, [r["total_s"] for r in sub]))
         out.append(f"| {n} | " + " | ".join(_fmt(k, ".2f") for k in ks) + " |")
     out += ["", "## Targets", ""]
-    big = [r for r in ok if r["ndofs"] >= 1e5]
+    big = [r for r in timed if r["ndofs"] >= 1e5]
     worst = max((r["overhead_ratio"] for r in big), default=math.nan)
     out.append(
         "- Overhead <= 0.5 of numeric factorisation + substitutions at >= 1e5 dofs: "
@@ -353,26 +373,36 @@ def report(rows: list[dict], linear: list[dict]) -> str:
     for r in million:
         total_mb = sum(float(v) for v in str(r.get("peak_mb_ranks", "0")).split(";"))
         met = r.get("converged") and r["total_s"] < 600 and total_mb < 16e3
-        out.append(
-            f"- 1M dofs on 2 ranks ({r['ndofs']} dofs): "
-            + (
-                f"{r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB summed over ranks: "
-                if r.get("converged")
-                else f"{r.get('reason')}: "
+        if r.get("converged"):
+            what = f"solved in {r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB over the ranks"
+        elif "total_s" in r:
+            what = (
+                f"not solved ({r.get('reason')}); {r['total_s'] / r['iterations']:.0f} s per "
+                f"nonlinear step, peak {total_mb / 1e3:.1f} GB over the ranks"
             )
-            + ("met." if met else "NOT met (target < 600 s, < 16 GB).")
+        else:
+            what = str(r.get("reason"))
+        out.append(
+            f"- 1M dofs on 2 ranks ({r['ndofs']} dofs): {what}: "
+            + ("met." if met else "NOT met (target: solved to 1e-8 in < 600 s, < 16 GB).")
         )
     if not million:
         out.append("- 1M dofs on 2 ranks: not run in this series: NOT measured.")
-    by = {(r["refinement"], r["ranks"]): r for r in ok}
+    by = {(r["refinement"], r["ranks"]): r for r in timed}
     for (level, n), r in sorted(by.items()):
-        if n == 2 and (level, 1) in by and r["ndofs"] >= 2.5e5:
-            sp = by[(level, 1)]["total_s"] / r["total_s"]
-            out.append(
-                f"- 2-rank speed-up at {r['ndofs']} dofs: {sp:.2f} "
-                f"({'met' if sp >= 1.6 else 'NOT met'}, target >= 1.6)."
-            )
-    if not any(r["ndofs"] >= 2.5e5 and r["ranks"] == 2 for r in ok):
+        one = by.get((level, 1))
+        if n != 2 or one is None or r["ndofs"] < 2.5e5:
+            continue
+        if r.get("converged") and one.get("converged"):
+            sp, what = one["total_s"] / r["total_s"], "whole solve"
+        else:
+            sp = (one["total_s"] / one["iterations"]) / (r["total_s"] / r["iterations"])
+            what = f"time per nonlinear step over {r['iterations']} steps, not a converged solve"
+        out.append(
+            f"- 2-rank speed-up at {r['ndofs']} dofs: {sp:.2f} ({what}; "
+            f"{'met' if sp >= 1.6 else 'NOT met'}, target >= 1.6)."
+        )
+    if not any(r["ndofs"] >= 2.5e5 and r["ranks"] == 2 for r in timed):
         out.append("- 2-rank speed-up at >= 250k dofs: no converged pair: NOT measured.")
     if linear:
         out += ["", "## Iterative alternative: field split against MUMPS (1 rank)", ""]

@@ -59,15 +59,12 @@ class _FixedPointJacobian:
         self._hq = problem.mu.x.petsc_vec.duplicate()
         self._dmu = problem.mu.x.petsc_vec.duplicate()
         self.back_solves = 0
-        self.back_time = 0.0
 
     def mult(self, mat, dy, out):
         pb = self.pb
         self._dmu.array[:] = self.mu * dy.array_r
         pb.C.mult(self._dmu, self._cw)
-        tic = time.perf_counter()
         pb.ksp.solve(self._cw, self._sw)  # back-substitution with the current factorisation
-        self.back_time += time.perf_counter() - tic
         self.back_solves += 1
         pb.H.mult(self._sw, self._hq)
         out.array[:] = (1.0 + self.shift) * dy.array_r + self._hq.array_r / self.means
@@ -88,6 +85,7 @@ def solve_newton(
     max_rejections: int = 6,
     max_log_step: float = 2.0,
     step: str = "auto",
+    direct_above: int = 25,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -114,8 +112,13 @@ def solve_newton(
         step: how a pseudo-time step is solved. ``"krylov"``: GMRES on the shell operator,
             one back-substitution of J per iteration; ``"direct"``: exactly, through the
             Woodbury identity, with one factorisation of J + C diag(mu / (M (1 + s))) H (see
-            the module docstring); ``"auto"`` (default): Krylov until a step's back-substitutions
-            cost more than a factorisation (fine meshes, small shifts), then direct.
+            the module docstring); ``"auto"`` (default): Krylov until a step needs more than
+            ``direct_above`` iterations, then direct.
+        direct_above: Krylov iterations per step above which the direct steps take over. A
+            MUMPS factorisation costs 14-16 back-substitutions from 17k to 100k velocity dofs,
+            but a direct step also needs its own factorisation; of 15, 25 and 40, 25 gave
+            the fewest solves on the silo and hopper at r = 1-4. A count, not a timing, so
+            that the run does not depend on the machine (the same steps on 1 and 2 ranks).
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -133,15 +136,11 @@ def solve_newton(
     lo, hi = (math.log(b) for b in pb.mu_bounds)
     solves = 0
 
-    factor_time = [math.inf]
-
     def evaluate(y_local: np.ndarray):
         """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
         nonlocal solves
         pb.set_viscosity(np.exp(y_local))
-        tic = time.perf_counter()
         pb.solve_frozen(x)
-        factor_time[0] = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
         solves += 1
         means = pb.viscosity_means()
         if not all_finite(comm, x.array_r, means):
@@ -223,7 +222,6 @@ def solve_newton(
         raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
     mode = "direct" if step == "direct" else "krylov"
     shift, rejections, best = shift0, 0, [res]
-    weight = np.ones_like(y)
     stale = False
     x_try = x.duplicate()
     eta = krylov_rtol
@@ -279,7 +277,7 @@ def solve_newton(
         if mode == "direct":
             # Woodbury: ((1+s) I + U J^-1 V)^-1 with U = diag(1/M) H, V = C diag(mu):
             # dy = -r/a + U (J + V U / a)^-1 V r / a^2,  a = 1 + s.
-            a = 1.0 + shift * weight
+            a = 1.0 + shift
             pb.dmu_vec.array[:] = mu * r / a
             pb.C.mult(pb.dmu_vec, cw)
             pb.shifted_solve(mu / (means * a), cw, sw)
@@ -288,7 +286,7 @@ def solve_newton(
             dy.array[:] = -r / a + hq.array_r / (means * a)
             krylov_its = 0
         else:
-            op.shift, op.mu, op.means = shift * weight, mu, means
+            op.shift, op.mu, op.means = shift, mu, means
             rhs.array[:] = -r
             dy.set(0.0)
             gmres.setTolerances(rtol=eta)
@@ -297,20 +295,13 @@ def solve_newton(
             if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
                 raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
             krylov_its = gmres.getIterationNumber()
-            back = comm.allreduce(op.back_time / max(op.back_solves, 1), op=MPI.MAX)
-            if step == "auto" and krylov_its * back > factor_time[0]:
+            if step == "auto" and krylov_its > direct_above:
                 mode = "direct"  # from now on a factorisation is cheaper than the iterations
         if not all_finite(comm, dy.array_r):
             raise SolverError(f"NaN caught in the linearisation at step {k}")
         step_y = dy.array_r
         big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
-        import os
-        if os.environ.get("LOCAL"):
-            over = np.abs(step_y) > max_log_step
-            weight[over] *= np.abs(step_y[over]) / max_log_step
-            weight[~over] = np.maximum(1.0, weight[~over] * 0.5)
-            step_y = np.clip(step_y, -max_log_step, max_log_step)
-        elif big > max_log_step:
+        if big > max_log_step:
             step_y = step_y * (max_log_step / big)
         y_new = np.clip(y + step_y, lo, hi)
         g_new, res_new, means_new = evaluate(y_new)
