@@ -223,7 +223,7 @@ def solve_newton(
     mode = "direct" if step == "direct" else "krylov"
     shift, rejections, best = shift0, 0, [res]
     stale = False
-    x_try = x.duplicate()
+    x_try, x_step = x.duplicate(), x.duplicate()
     eta = krylov_rtol
     while True:
         k = result.iterations + 1
@@ -249,22 +249,35 @@ def solve_newton(
             break
         tic = time.perf_counter()
         if res <= switch:
-            # Close to the solution: exact Newton in (u, p), quadratic, no Krylov iterations.
+            # Close to the solution: exact Newton in (u, p), quadratic, no Krylov iterations,
+            # with a backtracking line search on the true residual (trials cost a residual
+            # assembly each, no factorisation).
             x.copy(x_try)
             pb.newton_step(x_try)
             solves += 1
-            means_try = pb.viscosity_means()
-            res_try = pb.true_residual(x_try) if all_finite(comm, x_try.array_r) else math.inf
-            if res_try < res:
-                x_try.copy(x)
-                means, res = means_try, res_try
+            x_try.aypx(-1.0, x)  # x_try <- x - x_try = the Newton correction dx
+            accepted = False
+            for t in 0.5 ** np.arange(7):
+                x.copy(x_step)
+                x_step.axpy(-t, x_try)
+                ok = all_finite(comm, x_step.array_r)
+                res_try = pb.true_residual(x_step) if ok else math.inf
+                if res_try < (1.0 - 1e-4 * t) * res:
+                    accepted = True
+                    break
+            if accepted:
+                x_step.copy(x)
+                means, res = pb.viscosity_means(), res_try
                 y = np.clip(np.log(means), lo, hi)
                 stale = True  # the factorisation is no longer the Picard one at exp(y)
                 best.append(min(best[-1], res))
-                record(k, rel_change(), res, "newton-w", math.inf, 0, tic)
+                record(k, rel_change(), res, "newton-w", math.inf, 0, tic, f"  step {float(t):g}")
                 continue
-            switch = 0.0  # back to pseudo-time steps for good
+            if comm.rank == 0:
+                logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
+            switch = 0.5 * res  # retry once pseudo-time steps have halved the residual
             pb.set_state(x)
+            stale = True
         if stale:
             g, res, means = evaluate(y)
             r = y - g
@@ -344,6 +357,6 @@ def solve_newton(
     pb.finalise_fields()
     result.wall_time_s = time.perf_counter() - start
     result.linear_solves = solves
-    for obj in (x, x_old, x_try, rhs, dy, jac, gmres, cw, sw, hq, pb.dmu_vec):
+    for obj in (x, x_old, x_try, x_step, rhs, dy, jac, gmres, cw, sw, hq, pb.dmu_vec):
         obj.destroy()
     return result
