@@ -130,6 +130,14 @@ FIELD_SPLIT = {
 }
 
 
+#: The same with an exact (LU) velocity block: isolates the Schur-complement approximation.
+FIELD_SPLIT_EXACT_U = {
+    **FIELD_SPLIT,
+    "fieldsplit_u_pc_type": "lu",
+    "fieldsplit_u_pc_factor_mat_solver_type": "mumps",
+}
+
+
 def _one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None) -> dict:
     """The Picard system at viscosity ``mu`` solved once with the scene's linear solver."""
     pb = MixedProblem(tagged, scene)
@@ -157,6 +165,7 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
     """
     lu_scene = paper_scene("silo", refinement=refinement)
     fs_scene = paper_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT)
+    ex_scene = paper_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT_EXACT_U)
     converged = run(lu_scene, comm).problem
     fields = {
         "constant mu0": np.full(converged._cells.size, lu_scene.numerics.mu0),
@@ -166,6 +175,7 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
     for name, mu in fields.items():
         lu, x, _ = _one_linear_solve(converged.tagged, lu_scene, mu)
         fs, _, _ = _one_linear_solve(converged.tagged, fs_scene, mu, x)
+        ex, _, _ = _one_linear_solve(converged.tagged, ex_scene, mu, x)
         rows.append(
             dict(
                 refinement=refinement,
@@ -177,6 +187,9 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
                 fieldsplit_iterations=fs["iterations"],
                 fieldsplit_converged=fs["converged"],
                 fieldsplit_difference=fs.get("difference", math.nan),
+                exact_u_s=ex["seconds"],
+                exact_u_iterations=ex["iterations"],
+                exact_u_converged=ex["converged"],
             )
         )
     return rows
@@ -411,19 +424,53 @@ def report(rows: list[dict], linear: list[dict]) -> str:
             "viscosity and at the converged one, solved by MUMPS LU and by the field split "
             "(`silo_dolfinx.benchmark.FIELD_SPLIT`, pass it with `--petsc KEY=VALUE`): FGMRES, "
             "Schur complement preconditioned by the 1/mu pressure mass matrix, GAMG on the "
-            "velocity block, relative tolerance 1e-8, at most 500 iterations.",
+            "velocity block, relative tolerance 1e-8, at most 500 iterations; and the same with "
+            "an exact (LU) velocity block, which leaves only the Schur-complement "
+            "approximation.",
             "",
             "| r | dofs | viscosity | LU s | field split s | iterations | converged | "
-            "difference to LU |",
-            "|---|---|---|---|---|---|---|---|",
+            "difference to LU | exact-velocity split s | iterations | converged |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for r in linear:
             out.append(
                 f"| {r.get('refinement')} | {r.get('ndofs', '-')} | {r.get('viscosity', '-')} | "
                 f"{_fmt(r.get('lu_s', math.nan))} | {_fmt(r.get('fieldsplit_s', math.nan))} | "
                 f"{r.get('fieldsplit_iterations', '-')} | {r.get('fieldsplit_converged', '-')} | "
-                f"{_fmt(r.get('fieldsplit_difference', math.nan), '.1e')} |"
+                f"{_fmt(r.get('fieldsplit_difference', math.nan), '.1e')} | "
+                f"{_fmt(r.get('exact_u_s', math.nan))} | {r.get('exact_u_iterations', '-')} | "
+                f"{r.get('exact_u_converged', '-')} |"
             )
+        fs_ok = [r for r in linear if r.get("fieldsplit_converged")]
+        ex_ok = [r for r in linear if r.get("exact_u_converged")]
+        ex_its = [
+            f"{r['exact_u_iterations']} (r = {r['refinement']}, {r['viscosity']})" for r in ex_ok
+        ]
+        out += [
+            "",
+            "When to pick which: "
+            + (
+                f"the GAMG field split converged in {len(fs_ok)} of {len(linear)} systems; "
+                if fs_ok
+                else "the GAMG field split converged in none of these systems; "
+            )
+            + (
+                "with an exact velocity block the Schur iteration needs "
+                + ", ".join(ex_its)
+                + " iterations. "
+                if ex_its
+                else "even with an exact velocity block it does not converge. "
+            )
+            + "The Schur complement of this discretisation (Q2 velocity with the 2x2-point "
+            "DQ1 pressure of reduced integration, whose inf-sup constant is small, and a "
+            "viscosity contrast of 1e4 between sheared and rigid cells) is not matched by the "
+            "1/mu pressure mass matrix, so on a workstation MUMPS LU is the choice at every "
+            "size measured (its cost per factorisation grows as dofs^k with k from the table "
+            "above, and its memory stays far below 16 GB at 1M dofs). Beyond one machine the "
+            "same options run MUMPS distributed over more ranks; an iterative solver needs a "
+            "stable pair (e.g. Q2-P1disc) and an augmented-Lagrangian or viscosity-weighted "
+            "block preconditioner, which this code does not provide yet.",
+        ]
     return "\n".join(out) + "\n"
 
 
