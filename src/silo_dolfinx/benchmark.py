@@ -407,10 +407,14 @@ def report(rows: list[dict], linear: list[dict]) -> str:
         if n != 2 or one is None or r["ndofs"] < 2.5e5:
             continue
         if r.get("converged") and one.get("converged"):
-            sp, what = one["total_s"] / r["total_s"], "whole solve"
+            sp, what = one["total_s"] / r["total_s"], "whole run"
         else:
-            sp = (one["total_s"] / one["iterations"]) / (r["total_s"] / r["iterations"])
-            what = f"time per nonlinear step over {r['iterations']} steps, not a converged solve"
+            per_step = [sum(row[f"{p}_s_per_it"] for p in PHASES) for row in (one, r)]
+            sp = per_step[0] / per_step[1]
+            what = (
+                f"cost of a nonlinear step (all phases) over {r['iterations']} steps, not a "
+                "converged solve"
+            )
         out.append(
             f"- 2-rank speed-up at {r['ndofs']} dofs: {sp:.2f} ({what}; "
             f"{'met' if sp >= 1.6 else 'NOT met'}, target >= 1.6)."

@@ -381,9 +381,10 @@ def report(outcomes: list[Outcome], pngs: list[str], wall_time: float, size: int
         "",
         "## Share of cells at the viscosity cap mu_max (converged solution)",
         "",
-        "Where most cells sit at mu_max the material is below yield almost everywhere and "
-        "the computed (creeping) velocity is set by the cap, not by the model: such "
-        "velocities are not physical results.",
+        "A cell counts as at the cap when its eq. 19 viscosity reaches mu_max (with the "
+        "default series cap: mu >= mu_max / 2). Where most cells sit at the cap the material "
+        "is below yield almost everywhere and the computed (creeping) velocity is set by the "
+        "cap, not by the model: such velocities are not physical results.",
         "",
         "| run | cells at mu_max, paper protocol | cells at mu_max, converged |",
         "| --- | --- | --- |",
