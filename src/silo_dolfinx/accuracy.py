@@ -219,12 +219,23 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
             finest, order = tight[-1], refs[key][1]
             err = finest[f"error_{key}_percent"]
             factor = finest["refinement"] * err ** (1.0 / order)
+            cells = 130 * factor**2
+            cost = ""
+            if len(tight) >= 2:  # time ~ cells^k from the two finest converged levels
+                a, b = tight[-2], tight[-1]
+                k = math.log(b["wall_time_s"] / a["wall_time_s"]) / math.log(
+                    b["ncells"] / a["ncells"]
+                )
+                seconds = b["wall_time_s"] * (cells / b["ncells"]) ** k
+                cost = (
+                    f", about {seconds:.2g} s on this machine if the solve converged there "
+                    f"(run time ~ elements^{k:.2f} between the two finest levels)"
+                )
             lines.append(
                 f"- No converged level gets the {name} within 1 %: the finest "
                 f"({finest['ncells']} elements, {finest['wall_time_s']:.1f} s) is "
                 f"{err:.1f} % off; at the observed order {order:.2f} about "
-                f"{130 * factor**2:.2g} elements (refinement {factor:.0f}) would be "
-                f"needed."
+                f"{cells:.2g} elements (refinement {factor:.0f}) would be needed{cost}."
             )
         p1 = next((r for r in paper if r["refinement"] == 1 and f"error_{key}_percent" in r), None)
         if p1 is not None:
