@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from silo_dolfinx import benchmark
+from silo_dolfinx.tables import read_rows, write_rows
 
 
 def main(argv=None) -> int:
@@ -30,8 +31,8 @@ def main(argv=None) -> int:
     ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
     args = ap.parse_args(argv)
     if args.report_only:
-        rows = benchmark.read_csv(args.out / "bench.csv")
-        linear = benchmark.read_csv(args.out / "linear.csv")
+        rows = read_rows(args.out / "bench.csv")
+        linear = read_rows(args.out / "linear.csv")
     else:
         levels = [int(v) for v in args.levels.split(",") if v]
         ranks = [int(v) for v in args.ranks.split(",") if v]
@@ -44,8 +45,8 @@ def main(argv=None) -> int:
             for row in benchmark.run_linear(level, args.timeout)
         ]
         args.out.mkdir(parents=True, exist_ok=True)
-        benchmark.write_csv(rows, args.out / "bench.csv")
-        benchmark.write_csv(linear, args.out / "linear.csv")
+        write_rows(rows, args.out / "bench.csv")
+        write_rows(linear, args.out / "linear.csv")
     text = benchmark.report(rows, linear)
     (args.out / "bench.md").write_text(text)
     print(text)

@@ -8,13 +8,13 @@ Writes ``convergence.csv``, ``convergence.png`` and ``convergence.md``.
 """
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
 from mpi4py import MPI
 
 from silo_dolfinx import accuracy
+from silo_dolfinx.tables import read_rows, write_rows
 
 SENSITIVITY = {
     "layer_thickness": (0.01, 0.02, 0.04),
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     comm = MPI.COMM_WORLD
     if args.report_only:
         if comm.rank == 0:
-            every = accuracy.read_rows(args.out / "convergence.csv")
+            every = read_rows(args.out / "convergence.csv")
             rows = [r for r in every if "parameter" not in r]
             sens = [r for r in every if "parameter" in r]
             size = args.ranks or rows[0].get("mpi_size")
@@ -67,11 +67,7 @@ def main(argv=None) -> int:
                 sens.append({**row, "parameter": parameter, "value": v})
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
-        keys = sorted({k for r in rows + sens for k in r})
-        with open(args.out / "convergence.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, keys)
-            writer.writeheader()
-            writer.writerows(rows + sens)
+        write_rows(rows + sens, args.out / "convergence.csv")
         write(args, rows, sens, comm.size)
     return 0
 

@@ -13,6 +13,7 @@ from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.mixed import MixedProblem
 from silo_dolfinx.newton import solve_newton
 from silo_dolfinx.simulation import build_mesh
+from silo_dolfinx.tables import read_rows
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
 
@@ -43,13 +44,13 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
         code = main(["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"])
     code = comm.bcast(code, root=0)
     assert code == 0
-    rows = benchmark.read_csv(out / "bench.csv")
+    rows = read_rows(out / "bench.csv")
     assert [(r["ranks"], r["converged"]) for r in rows] == [(1, True), (2, True)]
     assert rows[0]["ndofs"] == rows[1]["ndofs"]
     # the same discrete problem on 1 and 2 ranks
     rel = abs(rows[0]["max_wall_stress_kPa"] / rows[1]["max_wall_stress_kPa"] - 1)
     assert rel < 1e-8
-    linear = benchmark.read_csv(out / "linear.csv")
+    linear = read_rows(out / "linear.csv")
     assert {r["viscosity"] for r in linear} == {"constant mu0", "converged"}
     text = (out / "bench.md").read_text()
     assert "## Cost exponents" in text and "| 1 | 2 | 1654 |" in text

@@ -93,26 +93,6 @@ def references(tight: list[dict]) -> dict:
     return out
 
 
-def read_rows(path: Path) -> list[dict]:
-    """Rows of a convergence.csv, with numbers and booleans restored."""
-    import csv
-
-    def value(text: str):
-        if text in ("True", "False"):
-            return text == "True"
-        try:
-            return int(text)
-        except ValueError:
-            pass
-        try:
-            return float(text)
-        except ValueError:
-            return text
-
-    with open(path, newline="") as f:
-        return [{k: value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
-
-
 def add_errors(rows: list[dict], refs: dict) -> None:
     """Relative error of every qoi against its reference, in %, added to the rows."""
     for r in rows:

@@ -16,7 +16,6 @@ Units: s, MB, kPa, m.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import os
@@ -281,33 +280,6 @@ def run_linear(refinement: int, timeout: float | None = None) -> list[dict]:
     """The linear-solver comparison at one refinement (1 rank), as its own job."""
     rows = run_one(refinement, 1, timeout, linear=True)
     return rows if isinstance(rows, list) else [rows]
-
-
-def read_csv(path: Path) -> list[dict]:
-    """Rows of a CSV written by :func:`write_csv`, numbers parsed."""
-
-    def parse(v: str):
-        if v in ("True", "False"):
-            return v == "True"
-        try:
-            return int(v)
-        except ValueError:
-            try:
-                return float(v)
-            except ValueError:
-                return v
-
-    with open(path) as f:
-        return [{k: parse(v) for k, v in r.items() if v != ""} for r in csv.DictReader(f)]
-
-
-def write_csv(rows: list[dict], path: Path) -> None:
-    """All rows, union of the keys, sorted columns."""
-    keys = sorted({k for r in rows for k in r})
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, keys)
-        writer.writeheader()
-        writer.writerows(rows)
 
 
 def _fmt(v, spec=".3g") -> str:

@@ -1,0 +1,32 @@
+"""Measurement tables as CSV: rows of dicts with the union of their keys, read back typed."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+
+def _value(text: str):
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def read_rows(path: Path) -> list[dict]:
+    """Rows of a CSV written by :func:`write_rows`, numbers and booleans restored."""
+    with open(path, newline="") as f:
+        return [{k: _value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+
+
+def write_rows(rows: list[dict], path: Path) -> None:
+    """All rows, the union of their keys as sorted columns (missing values left empty)."""
+    keys = sorted({k for r in rows for k in r})
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, keys)
+        writer.writeheader()
+        writer.writerows(rows)
