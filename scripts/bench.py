@@ -28,6 +28,13 @@ def main(argv=None) -> int:
         default="",
         help="LEVEL=N,...: stop those levels after N nonlinear steps (per-step costs only)",
     )
+    ap.add_argument(
+        "--variant",
+        action="append",
+        default=[],
+        help="KEY=VALUE scene override for this series (e.g. mu_max=1000); rows are labelled",
+    )
+    ap.add_argument("--append", action="store_true", help="add the rows to the existing CSVs")
     ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
     args = ap.parse_args(argv)
     if args.report_only:
@@ -38,13 +45,18 @@ def main(argv=None) -> int:
         ranks = [int(v) for v in args.ranks.split(",") if v]
         limits = dict(item.split("=") for item in args.step_limits.split(",") if item)
         limits = {int(k): int(v) for k, v in limits.items()}
-        rows = benchmark.run_series(levels, ranks, args.timeout, limits)
+        variant = {k: float(v) for k, v in (item.split("=") for item in args.variant)}
+        rows = benchmark.run_series(levels, ranks, args.timeout, limits, variant)
         linear = [
             row
             for level in (int(v) for v in args.linear_levels.split(",") if v)
             for row in benchmark.run_linear(level, args.timeout)
         ]
         args.out.mkdir(parents=True, exist_ok=True)
+        if args.append:
+            rows = read_rows(args.out / "bench.csv") + rows
+            if (args.out / "linear.csv").exists():
+                linear = read_rows(args.out / "linear.csv") + linear
         write_rows(rows, args.out / "bench.csv")
         write_rows(linear, args.out / "linear.csv")
     text = benchmark.report(rows, linear)

@@ -53,7 +53,7 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
     linear = read_rows(out / "linear.csv")
     assert {r["viscosity"] for r in linear} == {"constant mu0", "converged"}
     text = (out / "bench.md").read_text()
-    assert "## Cost exponents" in text and "| 1 | 2 | 1654 |" in text
+    assert "## Cost exponents" in text and "| 1 | 2 | default | 1654 |" in text
 
 
 def test_fast_path_equals_plain_path():

@@ -253,20 +253,27 @@ def run_series(
     ranks: list[int],
     timeout: float | None = None,
     step_limits: dict[int, int] | None = None,
+    variant: dict | None = None,
 ) -> list[dict]:
     """Every (refinement, ranks) pair, one job each, in order; progress on stdout.
 
     ``step_limits`` maps a refinement to a number of nonlinear steps after which that run
-    stops: its row then measures the cost per step only (``step_limit`` set).
+    stops: its row then measures the cost per step only (``step_limit`` set). ``variant``
+    overrides scene parameters (e.g. ``{"mu_max": 1e3}``); its rows carry a ``variant`` label.
     """
-    rows, step_limits = [], step_limits or {}
+    rows, step_limits, variant = [], step_limits or {}, variant or {}
+    label = ", ".join(
+        f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in variant.items()
+    )
     for level in levels:
         for n in ranks:
             limit = step_limits.get(level)
-            params = {} if limit is None else {"max_iterations": limit}
+            params = dict(variant) if limit is None else {**variant, "max_iterations": limit}
             row = run_one(level, n, timeout, **params)
             if limit is not None:
                 row["step_limit"] = limit
+            if label:
+                row["variant"] = label
             rows.append(row)
             print(
                 f"bench: refinement {level:3d}  ranks {n}  ndofs {row.get('ndofs', '-')}  "
@@ -290,54 +297,11 @@ def _fmt(v, spec=".3g") -> str:
     return str(v)
 
 
-def report(rows: list[dict], linear: list[dict]) -> str:
-    """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study."""
+def _targets(rows: list[dict]) -> list[str]:
+    """The [scale] targets evaluated on one group of rows (default or one variant)."""
+    out = []
     ok = [r for r in rows if r.get("converged")]
     timed = [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
-    out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
-    out += [
-        "Paper's plane silo solved to the tight tolerance (true relative residual 1e-8, default "
-        "Newton solver, MUMPS LU), one `mpiexec` job per row on this 2-core machine. Phase "
-        "times are seconds per nonlinear iteration, the maximum over the ranks; *overhead* is "
-        "everything except the numeric factorisation and the substitutions divided by those "
-        "two (the issue's floor: one LU per linearisation). Peak memory: the largest rank's "
-        "maximum resident set.",
-        "",
-    ]
-    head = ["r", "ranks", "dofs", "steps", "LU sym/num", "total s"]
-    head += [p for p in PHASES] + ["overhead", "peak MB", "result"]
-    out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for r in rows:
-        cells = [
-            r.get("refinement"),
-            r.get("ranks"),
-            r.get("ndofs", "-"),
-            r.get("iterations", "-"),
-            f"{r.get('symbolic_count', '-')}/{r.get('numeric_count', '-')}",
-            _fmt(r.get("total_s", math.nan), ".1f"),
-        ]
-        cells += [_fmt(r.get(f"{p}_s_per_it", math.nan)) for p in PHASES]
-        cells += [
-            _fmt(r.get("overhead_ratio", math.nan), ".2f"),
-            _fmt(r.get("peak_mb_max", math.nan), ".0f"),
-            "converged"
-            if r.get("converged")
-            else (
-                f"stopped after {r['step_limit']} steps (cost per step only)"
-                if r.get("step_limit") and "total_s" in r
-                else r.get("reason", "failed")
-            ),
-        ]
-        out.append("| " + " | ".join(str(c) for c in cells) + " |")
-    out += ["", "## Cost exponents (time per iteration ~ dofs^k, least squares fit)", ""]
-    out += ["| ranks | " + " | ".join(PHASES) + " | total |", "|" + "---|" * (len(PHASES) + 2)]
-    for n in sorted({r["ranks"] for r in timed}):
-        sub = [r for r in timed if r["ranks"] == n]
-        dofs = [r["ndofs"] for r in sub]
-        ks = [fit_exponent(dofs, [r[f"{p}_s_per_it"] for r in sub]) for p in PHASES]
-        ks.append(fit_exponent(dofs, [r["total_s"] for r in sub]))
-        out.append(f"| {n} | " + " | ".join(_fmt(k, ".2f") for k in ks) + " |")
-    out += ["", "## Targets", ""]
     big = [r for r in timed if r["ndofs"] >= 1e5]
     worst = max((r["overhead_ratio"] for r in big), default=math.nan)
     out.append(
@@ -361,9 +325,10 @@ def report(rows: list[dict], linear: list[dict]) -> str:
         if r.get("converged"):
             what = f"solved in {r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB over the ranks"
         elif "total_s" in r:
+            step = sum(r[f"{p}_s_per_it"] for p in PHASES)
             what = (
-                f"not solved ({r.get('reason')}); {r['total_s'] / r['iterations']:.0f} s per "
-                f"nonlinear step, peak {total_mb / 1e3:.1f} GB over the ranks"
+                f"not solved ({r.get('reason')}); {step:.1f} s per nonlinear step, peak "
+                f"{total_mb / 1e3:.1f} GB over the ranks"
             )
         else:
             what = str(r.get("reason"))
@@ -393,6 +358,62 @@ def report(rows: list[dict], linear: list[dict]) -> str:
         )
     if not any(r["ndofs"] >= 2.5e5 and r["ranks"] == 2 for r in timed):
         out.append("- 2-rank speed-up at >= 250k dofs: no converged pair: NOT measured.")
+    return out
+
+
+def report(rows: list[dict], linear: list[dict]) -> str:
+    """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study."""
+    timed = [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
+    out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
+    out += [
+        "Paper's plane silo solved to the tight tolerance (true relative residual 1e-8, default "
+        "Newton solver, MUMPS LU), one `mpiexec` job per row on this 2-core machine. Phase "
+        "times are seconds per nonlinear iteration, the maximum over the ranks; *overhead* is "
+        "everything except the numeric factorisation and the substitutions divided by those "
+        "two (the issue's floor: one LU per linearisation). Peak memory: the largest rank's "
+        "maximum resident set.",
+        "",
+    ]
+    head = ["r", "ranks", "variant", "dofs", "steps", "LU sym/num", "total s"]
+    head += [p for p in PHASES] + ["overhead", "peak MB", "result"]
+    out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [
+            r.get("refinement"),
+            r.get("ranks"),
+            r.get("variant", "default"),
+            r.get("ndofs", "-"),
+            r.get("iterations", "-"),
+            f"{r.get('symbolic_count', '-')}/{r.get('numeric_count', '-')}",
+            _fmt(r.get("total_s", math.nan), ".1f"),
+        ]
+        cells += [_fmt(r.get(f"{p}_s_per_it", math.nan)) for p in PHASES]
+        cells += [
+            _fmt(r.get("overhead_ratio", math.nan), ".2f"),
+            _fmt(r.get("peak_mb_max", math.nan), ".0f"),
+            "converged"
+            if r.get("converged")
+            else (
+                f"stopped after {r['step_limit']} steps (cost per step only)"
+                if r.get("step_limit") and "total_s" in r
+                else r.get("reason", "failed")
+            ),
+        ]
+        out.append("| " + " | ".join(str(c) for c in cells) + " |")
+    default = [r for r in timed if "variant" not in r]
+    out += ["", "## Cost exponents (time per iteration ~ dofs^k, least squares fit)", ""]
+    out += ["| ranks | " + " | ".join(PHASES) + " | total |", "|" + "---|" * (len(PHASES) + 2)]
+    for n in sorted({r["ranks"] for r in default}):
+        sub = [r for r in default if r["ranks"] == n]
+        dofs = [r["ndofs"] for r in sub]
+        ks = [fit_exponent(dofs, [r[f"{p}_s_per_it"] for r in sub]) for p in PHASES]
+        ks.append(fit_exponent(dofs, [r["total_s"] for r in sub]))
+        out.append(f"| {n} | " + " | ".join(_fmt(k, ".2f") for k in ks) + " |")
+    out += ["", "## Targets", ""]
+    out += _targets([r for r in rows if "variant" not in r])
+    for label in sorted({r["variant"] for r in rows if "variant" in r}):
+        out += ["", f"With {label} (not the default regularisation):", ""]
+        out += _targets([r for r in rows if r.get("variant") == label])
     if linear:
         out += ["", "## Iterative alternative: field split against MUMPS (1 rank)", ""]
         out += [
