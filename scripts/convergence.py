@@ -29,7 +29,13 @@ def main(argv=None) -> int:
     ap.add_argument("--scene", choices=("silo", "hopper"), required=True)
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="1,2,4,8")
-    ap.add_argument("--sensitivity-levels", default="1,2,4")
+    ap.add_argument("--sensitivity-levels", default="1,2,4", help="'' to skip")
+    ap.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        help="KEY=VALUE: a parameter changed from the paper's defaults for the whole series",
+    )
     ap.add_argument(
         "--report-only",
         action="store_true",
@@ -58,12 +64,15 @@ def main(argv=None) -> int:
             write(args, rows, sens, size)
         return 0
     levels = [int(v) for v in args.levels.split(",")]
-    rows = [accuracy.measure(args.scene, r, s) for r in levels for s in ("newton", "picard")]
+    params = _params(args)
+    rows = [
+        accuracy.measure(args.scene, r, s, **params) for r in levels for s in ("newton", "picard")
+    ]
     sens = []
-    for level in (int(v) for v in args.sensitivity_levels.split(",")):
+    for level in (int(v) for v in args.sensitivity_levels.split(",") if v):
         for parameter, values in SENSITIVITY.items():
             for v in values:
-                row = accuracy.measure(args.scene, level, "newton", **{parameter: v})
+                row = accuracy.measure(args.scene, level, "newton", **{**params, parameter: v})
                 sens.append({**row, "parameter": parameter, "value": v})
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
@@ -72,12 +81,18 @@ def main(argv=None) -> int:
     return 0
 
 
+def _params(args) -> dict:
+    return {k: float(v) for k, v in (item.split("=") for item in args.param)}
+
+
 def write(args, rows, sens, size) -> None:
     """References, errors, plot and report from the measured rows (rank 0)."""
     refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
     accuracy.add_errors(rows, refs)
     accuracy.plot(rows, args.out / "convergence.png", args.scene)
-    text = accuracy.report(args.scene, rows, refs, sens, size)
+    changed = ", ".join(f"{k} = {v:g}" for k, v in _params(args).items())
+    note = f"Changed from the paper's defaults for the whole series: {changed}." if changed else ""
+    text = accuracy.report(args.scene, rows, refs, sens, size, note)
     (args.out / "convergence.md").write_text(text)
     print(text)
 

@@ -137,7 +137,9 @@ def plot(rows: list[dict], path: Path, case: str) -> None:
     plt.close(fig)
 
 
-def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], size: int) -> str:
+def report(
+    case: str, rows: list[dict], refs: dict, sensitivity: list[dict], size: int, note: str = ""
+) -> str:
     """convergence.md: the table, the references and the plain-language answer."""
     tight = [r for r in rows if r["solver"] == "newton" and r.get("converged")]
     paper = [r for r in rows if r["solver"] == "picard"]
@@ -147,6 +149,7 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
         "",
         f"Measured on {size} MPI rank(s). 'converged' runs use the default Newton solver to a "
         "true residual of 1e-8; 'paper' runs the paper's Picard protocol (epsilon = 0.01).",
+        *(["", note] if note else []),
         "",
         "References:",
         "",
@@ -167,6 +170,8 @@ def report(case: str, rows: list[dict], refs: dict, sensitivity: list[dict], siz
         q = " | ".join(f"{r[k]:.5g} ({r.get(f'error_{k}_percent', math.nan):.2f})" for k in QOI)
         solver = "converged" if r["solver"] == "newton" else "paper"
         conv = "" if r["converged"] else " (not converged)"
+        if r["solver"] == "newton" and not r["converged"]:
+            solver, conv = "tight solve", ": not converged"
         lines.append(
             f"| {r['refinement']} | {r['ncells']} | {r['ndofs']} | {solver}{conv} | "
             f"{r['iterations']} | {r['linear_solves']} | {r['wall_time_s']:.2f} | {ph} | "
