@@ -2,7 +2,7 @@
 
 ``mpiexec -n 2 python scripts/solvers.py --out DIR [--refinements 1,2,4] [--picard-max 3000]``
 
-For the silo and the hopper at each refinement: Newton-Krylov (PTC) to a true residual of 1e-8
+For the silo and the hopper at each refinement: pseudo-transient Newton to a true residual of 1e-8
 and of 1e-6, and the paper's Picard iteration run on to 1e-6 (or until it stalls or reaches the
 limit), timed in the same run; then the cases the paper could not converge. Writes
 ``solvers.csv`` and ``solvers.md``.

@@ -8,8 +8,8 @@ Phases, seconds per nonlinear iteration (max over ranks): ``assembly`` (Picard m
 linearisation C, H), ``residual`` (the nonlinear residual vector), ``viscosity`` (eq. 52 at the
 reduced points), ``symbolic`` and ``numeric`` (MUMPS analysis and factorisation, PETSc events
 ``MatLUFactorSym`` and ``MatLUFactorNum``), ``solve`` (forward/back substitutions,
-``MatSolve``, including those inside the Newton-Krylov iterations), ``krylov`` (the rest of the
-linear and Newton-Krylov solves: GMRES orthogonalisation, products with C and H).
+``MatSolve``, including those inside the Krylov steps), ``krylov`` (the rest of the
+linear and Krylov-step solves: GMRES orthogonalisation, products with C and H).
 Units: s, MB, kPa, m.
 """
 

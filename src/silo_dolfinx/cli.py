@@ -89,7 +89,7 @@ def parser() -> argparse.ArgumentParser:
             "--solver",
             choices=("newton", "picard"),
             default=num.solver,
-            help="newton: Newton-Krylov to the true residual rtol (default); "
+            help="newton: pseudo-transient Newton to the true residual rtol (default); "
             "picard: the paper's direct iteration to the velocity change epsilon",
         )
         n.add_argument(

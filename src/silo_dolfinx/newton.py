@@ -1,4 +1,4 @@
-"""Newton-Krylov on the viscosity fixed point with pseudo-transient continuation (default solver).
+"""Pseudo-transient Newton on the viscosity fixed point (the default solver).
 
 The paper's Picard iteration is the fixed-point map y -> G(y) = log M(S(exp y)) on the element
 log-viscosities y (S: the (u, p) solution at frozen mu, M: eq. 52). For this nearly rigid-plastic

@@ -31,7 +31,7 @@ class Numerics:
     """Numerical parameters of the penalty method and the Picard iteration.
 
     Attributes:
-        solver: ``"newton"`` (default: Newton-Krylov with pseudo-transient continuation on the
+        solver: ``"newton"`` (default: Newton with pseudo-transient continuation on the
             mixed form, stops on the true residual) or ``"picard"`` (the paper's direct
             iteration on the penalty form, stops on the velocity change epsilon).
         zeta: penalty factor of eq. 53, alpha_e = zeta mu_e; > 0 (paper: 1e4 to 1e10).
