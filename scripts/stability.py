@@ -3,8 +3,8 @@
 ``mpiexec -n 2 python scripts/stability.py --out DIR``
 
 One parameter at a time is moved away from the paper's plane silo (and two hopper cells), and
-each cell is solved with the default pseudo-transient Newton solver (true residual 1e-8) and with the
-paper's Picard iteration (epsilon = 0.01). Every run ends converged or with a named stop
+each cell is solved with the default pseudo-transient Newton solver (true residual 1e-8) and
+with the paper's Picard iteration (epsilon = 0.01). Every run ends converged or with a named stop
 (iteration limit, stalled, diverged, NaN caught, rejected input); none returns NaN fields.
 Writes ``stability.csv`` and ``stability.md``.
 """
