@@ -353,6 +353,13 @@ def solve_newton(
             f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}",
         )
 
+    if not result.converged and pb.mu_bounds[1] > 1e3 and result.reason[:3] in ("sta", "div"):
+        # measured: refined silos that stall at mu_max = 1e4 converge at 1e3 (README, Solvers)
+        result.reason += (
+            f"; nearly rigid-plastic zones are stiffer the larger mu_max "
+            f"({pb.mu_bounds[1]:g} kPa s): a smaller --mu-max, e.g. 1000, converges on finer "
+            "meshes"
+        )
     pb.set_state(x)
     pb.finalise_fields()
     result.wall_time_s = time.perf_counter() - start
