@@ -101,3 +101,26 @@ def test_named_stop_nan():
     problem = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     with pytest.raises(SolverError, match="NaN"):
         solve_newton(problem, mu0=1.0)
+
+
+def test_direct_steps_equal_krylov_steps():
+    # The Woodbury step (one factorisation, no Krylov iterations) is the same Newton step as
+    # GMRES on the shell operator: both reach the same solution, the direct one with no
+    # Krylov iterations at all.
+    comm = MPI.COMM_WORLD
+    states, histories = [], []
+    for step in ("krylov", "direct"):
+        problem = mixed_problem()
+        result = solve_newton(problem, mu0=150.0, rtol=1e-10, step=step)
+        assert result.converged, result.reason
+        states.append(problem.w.x.petsc_vec.array_r.copy())  # owned values, same partition
+        histories.append(result.history)
+    assert any(h.krylov > 0 for h in histories[0])
+    assert all(h.krylov == 0 for h in histories[1])
+    assert any(h.method == "newton-d" for h in histories[1])
+    # the same number of Newton steps: a wrong Woodbury formula would fall back to a slow,
+    # Picard-like iteration
+    assert len(histories[1]) <= len(histories[0]) + 2
+    diff = comm.allreduce(float(np.sum((states[0] - states[1]) ** 2)), op=MPI.SUM)
+    size = comm.allreduce(float(np.sum(states[0] ** 2)), op=MPI.SUM)
+    assert math.sqrt(diff) <= 1e-8 * math.sqrt(size)
