@@ -17,6 +17,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from . import quantities  # noqa: E402
 from .cases import paper_scene  # noqa: E402
 from .errors import SolverError  # noqa: E402
 from .simulation import run  # noqa: E402
@@ -42,8 +43,7 @@ def measure(
         r = run(scene, comm)
     except (SolverError, ValueError) as exc:
         return {**row, "converged": False, "reason": str(exc)}
-    q = dict(r.qoi)
-    q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
+    q = quantities.with_discharge(r.qoi)
     row.update(
         ncells=r.problem.tagged.mesh.topology.index_map(2).size_global,
         ndofs=r.problem.ndofs,

@@ -137,8 +137,12 @@ FIELD_SPLIT_EXACT_U = {
 }
 
 
-def _one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None) -> dict:
-    """The Picard system at viscosity ``mu`` solved once with the scene's linear solver."""
+def _one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None):
+    """The Picard system at viscosity ``mu`` solved once with the scene's linear solver.
+
+    Returns:
+        (row, solution); the row has the difference to ``x`` when ``x`` is given.
+    """
     pb = MixedProblem(tagged, scene)
     pb.set_viscosity(mu)
     sol = pb.w.x.petsc_vec.duplicate()
@@ -150,11 +154,14 @@ def _one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None)
     except SolverError as exc:
         ok, reason = False, str(exc)
     seconds = pb.comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
-    out = dict(converged=ok, reason=reason, seconds=seconds, iterations=pb.linear.iterations[-1])
+    iterations = pb.linear.ksp.getIterationNumber()
+    out = dict(converged=ok, reason=reason, seconds=seconds, iterations=iterations)
     if x is not None and ok:
-        sol.axpy(-1.0, x)
-        out["difference"] = sol.norm() / x.norm()
-    return out, sol, pb
+        diff = sol.copy()
+        diff.axpy(-1.0, x)
+        out["difference"] = diff.norm() / x.norm()
+        diff.destroy()
+    return out, sol
 
 
 def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dict]:
@@ -172,9 +179,9 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
     }
     rows = []
     for name, mu in fields.items():
-        lu, x, _ = _one_linear_solve(converged.tagged, lu_scene, mu)
-        fs, _, _ = _one_linear_solve(converged.tagged, fs_scene, mu, x)
-        ex, _, _ = _one_linear_solve(converged.tagged, ex_scene, mu, x)
+        lu, x = _one_linear_solve(converged.tagged, lu_scene, mu)
+        fs, _ = _one_linear_solve(converged.tagged, fs_scene, mu, x)
+        ex, _ = _one_linear_solve(converged.tagged, ex_scene, mu, x)
         rows.append(
             dict(
                 refinement=refinement,

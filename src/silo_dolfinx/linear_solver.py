@@ -62,15 +62,6 @@ class LinearSolver:
                 raise ValueError("petsc_options: pc_type fieldsplit needs the problem's fields")
             pc.setFieldSplitIS(*fields.items())
         self._pending = True
-        self.iterations: list[int] = []
-
-    @property
-    def iterative(self) -> bool:
-        """True unless the solver is a single application of a direct factorisation."""
-        return not (
-            self.ksp.getType() == PETSc.KSP.Type.PREONLY
-            and self.ksp.getPC().getType() in (PETSc.PC.Type.LU, PETSc.PC.Type.CHOLESKY)
-        )
 
     def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> None:
         """X <- A^-1 b; raises SolverError when PETSc reports a breakdown or no convergence."""
@@ -82,7 +73,6 @@ class LinearSolver:
             self._pending = False
         self.ksp.solve(b, x)
         reason = self.ksp.getConvergedReason()
-        self.iterations.append(self.ksp.getIterationNumber())
         if reason < 0:
             raise SolverError(f"linear solver failed: KSP converged reason {reason}")
 

@@ -156,9 +156,9 @@ class MixedProblem:
         # matrix, the standard spectral match of the Schur complement for variable viscosity.
         self.R = dolfinx.fem.petsc.create_vector(W)
         self._dx = self.R.duplicate()
-        self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
-        self._P_form = None
+        self._fields = self._P_form = None
         if num.petsc_options.get("pc_type") == "fieldsplit":
+            self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
             du, dp = ufl.TrialFunctions(W)
             fluidity = 1 / mu + (1 / (zeta * mu) if math.isfinite(num.zeta) else 0)
             self._P_form = fem.form(
@@ -301,19 +301,21 @@ class MixedProblem:
                 dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
                 mat.assemble()
 
-    def shifted_solve(self, d: np.ndarray, rhs: PETSc.Vec, out: PETSc.Vec) -> None:
-        """Out <- (J + C diag(d) H)^-1 rhs, J the Picard matrix at the current mu (one LU).
+    def shifted_solve(self, rhs: PETSc.Vec, out: PETSc.Vec, d: np.ndarray | None = None) -> None:
+        """Out <- (J + C diag(d) H)^-1 rhs, J the assembled Picard matrix (one factorisation).
 
-        Needs :meth:`solve_frozen` (J assembled) and :meth:`linearise` (C, H) at the current state.
-        ``d`` holds one owned value per cell. The matrix shares J's sparsity pattern.
+        Needs J assembled (:meth:`solve_frozen`) and C, H (:meth:`linearise`) at the current
+        state. ``d`` holds one owned value per cell (None: d = 1, the exact Newton matrix).
+        C H has J's sparsity pattern, so the factorisation is only refreshed.
         """
         with self.times("assembly"):
-            self._Hs = self.H.copy(result=getattr(self, "_Hs", None))
-            scale = self.mu.x.petsc_vec.duplicate()
-            scale.array[:] = d
-            self._Hs.diagonalScale(L=scale)
-            scale.destroy()
-            self._CH = self.C.matMult(self._Hs, result=getattr(self, "_CH", None))
+            H = self.H
+            if d is not None:
+                H = self._Hs = self.H.copy(result=getattr(self, "_Hs", None))
+                self._scale = getattr(self, "_scale", None) or self.mu.x.petsc_vec.duplicate()
+                self._scale.array[:] = d
+                H.diagonalScale(L=self._scale)
+            self._CH = self.C.matMult(H, result=getattr(self, "_CH", None))
             self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
         with self.times("solve"):
             self.linear.solve(rhs, out)
@@ -321,18 +323,13 @@ class MixedProblem:
     def newton_step(self, x: PETSc.Vec) -> None:
         """One exact Newton step on F(w; M(w)) = 0 in (u, p) (in place, one factorisation).
 
-        The Jacobian is dF/dw at mu = M(w) plus C H, the viscosity's dependence on (u, p);
-        both share the Picard matrix's sparsity, so the factorisation is only refreshed.
+        The Jacobian is dF/dw at mu = M(w) plus C H, the viscosity's dependence on (u, p).
         """
         self.set_state(x)
         self.set_viscosity(self.viscosity_means())
         self.residual(x, self.R)
         self._assemble_operators()
         self.linearise()
-        with self.times("assembly"):
-            self._CH = self.C.matMult(self.H, result=getattr(self, "_CH", None))
-            self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
-        with self.times("solve"):
-            self.linear.solve(self.R, self._dx)
+        self.shifted_solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)
         self.set_state(x)

@@ -48,7 +48,10 @@ logger = logging.getLogger(__name__)
 
 
 class _FixedPointJacobian:
-    """PETSc shell matrix: dy -> (1 + s) dy - G'(y) dy (see the module docstring)."""
+    """(1 + s) I - G'(y) at the current step: a PETSc shell matrix, or solved directly.
+
+    ``shift`` (s), ``mu`` (exp y) and ``means`` (M) are set before each step.
+    """
 
     def __init__(self, problem: MixedProblem):
         self.pb = problem
@@ -58,16 +61,33 @@ class _FixedPointJacobian:
         self._sw = problem.R.duplicate()
         self._hq = problem.mu.x.petsc_vec.duplicate()
         self._dmu = problem.mu.x.petsc_vec.duplicate()
-        self.back_solves = 0
 
     def mult(self, mat, dy, out):
+        """Out <- (1 + s) dy - G' dy, one back-substitution with the current factorisation."""
         pb = self.pb
         self._dmu.array[:] = self.mu * dy.array_r
         pb.C.mult(self._dmu, self._cw)
-        pb.ksp.solve(self._cw, self._sw)  # back-substitution with the current factorisation
-        self.back_solves += 1
+        pb.ksp.solve(self._cw, self._sw)
         pb.H.mult(self._sw, self._hq)
         out.array[:] = (1.0 + self.shift) * dy.array_r + self._hq.array_r / self.means
+
+    def solve_direct(self, r: np.ndarray, dy: PETSc.Vec) -> None:
+        """Dy <- -((1 + s) I - G')^-1 r by Woodbury, one factorisation, no iterations.
+
+        With U = diag(1/M) H, V = C diag(mu), a = 1 + s:
+        dy = -r/a + U (J + V U / a)^-1 V r / a^2.
+        """
+        a = 1.0 + self.shift
+        self._dmu.array[:] = self.mu * r / a
+        self.pb.C.mult(self._dmu, self._cw)
+        self.pb.shifted_solve(self._cw, self._sw, self.mu / (self.means * a))
+        self.pb.H.mult(self._sw, self._hq)
+        dy.array[:] = -r / a + self._hq.array_r / (self.means * a)
+
+    def free(self) -> None:
+        """Free the work vectors (not ``destroy``: PETSc calls that on the shell context)."""
+        for vec in (self._cw, self._sw, self._hq, self._dmu):
+            vec.destroy()
 
 
 def solve_newton(
@@ -215,9 +235,14 @@ def solve_newton(
     gmres.setTolerances(rtol=krylov_rtol, max_it=krylov_max)
     gmres.setGMRESRestart(krylov_max)
     rhs, dy = jac.createVecRight(), jac.createVecRight()
-    cw, sw, hq = pb.R.duplicate(), pb.R.duplicate(), pb.mu.x.petsc_vec.duplicate()
-    pb.dmu_vec = pb.mu.x.petsc_vec.duplicate()
 
+    # Measured: refined silos that stall at mu_max = 1e4 converge at 1e3 (README, Solvers).
+    hint = (
+        f"; nearly rigid-plastic zones are stiffer the larger mu_max ({pb.mu_bounds[1]:g} "
+        "kPa s): a smaller --mu-max, e.g. 1000, converges on finer meshes"
+        if pb.mu_bounds[1] > 1e3
+        else ""
+    )
     if step not in ("auto", "krylov", "direct"):
         raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
     mode = "direct" if step == "direct" else "krylov"
@@ -244,7 +269,7 @@ def solve_newton(
             result.reason = (
                 f"converged to the round-off floor: residual {res:.3e} stopped decreasing"
                 if floor
-                else f"stalled at residual {res:.3e}"
+                else f"stalled at residual {res:.3e}{hint}"
             )
             break
         tic = time.perf_counter()
@@ -285,21 +310,13 @@ def solve_newton(
             stale = False
         # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
         pb.linearise()
-        mu = np.exp(y)
+        op.shift, op.mu, op.means = shift, np.exp(y), means
         used = mode
         if mode == "direct":
-            # Woodbury: ((1+s) I + U J^-1 V)^-1 with U = diag(1/M) H, V = C diag(mu):
-            # dy = -r/a + U (J + V U / a)^-1 V r / a^2,  a = 1 + s.
-            a = 1.0 + shift
-            pb.dmu_vec.array[:] = mu * r / a
-            pb.C.mult(pb.dmu_vec, cw)
-            pb.shifted_solve(mu / (means * a), cw, sw)
+            op.solve_direct(r, dy)
             solves += 1
-            pb.H.mult(sw, hq)
-            dy.array[:] = -r / a + hq.array_r / (means * a)
             krylov_its = 0
         else:
-            op.shift, op.mu, op.means = shift, mu, means
             rhs.array[:] = -r
             dy.set(0.0)
             gmres.setTolerances(rtol=eta)
@@ -327,7 +344,7 @@ def solve_newton(
             if rejections > max_rejections:
                 result.reason = (
                     f"diverged: {rejections} rejected pseudo-time steps in a row "
-                    f"(shift {shift:.3g}) at residual {res:.3e}"
+                    f"(shift {shift:.3g}) at residual {res:.3e}{hint}"
                 )
                 break
             g, res, means = evaluate(y)
@@ -353,17 +370,11 @@ def solve_newton(
             f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}",
         )
 
-    if not result.converged and pb.mu_bounds[1] > 1e3 and result.reason[:3] in ("sta", "div"):
-        # measured: refined silos that stall at mu_max = 1e4 converge at 1e3 (README, Solvers)
-        result.reason += (
-            f"; nearly rigid-plastic zones are stiffer the larger mu_max "
-            f"({pb.mu_bounds[1]:g} kPa s): a smaller --mu-max, e.g. 1000, converges on finer "
-            "meshes"
-        )
     pb.set_state(x)
     pb.finalise_fields()
     result.wall_time_s = time.perf_counter() - start
     result.linear_solves = solves
-    for obj in (x, x_old, x_try, x_step, rhs, dy, jac, gmres, cw, sw, hq, pb.dmu_vec):
+    op.free()
+    for obj in (x, x_old, x_try, x_step, rhs, dy, jac, gmres):
         obj.destroy()
     return result

@@ -109,8 +109,7 @@ def _solve(scene, comm):
             "reason": f"{type(exc).__name__}: {exc}",
             "seconds": time.perf_counter() - tic,
         }
-    q = dict(r.qoi)
-    q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
+    q = quantities.with_discharge(r.qoi)
     mu = r.problem.mu.x.array[: r.problem.tagged.mesh.topology.index_map(2).size_local]
     rigid = max(m.reg.rigid_viscosity for m in (scene.bulk, scene.wall))
     at_cap = comm.allreduce(int(np.sum(mu >= rigid)), op=MPI.SUM)

@@ -124,19 +124,16 @@ class ViscoplasticProblem:
 
     def update_viscosity(self) -> None:
         """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
-        with self.times("viscosity"):
-            self._update_viscosity()
-
-    def _update_viscosity(self) -> None:
         mesh = self.tagged.mesh
-        for cells, expr in self._materials:
-            dofs = self._dof_of_cell[cells]
-            if isinstance(expr, float):
-                self.mu.x.array[dofs] = expr
-            elif cells.size:
-                self.mu.x.array[dofs] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
-        self.mu.x.scatter_forward()
-        self._update_penalty()
+        with self.times("viscosity"):
+            for cells, expr in self._materials:
+                dofs = self._dof_of_cell[cells]
+                if isinstance(expr, float):
+                    self.mu.x.array[dofs] = expr
+                elif cells.size:
+                    self.mu.x.array[dofs] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
+            self.mu.x.scatter_forward()
+            self._update_penalty()
 
     def _update_penalty(self) -> None:
         self.alpha.x.array[:] = self.scene.numerics.zeta * self.mu.x.array  # eq. 53
@@ -152,18 +149,15 @@ class ViscoplasticProblem:
     def assemble(self) -> None:
         """Reassemble K(mu) and f (with the lifting of prescribed velocities) in place."""
         with self.times("assembly"):
-            self._assemble()
-
-    def _assemble(self) -> None:
-        self.A.zeroEntries()
-        dolfinx.fem.petsc.assemble_matrix(self.A, self.a, bcs=self.bcs)
-        self.A.assemble()
-        with self.b.localForm() as loc:
-            loc.set(0.0)
-        dolfinx.fem.petsc.assemble_vector(self.b, self.L)
-        dolfinx.fem.petsc.apply_lifting(self.b, [self.a], bcs=[self.bcs])
-        self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        dolfinx.fem.petsc.set_bc(self.b, self.bcs)
+            self.A.zeroEntries()
+            dolfinx.fem.petsc.assemble_matrix(self.A, self.a, bcs=self.bcs)
+            self.A.assemble()
+            with self.b.localForm() as loc:
+                loc.set(0.0)
+            dolfinx.fem.petsc.assemble_vector(self.b, self.L)
+            dolfinx.fem.petsc.apply_lifting(self.b, [self.a], bcs=[self.bcs])
+            self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            dolfinx.fem.petsc.set_bc(self.b, self.bcs)
 
     def solve(self) -> None:
         """Solve K(mu) a = f for the velocity; raise SolverError on breakdown."""

@@ -119,6 +119,13 @@ def quantities_of_interest(
     }
 
 
+def with_discharge(qoi: dict) -> dict:
+    """The qoi with the plane or axisymmetric discharge under the one key ``discharge``."""
+    q = dict(qoi)
+    q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
+    return q
+
+
 def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
     """Quadrilateral outlines and element viscosity of all cells, gathered on every rank.
 
