@@ -15,6 +15,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+from silo_dolfinx import quantities
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.simulation import run
 
@@ -50,7 +51,7 @@ def measure(case, refinement, solver, rtol, max_iterations, **params):
     )
     r = run(scene, MPI.COMM_WORLD)
     q = r.qoi
-    discharge = q.get("outlet_discharge_m2_s", q.get("outlet_discharge_m3_s"))
+    discharge = quantities.with_discharge(q)["discharge"]
     return dict(
         case=case,
         refinement=refinement,
