@@ -124,3 +124,21 @@ def test_direct_steps_equal_krylov_steps():
     diff = comm.allreduce(float(np.sum((states[0] - states[1]) ** 2)), op=MPI.SUM)
     size = comm.allreduce(float(np.sum(states[0] ** 2)), op=MPI.SUM)
     assert math.sqrt(diff) <= 1e-8 * math.sqrt(size)
+
+
+def test_halved_step_saves_the_rejection():
+    # Paper's silo: one pseudo-time step more than doubles ||R||. Halving it (one solve) instead
+    # of rejecting it (the trial plus restoring the factorisation at y, two solves, and a 4x
+    # larger shift for the rest of the run) reaches the same solution in fewer solves.
+    comm = MPI.COMM_WORLD
+    runs = {}
+    for backtracks in (0, 1):
+        problem = mixed_problem(small=False)
+        result = solve_newton(problem, mu0=150.0, rtol=1e-10, backtracks=backtracks)
+        assert result.converged, result.reason
+        runs[backtracks] = (result, problem.w.x.petsc_vec.array_r.copy())
+    assert runs[1][0].linear_solves < runs[0][0].linear_solves
+    assert runs[1][0].linear_solves <= 20  # the [solver] target on the paper's silo
+    diff = comm.allreduce(float(np.sum((runs[0][1] - runs[1][1]) ** 2)), op=MPI.SUM)
+    size = comm.allreduce(float(np.sum(runs[0][1] ** 2)), op=MPI.SUM)
+    assert math.sqrt(diff) <= 1e-7 * math.sqrt(size)

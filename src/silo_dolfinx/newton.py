@@ -20,12 +20,12 @@ and J the Picard matrix at exp(y). A step is solved in one of two ways:
   small shifts, where the Krylov iteration counts grow to 100).
 
 The default switches from Krylov to direct when that happens. A step changes no
-log-viscosity by more than 2 (scaled down as a whole), and a step that more than doubles
-||R|| is rejected with a 4x larger shift. Close to the solution the
-solver takes exact Newton steps in (u, p) instead (J + C H at mu = M(w), quadratic). Newton in
-the velocity variables from far away overshoots badly, and PETSc's SNES (newtonls, newtontr,
-anderson, ngmres, NPC compositions) was measured slower or failing on refined meshes; see
-docs/solvers.md.
+log-viscosity by more than 2 (scaled down as a whole); a step that more than doubles
+||R|| is halved once (and the shift doubled), then rejected with a 4x larger shift. Close to
+the solution the solver takes exact Newton steps in (u, p) instead (J + C H at mu = M(w),
+quadratic). Newton in the velocity variables from far away overshoots badly, and PETSc's SNES
+(newtonls, newtontr, anderson, ngmres, NPC compositions) was measured slower or failing on
+refined meshes; see docs/solvers.md.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def solve_newton(
     rtol: float = 1e-8,
     atol: float = 0.0,
     max_iterations: int = 100,
-    shift0: float = 1.0,
+    shift0: float = 0.7,
     krylov_rtol: float = 1e-2,
     krylov_rtol_min: float = 1e-4,
     krylov_max: int = 100,
@@ -106,6 +106,7 @@ def solve_newton(
     max_log_step: float = 2.0,
     step: str = "auto",
     direct_above: int = 25,
+    backtracks: int = 1,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -115,7 +116,9 @@ def solve_newton(
         rtol: tolerance on ||F(w; M(w))|| / ||f||.
         atol: absolute floor on ||F(w; M(w))||.
         max_iterations: limit on the pseudo-time steps.
-        shift0: initial pseudo-time shift s_0 = 1 / dt_0.
+        shift0: initial pseudo-time shift s_0 = 1 / dt_0. Of 0.5, 0.6, 0.7, 0.8, 1 and 2, 0.7
+            gave the fewest solves over the silo and hopper at r = 1, 2, 4, 8 (0.5 and 0.6
+            win on some and lose up to 50 % on others).
         krylov_rtol: largest relative tolerance of the GMRES solve of a step (Eisenstat-Walker
             forcing terms below it).
         krylov_rtol_min: smallest forcing term: tighter Krylov solves cost back-substitutions
@@ -139,6 +142,9 @@ def solve_newton(
             but a direct step also needs its own factorisation; of 15, 25 and 40, 25 gave
             the fewest solves on the silo and hopper at r = 1-4. A count, not a timing, so
             that the run does not depend on the machine (the same steps on 1 and 2 ranks).
+        backtracks: halvings of a step that more than doubles ||R|| before it is rejected.
+            A halved step costs one solve; a rejection costs two (the trial and restoring
+            the factorisation at y). One halving: silo r = 1 needs 17 solves instead of 25.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -333,10 +339,14 @@ def solve_newton(
         big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
         if big > max_log_step:
             step_y = step_y * (max_log_step / big)
-        y_new = np.clip(y + step_y, lo, hi)
-        g_new, res_new, means_new = evaluate(y_new)
-        r_new = y_new - g_new
-        rnorm_new = norm(r_new)
+        for t in 0.5 ** np.arange(1 + backtracks):
+            y_new = np.clip(y + t * step_y, lo, hi)
+            g_new, res_new, means_new = evaluate(y_new)
+            r_new = y_new - g_new
+            rnorm_new = norm(r_new)
+            if rnorm_new <= 2.0 * rnorm:
+                shift /= t
+                break
         if not rnorm_new <= 2.0 * rnorm:
             # Reject: more damping, and restore the state and factorisation at y.
             rejections += 1
@@ -367,7 +377,8 @@ def solve_newton(
             1.0 / shift if shift > 0 else math.inf,
             krylov_its,
             tic,
-            f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}",
+            f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}"
+            f"{f'  step {float(t):g}' if t < 1 else ''}",
         )
 
     pb.set_state(x)
