@@ -143,14 +143,14 @@ def solve_newton(
             but a direct step also needs its own factorisation; of 15, 25 and 40, 25 gave
             the fewest solves on the silo and hopper at r = 1-4. A count, not a timing, so
             that the run does not depend on the machine (the same steps on 1 and 2 ranks).
+        backtracks: halvings of a step that more than doubles ||R|| before it is rejected.
+            A halved step costs one solve; a rejection costs two (the trial and restoring
+            the factorisation at y). One halving: silo r = 1 needs 17 solves instead of 25.
         newton_halvings: halvings of the exact (u, p) Newton step in its line search. A
             step accepted only at 1/16 or less says the quadratic basin is not reached; with
             6 halvings the silo at r = 13 crept through 17 such steps (1-3 % progress each)
             before returning to pseudo-time steps. With 2 (t >= 1/4) a mu_max continuation at
             r = 13 converges at 5000 (it stalled before), and nothing else measured changes.
-        backtracks: halvings of a step that more than doubles ||R|| before it is rejected.
-            A halved step costs one solve; a rejection costs two (the trial and restoring
-            the factorisation at y). One halving: silo r = 1 needs 17 solves instead of 25.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
