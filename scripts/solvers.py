@@ -9,7 +9,6 @@ limit), timed in the same run; then the cases the paper could not converge. Writ
 """
 
 import argparse
-import csv
 import sys
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from mpi4py import MPI
 from silo_dolfinx import quantities
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.simulation import run
+from silo_dolfinx.tables import write_rows
 
 COLUMNS = [
     "case",
@@ -89,10 +89,7 @@ def main(argv=None) -> int:
         rows.append(measure(case, 1, "newton", 1e-8, 200, m=m))
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
-        with open(args.out / "solvers.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(rows, args.out / "solvers.csv", COLUMNS)
         (args.out / "solvers.md").write_text(report(rows, comm.size))
         print((args.out / "solvers.md").read_text())
     return 0

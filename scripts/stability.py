@@ -10,7 +10,6 @@ Writes ``stability.csv`` and ``stability.md``.
 """
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
@@ -20,6 +19,7 @@ from mpi4py import MPI
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.simulation import run
+from silo_dolfinx.tables import write_rows
 
 MATRIX = [
     ("zeta", [1e4, 1e7, 1e10, 1e12]),
@@ -102,10 +102,7 @@ def main(argv=None) -> int:
             rows.append(cell("hopper", "mesh", name, solver, **params))
     if MPI.COMM_WORLD.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
-        with open(args.out / "stability.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(rows, args.out / "stability.csv", COLUMNS)
         (args.out / "stability.md").write_text(report(rows, solvers))
         print((args.out / "stability.md").read_text())
     return 0

@@ -7,7 +7,6 @@ The runs are independent and spread over the MPI ranks (one sub-communicator per
 """
 
 import argparse
-import csv
 import sys
 import time
 from pathlib import Path
@@ -16,6 +15,7 @@ from mpi4py import MPI
 
 from silo_dolfinx import paper
 from silo_dolfinx.parallel import map_runs
+from silo_dolfinx.tables import write_rows
 
 
 def main(argv=None) -> int:
@@ -46,10 +46,7 @@ def main(argv=None) -> int:
         keys = sorted(
             {k for r in rows for k in r}, key=lambda k: (k not in paper.Task.__annotations__, k)
         )
-        with open(out / "sweep.csv", "w", newline="") as f:
-            writer = csv.DictWriter(f, keys)
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(rows, out / "sweep.csv", keys)
         pngs = paper.make_figures(outcomes, out)
         (out / "report.md").write_text(
             paper.report(outcomes, pngs, time.perf_counter() - tic, comm.size)

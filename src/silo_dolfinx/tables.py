@@ -23,9 +23,12 @@ def read_rows(path: Path) -> list[dict]:
         return [{k: _value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
 
 
-def write_rows(rows: list[dict], path: Path) -> None:
-    """All rows, the union of their keys as sorted columns (missing values left empty)."""
-    keys = sorted({k for r in rows for k in r})
+def write_rows(rows: list[dict], path: Path, columns: list[str] | None = None) -> None:
+    """All rows; columns in the given order, else the union of their keys sorted.
+
+    Missing values are left empty.
+    """
+    keys = columns if columns is not None else sorted({k for r in rows for k in r})
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, keys)
         writer.writeheader()
