@@ -47,7 +47,7 @@ def measure(
     row.update(
         ncells=r.problem.tagged.mesh.topology.index_map(2).size_global,
         ndofs=r.problem.ndofs,
-        ndofs_total=getattr(r.problem, "ndofs_total", r.problem.ndofs),
+        ndofs_total=r.problem.ndofs_total,
         iterations=r.solve.iterations,
         linear_solves=r.solve.linear_solves,
         converged=r.solve.converged,

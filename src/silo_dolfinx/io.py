@@ -41,7 +41,7 @@ def summary(result: RunResult) -> dict:
         "ncells": pb.tagged.mesh.topology.index_map(2).size_global,
         "ndofs": pb.ndofs,
         "solver": sv.solver,
-        "ndofs_total": getattr(pb, "ndofs_total", pb.ndofs),
+        "ndofs_total": pb.ndofs_total,
         "iterations": sv.iterations,
         "linear_solves": sv.linear_solves,
         "converged": sv.converged,

@@ -165,8 +165,10 @@ class MixedProblem:
                 2 * mu * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * wt * dxf
                 - mu_s * q * dp * fluidity * wt * dxr
             )
-        self.A = self.P = None
+        self.A = self.P = self.linear = None
         self._new_linear_solver()
+        # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
+        self._Hs = self._CH = self._scale = None
         if self.nonlinear:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
             self.dM_dw = fem.form(ufl.derivative(mean_form, self.w, dw))
@@ -183,7 +185,7 @@ class MixedProblem:
 
     def _new_linear_solver(self) -> None:
         """Create the matrices and the linear solver (once, or per solve on the plain path)."""
-        for obj in (getattr(self, "linear", None), self.A, self.P):
+        for obj in (self.linear, self.A, self.P):
             if obj is not None:
                 obj.destroy()
         self.A = dolfinx.fem.petsc.create_matrix(self.J)
@@ -311,11 +313,12 @@ class MixedProblem:
         with self.times("assembly"):
             H = self.H
             if d is not None:
-                H = self._Hs = self.H.copy(result=getattr(self, "_Hs", None))
-                self._scale = getattr(self, "_scale", None) or self.mu.x.petsc_vec.duplicate()
+                H = self._Hs = self.H.copy(result=self._Hs)
+                if self._scale is None:
+                    self._scale = self.mu.x.petsc_vec.duplicate()
                 self._scale.array[:] = d
                 H.diagonalScale(L=self._scale)
-            self._CH = self.C.matMult(H, result=getattr(self, "_CH", None))
+            self._CH = self.C.matMult(H, result=self._CH)
             self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
         with self.times("solve"):
             self.linear.solve(rhs, out)

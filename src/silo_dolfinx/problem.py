@@ -115,6 +115,11 @@ class ViscoplasticProblem:
         im = self.V.dofmap.index_map
         return im.size_global * self.V.dofmap.index_map_bs
 
+    @property
+    def ndofs_total(self) -> int:
+        """Global number of unknowns: the velocity only (the pressure is eliminated, eq. 46)."""
+        return self.ndofs
+
     # -- viscosity and pressure ------------------------------------------------------------
 
     def set_viscosity(self, value: float) -> None:
