@@ -104,7 +104,7 @@ def measure(
         overhead_ratio=overhead / floor if floor > 0 else math.nan,
         peak_mb_max=max(peaks),
         peak_mb_ranks=";".join(f"{p:.0f}" for p in peaks),
-        **{k: v for k, v in result.qoi.items()},
+        **result.qoi,
     )
     return row
 
@@ -304,11 +304,21 @@ def _fmt(v, spec=".3g") -> str:
     return str(v)
 
 
+def _timed(rows: list[dict]) -> list[dict]:
+    """Rows with phase times: converged runs and runs stopped at their step limit."""
+    return [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
+
+
+def _step_cost(row: dict) -> float:
+    """Seconds per nonlinear step, all phases."""
+    return sum(row[f"{p}_s_per_it"] for p in PHASES)
+
+
 def _targets(rows: list[dict]) -> list[str]:
     """The [scale] targets evaluated on one group of rows (default or one variant)."""
     out = []
     ok = [r for r in rows if r.get("converged")]
-    timed = [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
+    timed = _timed(rows)
     big = [r for r in timed if r["ndofs"] >= 1e5]
     worst = max((r["overhead_ratio"] for r in big), default=math.nan)
     out.append(
@@ -332,9 +342,8 @@ def _targets(rows: list[dict]) -> list[str]:
         if r.get("converged"):
             what = f"solved in {r['total_s']:.0f} s, peak {total_mb / 1e3:.1f} GB over the ranks"
         elif "total_s" in r:
-            step = sum(r[f"{p}_s_per_it"] for p in PHASES)
             what = (
-                f"not solved ({r.get('reason')}); {step:.1f} s per nonlinear step, peak "
+                f"not solved ({r.get('reason')}); {_step_cost(r):.1f} s per nonlinear step, peak "
                 f"{total_mb / 1e3:.1f} GB over the ranks"
             )
         else:
@@ -353,8 +362,7 @@ def _targets(rows: list[dict]) -> list[str]:
         if r.get("converged") and one.get("converged"):
             sp, what = one["total_s"] / r["total_s"], "whole run"
         else:
-            per_step = [sum(row[f"{p}_s_per_it"] for p in PHASES) for row in (one, r)]
-            sp = per_step[0] / per_step[1]
+            sp = _step_cost(one) / _step_cost(r)
             what = (
                 f"cost of a nonlinear step (all phases) over {r['iterations']} steps, not a "
                 "converged solve"
@@ -370,7 +378,7 @@ def _targets(rows: list[dict]) -> list[str]:
 
 def report(rows: list[dict], linear: list[dict]) -> str:
     """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study."""
-    timed = [r for r in rows if "total_s" in r and (r.get("converged") or r.get("step_limit"))]
+    timed = _timed(rows)
     out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
     out += [
         "Paper's plane silo solved to the tight tolerance (true relative residual 1e-8, default "
