@@ -185,12 +185,13 @@ def report(rows, solvers) -> str:
         "regime of this matrix: the mixed form (zeta enters as 1/zeta: no round-off at "
         "zeta = 1e12); the series viscosity cap (no kink where cells turn rigid: stiff "
         "gamma, thin layers, refined meshes); a step changes no log-viscosity by more than 2 "
-        "and a step that doubles the residual is rejected with a 4x larger pseudo-time shift "
-        "(mu0 far from the solution, c = 20 kPa); direct Woodbury steps once GMRES needs more "
-        "back-substitutions than a factorisation costs (fine meshes); exact Newton in (u, p) "
-        "below a residual of 1e-2 (quadratic end). The hardest regime for it is the "
-        "nearly rigid-plastic limit of large gamma (the rate term 2 sqrt(D_II) / gamma of "
-        "eq. 19 vanishes), where the pseudo-time transient is long.",
+        "and a step that doubles the residual is halved once, then rejected with a 4x larger "
+        "pseudo-time shift (mu0 far from the solution, c = 20 kPa); direct Woodbury steps "
+        "once GMRES needs more back-substitutions than a factorisation costs (fine meshes); "
+        "exact Newton in (u, p) below a residual of 1e-2 (quadratic end). Its solve count "
+        "grows with gamma: the rate term 2 sqrt(D_II) / gamma of eq. 19 shrinks, and where "
+        "it is small against the yield term the fixed-point map is nearly neutral (README, "
+        "Solvers), so the pseudo-time transient is long.",
     ]
     return "\n".join(lines) + "\n"
 
