@@ -4,7 +4,9 @@
 
 Each (refinement, ranks) pair runs as its own ``mpiexec`` job (clean peak memory per rank);
 ``--linear-levels`` adds the iterative field-split option against MUMPS on the Picard system at
-the converged viscosity. Writes ``bench.csv``, ``linear.csv`` and ``bench.md``.
+the converged viscosity; ``--ceiling-level`` measures what the machine allows a 2-rank run to
+gain (two 1-rank runs at once against one alone). Writes ``bench.csv``, ``linear.csv``,
+``ceiling.csv`` and ``bench.md``.
 """
 
 import argparse
@@ -34,12 +36,21 @@ def main(argv=None) -> int:
         default=[],
         help="KEY=VALUE scene override for this series (e.g. mu_max=1000); rows are labelled",
     )
+    ap.add_argument(
+        "--ceiling-level",
+        type=int,
+        default=None,
+        help="refinement at which to measure the machine's speed-up ceiling (2 concurrent "
+        "1-rank runs against one alone; ceiling.csv)",
+    )
     ap.add_argument("--append", action="store_true", help="add the rows to the existing CSVs")
     ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
     args = ap.parse_args(argv)
+    ceiling_csv = args.out / "ceiling.csv"
     if args.report_only:
         rows = read_rows(args.out / "bench.csv")
         linear = read_rows(args.out / "linear.csv")
+        ceiling = read_rows(ceiling_csv) if ceiling_csv.exists() else []
     else:
         levels = [int(v) for v in args.levels.split(",") if v]
         ranks = [int(v) for v in args.ranks.split(",") if v]
@@ -52,17 +63,28 @@ def main(argv=None) -> int:
             for level in (int(v) for v in args.linear_levels.split(",") if v)
             for row in benchmark.run_linear(level, args.timeout)
         ]
+        ceiling = []
+        if args.ceiling_level is not None:
+            limit = limits.get(args.ceiling_level)
+            params = dict(variant) if limit is None else {**variant, "max_iterations": limit}
+            ceiling = benchmark.run_ceiling(args.ceiling_level, args.timeout, **params)
+            for row in ceiling:
+                row.update({"step_limit": limit} if limit is not None else {})
         args.out.mkdir(parents=True, exist_ok=True)
+        if args.append and not ceiling and ceiling_csv.exists():
+            ceiling = read_rows(ceiling_csv)
+        if ceiling:
+            write_rows(ceiling, ceiling_csv)
         if args.append:
             rows = read_rows(args.out / "bench.csv") + rows
             if (args.out / "linear.csv").exists():
                 linear = read_rows(args.out / "linear.csv") + linear
         write_rows(rows, args.out / "bench.csv")
         write_rows(linear, args.out / "linear.csv")
-    text = benchmark.report(rows, linear)
+    text = benchmark.report(rows, linear, ceiling)
     (args.out / "bench.md").write_text(text)
     print(text)
-    failed = [r for r in rows if not (r.get("converged") or r.get("step_limit"))]
+    failed = [r for r in rows + ceiling if not (r.get("converged") or r.get("step_limit"))]
     return 1 if failed else 0
 
 

@@ -41,7 +41,8 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
     code = None
     if comm.rank == 0:  # the script launches its own mpiexec jobs (1 and 2 ranks)
         main = runpy.run_path(str(SCRIPT))["main"]
-        code = main(["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"])
+        args = ["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"]
+        code = main(args + ["--ceiling-level", "1"])
     code = comm.bcast(code, root=0)
     assert code == 0
     rows = read_rows(out / "bench.csv")
@@ -54,6 +55,13 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
     assert {r["viscosity"] for r in linear} == {"constant mu0", "converged"}
     text = (out / "bench.md").read_text()
     assert "## Cost exponents" in text and "| 1 | 2 | default | 1654 |" in text
+    # the ceiling: one run alone and two at once, all the same discrete problem
+    ceiling = read_rows(out / "ceiling.csv")
+    assert [r["mode"] for r in ceiling] == ["alone", "concurrent", "concurrent"]
+    stress = [r["max_wall_stress_kPa"] for r in ceiling]
+    assert max(stress) - min(stress) < 1e-10 * stress[0]
+    assert 0 < benchmark.ceiling_speedup(ceiling) < 4
+    assert "## The machine's ceiling for the 2-rank speed-up" in text
 
 
 def test_fast_path_equals_plain_path():

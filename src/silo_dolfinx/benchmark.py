@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from mpi4py import MPI
@@ -290,6 +291,33 @@ def run_series(
     return rows
 
 
+def run_ceiling(
+    refinement: int, timeout: float | None = None, copies: int = 2, **params
+) -> list[dict]:
+    """The machine's own ceiling for the multi-rank speed-up at one refinement.
+
+    One 1-rank run alone, then ``copies`` identical 1-rank runs at the same time (one job
+    each). If the machine shared nothing between cores, each concurrent run would take as
+    long as the lone one; ``copies * alone / slowest concurrent`` is the throughput the cores
+    sustain together, the best speed-up any ``copies``-rank solver could reach on this
+    machine. Rows carry ``mode`` ("alone" or "concurrent").
+    """
+    alone = {**run_one(refinement, 1, timeout, **params), "mode": "alone"}
+    with ThreadPoolExecutor(max_workers=copies) as pool:
+        jobs = [pool.submit(run_one, refinement, 1, timeout, **params) for _ in range(copies)]
+        together = [{**job.result(), "mode": "concurrent"} for job in jobs]
+    return [alone, *together]
+
+
+def ceiling_speedup(rows: list[dict]) -> float:
+    """Copies x (lone run time) / (slowest concurrent run time); NaN if a run failed."""
+    alone = [r["total_s"] for r in rows if r.get("mode") == "alone" and "total_s" in r]
+    together = [r.get("total_s", math.nan) for r in rows if r.get("mode") == "concurrent"]
+    if not alone or not together or not all(math.isfinite(t) for t in together):
+        return math.nan
+    return len(together) * alone[0] / max(together)
+
+
 def run_linear(refinement: int, timeout: float | None = None) -> list[dict]:
     """The linear-solver comparison at one refinement (1 rank), as its own job."""
     rows = run_one(refinement, 1, timeout, linear=True)
@@ -367,17 +395,26 @@ def _targets(rows: list[dict]) -> list[str]:
                 f"cost of a nonlinear step (all phases) over {r['iterations']} steps, not a "
                 "converged solve"
             )
+        phases = ", ".join(
+            f"{p} {one[f'{p}_s_per_it'] / r[f'{p}_s_per_it']:.2f}"
+            for p in ("assembly", "numeric", "solve")
+            if r[f"{p}_s_per_it"] > 0
+        )
         out.append(
             f"- 2-rank speed-up at {r['ndofs']} dofs: {sp:.2f} ({what}; "
-            f"{'met' if sp >= 1.6 else 'NOT met'}, target >= 1.6)."
+            f"{'met' if sp >= 1.6 else 'NOT met'}, target >= 1.6). Per phase and step: "
+            f"{phases}."
         )
     if not any(r["ndofs"] >= 2.5e5 and r["ranks"] == 2 for r in timed):
         out.append("- 2-rank speed-up at >= 250k dofs: no converged pair: NOT measured.")
     return out
 
 
-def report(rows: list[dict], linear: list[dict]) -> str:
-    """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study."""
+def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = None) -> str:
+    """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study.
+
+    ``ceiling``: rows of :func:`run_ceiling`, reported as the machine's limit on the speed-up.
+    """
     timed = _timed(rows)
     out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
     out += [
@@ -429,6 +466,22 @@ def report(rows: list[dict], linear: list[dict]) -> str:
     for label in sorted({r["variant"] for r in rows if "variant" in r}):
         out += ["", f"With {label} (not the default regularisation):", ""]
         out += _targets([r for r in rows if r.get("variant") == label])
+    if ceiling:
+        sp = ceiling_speedup(ceiling)
+        alone = [r for r in ceiling if r.get("mode") == "alone"]
+        together = [r for r in ceiling if r.get("mode") == "concurrent"]
+        times = ", ".join(_fmt(r.get("total_s", math.nan), ".1f") for r in together)
+        out += ["", "## The machine's ceiling for the 2-rank speed-up", ""]
+        out += [
+            f"The same 1-rank run (r = {alone[0].get('refinement')}, "
+            f"{alone[0].get('ndofs', '-')} dofs"
+            + (f", {alone[0]['step_limit']} steps" if alone[0].get("step_limit") else "")
+            + f") took {_fmt(alone[0].get('total_s', math.nan), '.1f')} s alone and "
+            f"{times} s as {len(together)} copies at the same time: the cores together sustain "
+            f"{_fmt(sp, '.2f')} times the throughput of one, the most any {len(together)}-rank "
+            "solver could gain here. A 2-rank speed-up below it is the solver's parallel "
+            "efficiency (MUMPS: the per-phase speed-ups above), not the machine.",
+        ]
     if linear:
         out += ["", "## Iterative alternative: field split against MUMPS (1 rank)", ""]
         out += [
