@@ -53,6 +53,9 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
     assert rel < 1e-8
     linear = read_rows(out / "linear.csv")
     assert {r["viscosity"] for r in linear} == {"constant mu0", "converged"}
+    # with its rigid-body modes GAMG makes the field split converge on the constant-mu0 system
+    first = next(r for r in linear if r["viscosity"] == "constant mu0")
+    assert first["fieldsplit_converged"] and first["fieldsplit_iterations"] < 500
     text = (out / "bench.md").read_text()
     assert "## Cost exponents" in text and "| 1 | 2 | default | 1654 |" in text
     # the ceiling: one run alone and two at once, all the same discrete problem

@@ -489,7 +489,8 @@ def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = No
             "viscosity and at the converged one, solved by MUMPS LU and by the field split "
             "(`silo_dolfinx.benchmark.FIELD_SPLIT`, pass it with `--petsc KEY=VALUE`): FGMRES, "
             "Schur complement preconditioned by the 1/mu pressure mass matrix, GAMG on the "
-            "velocity block, relative tolerance 1e-8, at most 500 iterations; and the same with "
+            "velocity block (given its rigid-body modes), relative tolerance 1e-8, at most 500 "
+            "iterations; and the same with "
             "an exact (LU) velocity block, which leaves only the Schur-complement "
             "approximation.",
             "",

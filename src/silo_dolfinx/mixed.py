@@ -159,6 +159,9 @@ class MixedProblem:
         self._fields = self._P_form = None
         if num.petsc_options.get("pc_type") == "fieldsplit":
             self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
+            # GAMG on the velocity block needs its rigid-body modes: PCFieldSplit passes a
+            # "nearnullspace" composed on the split's index set to the sub-matrix.
+            self._fields["u"].compose("nearnullspace", self._rigid_body_modes())
             du, dp = ufl.TrialFunctions(W)
             fluidity = 1 / mu + (1 / (zeta * mu) if math.isfinite(num.zeta) else 0)
             self._P_form = fem.form(
@@ -182,6 +185,35 @@ class MixedProblem:
         imap = self.W.dofmap.index_map
         owned = local[local < imap.size_local] + imap.local_range[0]
         return PETSc.IS().createGeneral(owned.astype(PETSc.IntType), comm=self.comm)
+
+    def _rigid_body_modes(self) -> PETSc.NullSpace:
+        """Zero-energy velocity modes of the viscous block, in the ordering of the u split.
+
+        Plane: the two translations and the rotation (-y, x). Axisymmetric: the axial
+        translation, and the radial one (not zero-energy there: it strains the hoop, but it is
+        the smooth mode an aggregation coarse space must still contain).
+        """
+        modes = [lambda x: np.vstack([np.ones_like(x[0]), 0 * x[0]])]
+        modes.append(lambda x: np.vstack([0 * x[0], np.ones_like(x[0])]))
+        if not self.kin.axisymmetric:
+            modes.append(lambda x: np.vstack([-x[1], x[0]]))
+        imap = self.V.dofmap.index_map
+        owned = imap.size_local * self.V.dofmap.index_map_bs
+        to_w = np.asarray(self._v_to_w).reshape(-1)[:owned]  # owned velocity dofs: owned in W
+        g, full, vectors = fem.Function(self.V), self.R.duplicate(), []
+        for mode in modes:
+            g.interpolate(mode)
+            full.set(0.0)
+            full.array[to_w] = g.x.array[:owned]
+            sub = full.getSubVector(self._fields["u"])
+            vectors.append(sub.copy())
+            full.restoreSubVector(self._fields["u"], sub)
+        for i, vec in enumerate(vectors):  # orthonormal, as PETSc requires
+            for prev in vectors[:i]:
+                vec.axpy(-vec.dot(prev), prev)
+            vec.normalize()
+        full.destroy()
+        return PETSc.NullSpace().create(vectors=vectors, comm=self.comm)
 
     def _new_linear_solver(self) -> None:
         """Create the matrices and the linear solver (once, or per solve on the plain path)."""
