@@ -5,9 +5,10 @@ factorisation (MUMPS analysis) once and only a numeric factorisation per new mat
 the ``MatLUFactorSym`` / ``MatLUFactorNum`` events in ``scripts/bench.py``).
 
 Options are given without prefix (``{"pc_type": "lu", "mat_mumps_icntl_14": 50}``). PETSc reads
-some of them only when the solver is set up (the MUMPS controls, field-split sub-solvers), so
-they stay in the options database under a prefix of this solver alone until the first solve,
-and are removed then: one problem's options never leak into another's.
+some of them only when the solver is set up (the MUMPS controls, field-split sub-solvers, and
+solvers nested in those, set up during the first solve), so they stay in the options database
+under a prefix of this solver alone until the first solve has finished, and are removed then:
+one problem's options never leak into another's.
 """
 
 from __future__ import annotations
@@ -65,13 +66,16 @@ class LinearSolver:
 
     def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> None:
         """X <- A^-1 b; raises SolverError when PETSc reports a breakdown or no convergence."""
-        if self._pending:
-            self.ksp.setUp()  # reads the set-up-time options, then they are dropped
-            db = PETSc.Options()
-            for key in self.options:
-                db.delValue(self.prefix + key)
-            self._pending = False
-        self.ksp.solve(b, x)
+        try:
+            self.ksp.solve(b, x)
+        finally:
+            if self._pending:
+                # The first solve has read every set-up-time option, including those of
+                # solvers PETSc creates inside it (a Schur split's inner KSPs): drop them now.
+                db = PETSc.Options()
+                for key in self.options:
+                    db.delValue(self.prefix + key)
+                self._pending = False
         reason = self.ksp.getConvergedReason()
         if reason < 0:
             raise SolverError(f"linear solver failed: KSP converged reason {reason}")
