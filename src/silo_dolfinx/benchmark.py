@@ -382,9 +382,10 @@ def _targets(rows: list[dict]) -> list[str]:
         )
     if not million:
         out.append("- 1M dofs on 2 ranks: not run in this series: NOT measured.")
-    by = {(r["refinement"], r["ranks"]): r for r in timed}
-    for (level, n), r in sorted(by.items()):
-        one = by.get((level, 1))
+    # 1 and 2 ranks are compared over the same steps: rows of equal step limit only
+    by = {(r["refinement"], r.get("step_limit") or 0, r["ranks"]): r for r in timed}
+    for (level, limit, n), r in sorted(by.items()):
+        one = by.get((level, limit, 1))
         if n != 2 or one is None or r["ndofs"] < 2.5e5:
             continue
         if r.get("converged") and one.get("converged"):
