@@ -65,16 +65,13 @@ def main(argv=None) -> int:
         ]
         ceiling = []
         if args.ceiling_level is not None:
-            limit = limits.get(args.ceiling_level)
-            params = dict(variant) if limit is None else {**variant, "max_iterations": limit}
-            ceiling = benchmark.run_ceiling(args.ceiling_level, args.timeout, **params)
-            for row in ceiling:
-                row.update({"step_limit": limit} if limit is not None else {})
+            level = args.ceiling_level
+            ceiling = benchmark.run_ceiling(level, args.timeout, limits.get(level), **variant)
         args.out.mkdir(parents=True, exist_ok=True)
-        if args.append and not ceiling and ceiling_csv.exists():
-            ceiling = read_rows(ceiling_csv)
         if ceiling:
             write_rows(ceiling, ceiling_csv)
+        elif args.append and ceiling_csv.exists():
+            ceiling = read_rows(ceiling_csv)
         if args.append:
             rows = read_rows(args.out / "bench.csv") + rows
             if (args.out / "linear.csv").exists():

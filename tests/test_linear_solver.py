@@ -17,7 +17,8 @@ def _left(prefix: str) -> list[str]:
     return [key for key in PETSc.Options().getAll() if key.startswith(prefix)]
 
 
-def _solve_once(options: dict):
+def _problem(options: dict):
+    """The paper's silo with these linear-solver options, at mu0, and a zero start."""
     scene = paper_scene("silo", petsc_options=options)
     pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     pb.set_viscosity(scene.numerics.mu0)
@@ -27,7 +28,7 @@ def _solve_once(options: dict):
 
 
 def test_field_split_reads_its_options_and_leaves_none():
-    pb, x = _solve_once(benchmark.FIELD_SPLIT)
+    pb, x = _problem(benchmark.FIELD_SPLIT)
     prefix = pb.linear.prefix
     assert _left(prefix)  # waiting for the first solve
     pb.solve_frozen(x)
@@ -36,13 +37,13 @@ def test_field_split_reads_its_options_and_leaves_none():
     ksp = pb.linear.ksp
     assert ksp.getType() == "fgmres" and ksp.getPC().getType() == "fieldsplit"
     assert 0 < ksp.getIterationNumber() < 500
-    lu, y = _solve_once({})
+    lu, y = _problem({})
     lu.solve_frozen(y)
     assert np.isclose(x.norm(), y.norm(), rtol=1e-6)
 
 
 def test_a_failed_first_solve_leaves_no_options():
-    pb, x = _solve_once({**benchmark.FIELD_SPLIT, "ksp_max_it": 2})
+    pb, x = _problem({**benchmark.FIELD_SPLIT, "ksp_max_it": 2})
     with pytest.raises(SolverError, match="converged reason"):
         pb.solve_frozen(x)
     assert _left(pb.linear.prefix) == []

@@ -19,6 +19,13 @@ from silo_dolfinx.simulation import build_mesh, run
 SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
 
 
+def _relative_difference(a: np.ndarray, b: np.ndarray) -> float:
+    """||a - b|| / ||a|| over all ranks (owned values of the same partition)."""
+    comm = MPI.COMM_WORLD
+    diff = comm.allreduce(float(np.sum((a - b) ** 2)), op=MPI.SUM)
+    return math.sqrt(diff / comm.allreduce(float(np.sum(a**2)), op=MPI.SUM))
+
+
 def test_newton_and_picard_agree():
     picard = run(
         paper_scene(
@@ -107,7 +114,6 @@ def test_direct_steps_equal_krylov_steps():
     # The Woodbury step (one factorisation, no Krylov iterations) is the same Newton step as
     # GMRES on the shell operator: both reach the same solution, the direct one with no
     # Krylov iterations at all.
-    comm = MPI.COMM_WORLD
     states, histories = [], []
     for step in ("krylov", "direct"):
         problem = mixed_problem()
@@ -121,16 +127,13 @@ def test_direct_steps_equal_krylov_steps():
     # the same number of Newton steps: a wrong Woodbury formula would fall back to a slow,
     # Picard-like iteration
     assert len(histories[1]) <= len(histories[0]) + 2
-    diff = comm.allreduce(float(np.sum((states[0] - states[1]) ** 2)), op=MPI.SUM)
-    size = comm.allreduce(float(np.sum(states[0] ** 2)), op=MPI.SUM)
-    assert math.sqrt(diff) <= 1e-8 * math.sqrt(size)
+    assert _relative_difference(states[0], states[1]) <= 1e-8
 
 
 def test_halved_step_saves_the_rejection():
     # Paper's silo: one pseudo-time step more than doubles ||R||. Halving it (one solve) instead
     # of rejecting it (the trial plus restoring the factorisation at y, two solves, and a 4x
     # larger shift for the rest of the run) reaches the same solution in fewer solves.
-    comm = MPI.COMM_WORLD
     runs = {}
     for backtracks in (0, 1):
         problem = mixed_problem(small=False)
@@ -139,6 +142,4 @@ def test_halved_step_saves_the_rejection():
         runs[backtracks] = (result, problem.w.x.petsc_vec.array_r.copy())
     assert runs[1][0].linear_solves < runs[0][0].linear_solves
     assert runs[1][0].linear_solves <= 20  # the [solver] target on the paper's silo
-    diff = comm.allreduce(float(np.sum((runs[0][1] - runs[1][1]) ** 2)), op=MPI.SUM)
-    size = comm.allreduce(float(np.sum(runs[0][1] ** 2)), op=MPI.SUM)
-    assert math.sqrt(diff) <= 1e-7 * math.sqrt(size)
+    assert _relative_difference(runs[0][1], runs[1][1]) <= 1e-7

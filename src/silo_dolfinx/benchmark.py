@@ -275,11 +275,7 @@ def run_series(
     )
     for level in levels:
         for n in ranks:
-            limit = step_limits.get(level)
-            params = dict(variant) if limit is None else {**variant, "max_iterations": limit}
-            row = run_one(level, n, timeout, **params)
-            if limit is not None:
-                row["step_limit"] = limit
+            row = _run_limited(level, n, timeout, step_limits.get(level), **variant)
             if label:
                 row["variant"] = label
             rows.append(row)
@@ -291,8 +287,22 @@ def run_series(
     return rows
 
 
+def _run_limited(
+    refinement: int, ranks: int, timeout: float | None, step_limit: int | None, **params
+) -> dict:
+    """:func:`run_one`, stopped after ``step_limit`` nonlinear steps if given (then labelled)."""
+    if step_limit is None:
+        return run_one(refinement, ranks, timeout, **params)
+    row = run_one(refinement, ranks, timeout, **params, max_iterations=step_limit)
+    return {**row, "step_limit": step_limit}
+
+
 def run_ceiling(
-    refinement: int, timeout: float | None = None, copies: int = 2, **params
+    refinement: int,
+    timeout: float | None = None,
+    step_limit: int | None = None,
+    copies: int = 2,
+    **params,
 ) -> list[dict]:
     """The machine's own ceiling for the multi-rank speed-up at one refinement.
 
@@ -302,9 +312,12 @@ def run_ceiling(
     sustain together, the best speed-up any ``copies``-rank solver could reach on this
     machine. Rows carry ``mode`` ("alone" or "concurrent").
     """
-    alone = {**run_one(refinement, 1, timeout, **params), "mode": "alone"}
+    alone = {**_run_limited(refinement, 1, timeout, step_limit, **params), "mode": "alone"}
     with ThreadPoolExecutor(max_workers=copies) as pool:
-        jobs = [pool.submit(run_one, refinement, 1, timeout, **params) for _ in range(copies)]
+        jobs = [
+            pool.submit(_run_limited, refinement, 1, timeout, step_limit, **params)
+            for _ in range(copies)
+        ]
         together = [{**job.result(), "mode": "concurrent"} for job in jobs]
     return [alone, *together]
 
