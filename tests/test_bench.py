@@ -23,7 +23,7 @@ def test_measure_counts_one_symbolic_factorisation():
     row = benchmark.measure(1, comm)
     assert row["converged"] and row["ranks"] == comm.size
     assert row["symbolic_count"] == 1  # the MUMPS analysis is reused by every solve
-    assert row["numeric_count"] == row["linear_solves"] > row["iterations"]
+    assert row["numeric_count"] == row["linear_solves"] >= row["iterations"]
     per_it = [row[f"{p}_s_per_it"] for p in benchmark.PHASES if p != "krylov"]
     assert all(v >= 0 for v in per_it) and row["numeric_s_per_it"] > 0
     assert 0 < row["overhead_ratio"] < 100 and row["peak_mb_max"] > 10

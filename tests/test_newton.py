@@ -89,9 +89,10 @@ def test_named_stop_stalled():
 
 
 def test_named_stop_diverged():
-    # no damping at all (dt = 1e12, no step cap) from the first Picard iterate, no rejection
+    # no damping at all (dt = 1e12, no step cap) from the first Picard iterate, no rejection;
+    # the paper's law (with the well-posed law these undamped steps converge)
     result = solve_newton(
-        mixed_problem(small=False),
+        mixed_problem(small=False, law="paper"),
         mu0=150.0,
         shift0=1e-12,
         max_rejections=0,
@@ -131,12 +132,13 @@ def test_direct_steps_equal_krylov_steps():
 
 
 def test_halved_step_saves_the_rejection():
-    # Paper's silo: one pseudo-time step more than doubles ||R||. Halving it (one solve) instead
-    # of rejecting it (the trial plus restoring the factorisation at y, two solves, and a 4x
-    # larger shift for the rest of the run) reaches the same solution in fewer solves.
+    # Paper's silo with the paper's law: one pseudo-time step more than doubles ||R||. Halving
+    # it (one solve) instead of rejecting it (the trial plus restoring the factorisation at y,
+    # two solves, and a 4x larger shift for the rest of the run) reaches the same solution in
+    # fewer solves.
     runs = {}
     for backtracks in (0, 1):
-        problem = mixed_problem(small=False)
+        problem = mixed_problem(small=False, law="paper")
         result = solve_newton(problem, mu0=150.0, rtol=1e-10, backtracks=backtracks)
         assert result.converged, result.reason
         runs[backtracks] = (result, problem.w.x.petsc_vec.array_r.copy())

@@ -52,6 +52,7 @@ def summary(result: RunResult) -> dict:
         "phase_times_s": dict(pb.times),
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
+        "wellposedness": result.wellposedness,
         "residual_history": [h.residual for h in sv.history],
     }
 
@@ -70,7 +71,8 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
         result: the run.
         out: output folder; replaced as a whole if it exists.
         outputs: any of ``csv`` (wall.csv, axis.csv, history.csv), ``summary`` (summary.json),
-            ``fields`` (u.bp with the Q2 velocity, cells.bp with DG0 p and mu, for ParaView) and
+            ``fields`` (u.bp with the Q2 velocity, cells.bp with DG0 p, mu and the ellipticity
+            indicator, for ParaView) and
             ``plots`` (wall.png, axis.png).
 
     Returns:
@@ -113,7 +115,9 @@ def _write_fields(result: RunResult, folder: Path) -> None:
     pb = result.problem
     with dolfinx.io.VTXWriter(pb.comm, folder / "u.bp", [pb.u], engine="BP4") as vtx:
         vtx.write(0.0)
-    with dolfinx.io.VTXWriter(pb.comm, folder / "cells.bp", [pb.p, pb.mu], engine="BP4") as vtx:
+    with dolfinx.io.VTXWriter(
+        pb.comm, folder / "cells.bp", [pb.p, pb.mu, result.ellipticity], engine="BP4"
+    ) as vtx:
         vtx.write(0.0)
 
 

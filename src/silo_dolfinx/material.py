@@ -14,6 +14,34 @@ from types import SimpleNamespace
 import numpy as np
 import ufl
 
+from .ellipticity import KAPPA
+
+#: The constitutive laws: eq. 19 partially regularised to stay elliptic, or eq. 19 as printed.
+LAWS = ("wellposed", "paper")
+#: Smallest yield term used in the well-posed branch's divisions, kPa^2 (guards p -> 0).
+_Y_EPS = 1e-30
+
+
+#: Elementary operations of the law in UFL and in numpy, so that both evaluate one formula.
+_UFL = SimpleNamespace(
+    sqrt=ufl.sqrt,
+    exp=ufl.exp,
+    ln=ufl.ln,
+    maximum=ufl.max_value,
+    where=ufl.conditional,
+    gt=ufl.gt,
+    lt=ufl.lt,
+)
+_NUMPY = SimpleNamespace(
+    sqrt=np.sqrt,
+    exp=np.exp,
+    ln=np.log,
+    maximum=np.maximum,
+    where=np.where,
+    gt=np.greater,
+    lt=np.less,
+)
+
 
 def _require(name: str, value: float, ok: bool, allowed: str) -> None:
     if not (ok and math.isfinite(value)):
@@ -38,12 +66,26 @@ class Regularisation:
             (silo r = 16, hopper r = 8, docs/solvers.md). ``"hard"``: min(mu_raw, mu_max), the
             earlier default. Both tend to the rigid-plastic limit as mu_max grows; the series
             form lowers mu by mu^2 / (mu + mu_max), i.e. 9 % at mu = mu_max / 10.
+        law: ``"wellposed"`` (default) or ``"paper"``. The paper's eq. 19 is not elliptic at
+            slow shear, where its stress is nearly rate-independent but pressure-dependent
+            (beta'^2 >= KAPPA r (1 - r), :mod:`silo_dolfinx.ellipticity`); on fine meshes the
+            steady problem then has no well-behaved solution. ``"wellposed"`` keeps eq. 19
+            wherever it is elliptic with the margin below, and replaces it where it is not by a
+            creep law tau ~ gdot^rho_1 that continues it with value and slope (C^1) from the
+            rate where it loses the margin (docs/wellposedness.md, eqs. W1-W4).
+        margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) KAPPA r (1 - r),
+            i.e. its pressure sensitivity could grow by 1/sqrt(1 - delta) before the steady
+            equations lost ellipticity. Guaranteed for c = 0 and 1/3 <= m <= 2 (a test checks a
+            grid of (p, D_II)); for m < 1/3 and near p = c with cohesion it is approached, not
+            kept (measured in docs/wellposedness.md).
     """
 
     dii_floor: float = 1e-12
     mu_min: float = 1e-2
     mu_max: float = 1e4
     cap: str = "smooth"
+    law: str = "wellposed"
+    margin: float = 0.1
 
     def __post_init__(self):
         _require("dii_floor", self.dii_floor, self.dii_floor > 0, "dii_floor > 0 (1/s^2)")
@@ -51,6 +93,9 @@ class Regularisation:
         _require("mu_max", self.mu_max, self.mu_max > self.mu_min, "mu_max > mu_min (kPa s)")
         if self.cap not in ("smooth", "hard"):
             raise ValueError(f"cap = {self.cap!r} is out of range: allowed 'smooth' or 'hard'")
+        if self.law not in LAWS:
+            raise ValueError(f"law = {self.law!r} is out of range: allowed {' or '.join(LAWS)}")
+        _require("margin", self.margin, 0 <= self.margin < 1, "0 <= margin < 1")
 
     @property
     def rigid_viscosity(self) -> float:
@@ -92,26 +137,52 @@ class GrayStiles:
         """k^2 = sin^2(phi) of eq. 2."""
         return math.sin(math.radians(self.phi_deg)) ** 2
 
-    def _yield_term(self, p, maximum, q=None):
-        # k^2 <p + c>^m (p - c) of eq. 9; the Macaulay bracket keeps the power real for p < -c.
-        q = self if q is None else q
-        if self.c == 0.0:
-            return q.k2 * maximum(p, 0.0) ** (q.m + 1)  # eq. 10
-        return q.k2 * maximum(p + q.c, 0.0) ** q.m * (p - q.c)
+    def _yield(self, p, q, ops):
+        """Y(p) = k^2 <p + c>^m (p - c) of eq. 9 and its slope Y'(p), kPa^2 and kPa.
 
-    def _yield_term_ufl(self, p, q):
-        # As _yield_term, with the bracket as a conditional: its derivative is then 0, not
-        # 0 * inf, below p = -c (for m < 1 the power has an infinite slope at p = -c).
-        if self.c == 0.0:
-            return q.k2 * ufl.max_value(p, 0.0) ** (q.m + 1)  # eq. 10
+        The Macaulay bracket is a conditional in UFL, so that its derivative is 0, not 0 * inf,
+        below p = -c (for m < 1 the power has an infinite slope there). The slope is evaluated
+        at p >= _Y_EPS-sized guards: it only enters the well-posed branch, where Y > 0.
+        """
+        if self.c == 0.0:  # eq. 10: no cohesion terms
+            y = q.k2 * ops.maximum(p, 0.0) ** (q.m + 1)
+            return y, q.k2 * (q.m + 1) * ops.maximum(p, _Y_EPS) ** q.m
         s = p + q.c
-        return ufl.conditional(ufl.gt(s, 0.0), q.k2 * s**q.m * (p - q.c), 0.0)
+        y = ops.where(ops.gt(s, 0.0), q.k2 * ops.maximum(s, 0.0) ** q.m * (p - q.c), 0.0)
+        sg = ops.maximum(s, _Y_EPS)
+        return y, ops.where(ops.gt(s, 0.0), q.k2 * sg ** (q.m - 1) * (q.m * (p - q.c) + sg), 0.0)
+
+    def _law(self, d, p, q, kappa: float, ops):
+        """Mu before its bounds: eq. 19, or the well-posed law (eqs. W1-W4), kPa s.
+
+        ``d`` is the floored D_II (1/s^2). With the rate term R = 2 sqrt(D_II) / gamma and
+        J = R / Y, eq. 19 reads tau = sqrt(Y (1 + J)) (tau = mu gdot = sqrt(S_II)); it keeps
+        the margin iff J >= J_1(p) (W2), and below J_1 the well-posed law continues it as the
+        creep law tau = sqrt(Y (1 + J_1)) (J / J_1)^rho_1 (W4), which has the same value and
+        slope at J_1 and the rate sensitivity rho_1 = J_1 / (2 (1 + J_1)) (W3) below.
+        """
+        rate = 2 / q.gamma * ops.sqrt(d)
+        y, slope = self._yield(p, q, ops)
+        radicand = rate + y
+        # eq. 19; a negative radicand gives mu_min (as a conditional, for a finite derivative)
+        mu = ops.where(ops.gt(radicand, 0.0), ops.sqrt(ops.maximum(radicand, 0.0) / (4 * d)), 0.0)
+        if self.reg.law == "paper":
+            return mu
+        kp = kappa * (1 - q.margin)
+        ys = ops.maximum(y, _Y_EPS)
+        four_b2 = slope**2 / ys  # W1: 4 b^2, b = d sqrt(Y) / dp
+        j1 = (four_b2 - 2 * kp + ops.sqrt(four_b2**2 + 4 * kp**2)) / (2 * kp)  # W2
+        j1 = ops.maximum(j1, 1e-12)  # J_1 = 0 only where Y' = 0 (p <= -c): eq. 19 is kept
+        rho = j1 / (2 * (1 + j1))  # W3
+        log_j = ops.ln(ops.maximum(rate / (ys * j1), 1e-300))
+        creep = ops.sqrt(ys * (1 + j1) / (4 * d)) * ops.exp(rho * log_j)  # W4
+        return ops.where(ops.lt(rate, j1 * y), creep, mu)
 
     def constants(self, mesh) -> SimpleNamespace:
         """The parameters as dolfinx Constants on ``mesh``.
 
-        k2, m, gamma, c, dii_floor, mu_min and mu_max as Constants, so that forms compiled once
-        serve every parameter value.
+        k2, m, gamma, c, dii_floor, mu_min, mu_max and margin as Constants, so that forms
+        compiled once serve every parameter value.
         """
         from dolfinx import fem
 
@@ -123,41 +194,43 @@ class GrayStiles:
             dii_floor=self.reg.dii_floor,
             mu_min=self.reg.mu_min,
             mu_max=self.reg.mu_max,
+            margin=self.reg.margin,
         )
         return SimpleNamespace(**{k: fem.Constant(mesh, float(v)) for k, v in values.items()})
 
-    def viscosity(self, dii, p, q=None) -> ufl.core.expr.Expr:
-        """Apparent viscosity mu(D_II, p) of eq. 19 as UFL, kPa s, with the guards applied.
+    def _numbers(self) -> SimpleNamespace:
+        return SimpleNamespace(**vars(self.reg), k2=self.k2, m=self.m, gamma=self.gamma, c=self.c)
+
+    def viscosity(self, dii, p, q=None, kinematics: str = "plane") -> ufl.core.expr.Expr:
+        """Apparent viscosity mu(D_II, p) (eq. 19 or the well-posed law) as UFL, kPa s.
 
         Args:
             dii: D_II, 1/s^2.
             p: pressure, kPa.
             q: parameters to use instead of this material's numbers, e.g. from
                 :meth:`constants`. Whether the cohesion terms exist is decided by ``self.c``.
+            kinematics: ``"plane"`` or ``"axisymmetric"``: the well-posed law keeps the margin
+                over the strain directions of that scene kind (hoop strain included).
         """
-        q = (
-            SimpleNamespace(**vars(self.reg), k2=self.k2, m=self.m, gamma=self.gamma, c=self.c)
-            if q is None
-            else q
-        )
+        q = self._numbers() if q is None else q
         d = ufl.max_value(dii, q.dii_floor)
-        radicand = 2 / q.gamma * ufl.sqrt(d) + self._yield_term_ufl(p, q)
-        # eq. 19; a negative radicand gives mu_min (as a conditional, for a finite derivative)
-        mu = ufl.conditional(ufl.gt(radicand, 0.0), ufl.sqrt(radicand / (4 * d)), 0.0)
+        mu = self._law(d, p, q, KAPPA[kinematics], _UFL)
         return self.reg.bound(mu, q.mu_min, q.mu_max, ufl.min_value, ufl.max_value)
 
-    def viscosity_numpy(self, dii, p) -> np.ndarray:
-        """Eq. 19 in numpy, identical to :meth:`viscosity`."""
+    def viscosity_numpy(self, dii, p, kinematics: str = "plane") -> np.ndarray:
+        """The same law in numpy, identical to :meth:`viscosity`."""
         r = self.reg
         d = np.maximum(np.asarray(dii, dtype=float), r.dii_floor)
         p = np.asarray(p, dtype=float)
-        radicand = np.maximum(2 / self.gamma * np.sqrt(d) + self._yield_term(p, np.maximum), 0.0)
-        return r.bound(np.sqrt(radicand / (4 * d)), r.mu_min, r.mu_max, np.minimum, np.maximum)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            mu = self._law(d, p, self._numbers(), KAPPA[kinematics], _NUMPY)
+        return r.bound(mu, r.mu_min, r.mu_max, np.minimum, np.maximum)
 
     def viscosity_from_stress(self, s_ii, p) -> np.ndarray:
         """Eq. 17: mu from the deviatoric invariant S_II (kPa^2) and p, for checks of eq. 19."""
         s_ii = np.asarray(s_ii, dtype=float)
-        return np.sqrt(s_ii) / (self.gamma * (s_ii - self._yield_term(np.asarray(p), np.maximum)))
+        y, _ = self._yield(np.asarray(p, dtype=float), self, _NUMPY)
+        return np.sqrt(s_ii) / (self.gamma * (s_ii - y))
 
 
 @dataclass(frozen=True)
@@ -177,11 +250,11 @@ class Newtonian:
         """A Newtonian fluid has no nonlinear parameters."""
         return None
 
-    def viscosity(self, dii, p, q=None) -> ufl.core.expr.Expr:
-        """The constant viscosity as UFL (``q`` is ignored)."""
+    def viscosity(self, dii, p, q=None, kinematics: str = "plane") -> ufl.core.expr.Expr:
+        """The constant viscosity as UFL (``q`` and ``kinematics`` are ignored)."""
         return ufl.as_ufl(self.mu) + 0 * dii
 
-    def viscosity_numpy(self, dii, p) -> np.ndarray:
+    def viscosity_numpy(self, dii, p, kinematics: str = "plane") -> np.ndarray:
         """The constant viscosity, broadcast to the shape of dii."""
         return np.full(np.shape(dii), self.mu)
 

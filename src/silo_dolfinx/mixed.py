@@ -24,13 +24,13 @@ import math
 from mpi4py import MPI
 from petsc4py import PETSc
 
-import basix
 import basix.ufl
 import dolfinx.fem.petsc
 import numpy as np
 import ufl
 from dolfinx import fem
 
+from .cell_law import REDUCED_POINTS, CellLaw
 from .forms import penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
@@ -114,15 +114,14 @@ class MixedProblem:
         self.J = fem.form(ufl.derivative(F, self.w, dw))
         self._load = fem.form(ufl.inner(gravity, v) * wt * dxf)
 
-        # Eq. 52 at the reduced points: Expressions for the update, and a DG0-tested form whose
-        # derivative is H = dM/dw. Dividing by |det J| turns dx into the reference weights, which
-        # sum to 1 on the unit square: exactly the plain mean of eq. 52.
-        X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
-        dii = kin.second_invariant(u)
+        # Eq. 52 at the reduced points: the law's kernels for the update (CellLaw), and a
+        # DG0-tested form whose derivative is H = dM/dw. Dividing by |det J| turns dx into the
+        # reference weights, which sum to 1 on the unit square: exactly the plain mean of eq. 52.
         num_local = mesh.topology.index_map(tdim).size_local
         self._cells = np.arange(num_local, dtype=np.int32)
         self._dof_of_cell = Q.dofmap.list[:num_local, 0]
-        self._p_expr = fem.Expression(p, X, comm=self.comm)
+        self._p_expr = fem.Expression(p, REDUCED_POINTS, comm=self.comm)
+        self.law = CellLaw(tagged, scene, kin.strain_rate(u), p)
         psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
         detj = abs(ufl.JacobianDeterminant(mesh))
         dx_tags = ufl.Measure(
@@ -131,24 +130,13 @@ class MixedProblem:
             subdomain_data=tagged.cell_tags,
             metadata={"quadrature_degree": penalty.REDUCED_DEGREE},
         )
-        groups = [("bulk", scene.bulk)] + ([("wall_layer", scene.wall)] if scene.wall else [])
-        self._materials, mean_form = [], None
-        lows, highs = [], []
-        for group, material in groups:
-            cells = tagged.cells(group)
-            cells = cells[cells < num_local]
-            expr = material.viscosity(dii, p, material.constants(mesh))
-            reg = getattr(material, "reg", None)
-            lows.append(reg.mu_min if reg else material.mu)
-            highs.append(reg.mu_max if reg else material.mu)
-            if isinstance(expr, ufl.constantvalue.ConstantValue):
-                self._materials.append((cells, float(expr)))
-                continue
-            self._materials.append((cells, fem.Expression(expr, X, comm=self.comm)))
-            term = psi * expr / detj * dx_tags(tagged.groups[group][1])
-            mean_form = term if mean_form is None else mean_form + term
-        self.mu_bounds = (min(lows), max(highs))
-        self.nonlinear = mean_form is not None
+        import os
+        self._geo = os.environ.get("SILO_MEAN") == "geo"
+        f = (lambda m: ufl.ln(m)) if self._geo else (lambda m: m)
+        terms = [psi * f(g.mu) / detj * dx_tags(g.tag) for g in self.law.groups if g.mu is not None]
+        mean_form = sum(terms[1:], terms[0]) if terms else None
+        self.mu_bounds = self.law.bounds
+        self.nonlinear = self.law.nonlinear
 
         # Linear algebra, created once: matrix, vectors, linear solver (MUMPS LU by default).
         # An iterative field-split solver gets the velocity/pressure index sets and a
@@ -276,16 +264,9 @@ class MixedProblem:
         self.mu.x.scatter_forward()
 
     def viscosity_means(self) -> np.ndarray:
-        """M(w): eq. 52, the mean of eq. 19 at the reduced points of each owned cell, kPa s."""
-        out = np.empty(self._cells.size)
-        mesh = self.tagged.mesh
+        """M(w): eq. 52, the mean of the law at the reduced points of each owned cell, kPa s."""
         with self.times("viscosity"):
-            for cells, expr in self._materials:
-                if isinstance(expr, float):
-                    out[cells] = expr
-                elif cells.size:
-                    out[cells] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
-        return out
+            return self.law.means()
 
     def finalise_fields(self) -> None:
         """Fill the output fields u (Q2), p (DG0 mean at the reduced points) and mu = M(w)."""
@@ -334,14 +315,14 @@ class MixedProblem:
                 mat.zeroEntries()
                 dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
                 mat.assemble()
+            if self._geo:
+                v = self.mu.x.petsc_vec.duplicate()
+                v.array[:] = self.law.means()
+                self.H.diagonalScale(L=v)
+                v.destroy()
 
-    def shifted_solve(self, rhs: PETSc.Vec, out: PETSc.Vec, d: np.ndarray | None = None) -> None:
-        """Out <- (J + C diag(d) H)^-1 rhs, J the assembled Picard matrix (one factorisation).
-
-        Needs J assembled (:meth:`solve_frozen`) and C, H (:meth:`linearise`) at the current
-        state. ``d`` holds one owned value per cell (None: d = 1, the exact Newton matrix).
-        C H has J's sparsity pattern, so the factorisation is only refreshed.
-        """
+    def _add_coupling(self, d: np.ndarray | None = None) -> None:
+        """A <- A + C diag(d) H (None: d = 1); C H has A's sparsity pattern."""
         with self.times("assembly"):
             H = self.H
             if d is not None:
@@ -352,19 +333,40 @@ class MixedProblem:
                 H.diagonalScale(L=self._scale)
             self._CH = self.C.matMult(H, result=self._CH)
             self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+
+    def shifted_solve(self, rhs: PETSc.Vec, out: PETSc.Vec, d: np.ndarray | None = None) -> None:
+        """Out <- (J + C diag(d) H)^-1 rhs, J the assembled Picard matrix (one factorisation).
+
+        Needs J assembled (:meth:`solve_frozen`) and C, H (:meth:`linearise`) at the current
+        state. ``d`` holds one owned value per cell (None: d = 1, the exact Newton matrix).
+        C H has J's sparsity pattern, so the factorisation is only refreshed.
+        """
+        self._add_coupling(d)
         with self.times("solve"):
             self.linear.solve(rhs, out)
+
+    def assemble_jacobian(self, x: PETSc.Vec) -> PETSc.Mat:
+        """The exact Jacobian dF/dw + C H of F(w; M(w)) at state x, assembled into ``A``.
+
+        Sets mu = M(x). Dirichlet rows are identity rows. The matrix is the problem's own (the
+        next assembly overwrites it).
+        """
+        self.set_state(x)
+        self.set_viscosity(self.viscosity_means())
+        self._assemble_operators()
+        if self.nonlinear:
+            self.linearise()
+            self._add_coupling()
+        return self.A
 
     def newton_step(self, x: PETSc.Vec) -> None:
         """One exact Newton step on F(w; M(w)) = 0 in (u, p) (in place, one factorisation).
 
         The Jacobian is dF/dw at mu = M(w) plus C H, the viscosity's dependence on (u, p).
         """
-        self.set_state(x)
-        self.set_viscosity(self.viscosity_means())
+        self.assemble_jacobian(x)
         self.residual(x, self.R)
-        self._assemble_operators()
-        self.linearise()
-        self.shifted_solve(self.R, self._dx)
+        with self.times("solve"):
+            self.linear.solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)
         self.set_state(x)

@@ -12,12 +12,12 @@ import logging
 from mpi4py import MPI
 from petsc4py import PETSc
 
-import basix
 import dolfinx.fem.petsc
 import numpy as np
 import ufl
 from dolfinx import fem
 
+from .cell_law import REDUCED_POINTS, CellLaw
 from .forms import penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
@@ -81,27 +81,14 @@ class ViscoplasticProblem:
         self.a = fem.form(penalty.bilinear_form(self.kin, w, v, self.mu, self.alpha))
         self.L = fem.form(penalty.linear_form(self.kin, v, gravity))
 
-        # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one Expression
+        # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one kernel
         # per material so that the wall layer uses the wall friction angle.
-        X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
-        dii = self.kin.second_invariant(self.u)
         p_expr = penalty.penalty_pressure(self.kin, self.u, self.alpha)
-        self._p_expr = fem.Expression(p_expr, X, comm=self.comm)
+        self._p_expr = fem.Expression(p_expr, REDUCED_POINTS, comm=self.comm)
         num_local = mesh.topology.index_map(tdim).size_local
         self._cells_all = np.arange(num_local, dtype=np.int32)
         self._dof_of_cell = Q.dofmap.list[:, 0]
-        self._materials = []
-        groups = [("bulk", scene.bulk)]
-        if scene.wall is not None:
-            groups.append(("wall_layer", scene.wall))
-        for group, material in groups:
-            cells = tagged.cells(group)
-            cells = cells[cells < num_local]
-            mu_expr = material.viscosity(dii, p_expr, material.constants(mesh))
-            if isinstance(mu_expr, ufl.constantvalue.ConstantValue):  # Newtonian: no kernel
-                self._materials.append((cells, float(mu_expr)))
-            else:
-                self._materials.append((cells, fem.Expression(mu_expr, X, comm=self.comm)))
+        self.law = CellLaw(tagged, scene, self.kin.strain_rate(self.u), p_expr)
 
         # Linear algebra, created once.
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
@@ -129,14 +116,8 @@ class ViscoplasticProblem:
 
     def update_viscosity(self) -> None:
         """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
-        mesh = self.tagged.mesh
         with self.times("viscosity"):
-            for cells, expr in self._materials:
-                dofs = self._dof_of_cell[cells]
-                if isinstance(expr, float):
-                    self.mu.x.array[dofs] = expr
-                elif cells.size:
-                    self.mu.x.array[dofs] = expr.eval(mesh, cells).mean(axis=1).reshape(-1)
+            self.mu.x.array[self._dof_of_cell[self._cells_all]] = self.law.means()
             self.mu.x.scatter_forward()
             self._update_penalty()
 

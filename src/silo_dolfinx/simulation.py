@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from dataclasses import dataclass
@@ -10,8 +11,9 @@ from pathlib import Path
 from mpi4py import MPI
 
 import numpy as np
+from dolfinx import fem
 
-from . import quantities
+from . import cell_law, quantities
 from .errors import SolverError
 from .history import SolveResult
 from .meshes import (
@@ -30,6 +32,8 @@ from .picard import solve_picard
 from .problem import ViscoplasticProblem
 from .scene import Scene
 
+logger = logging.getLogger(__name__)
+
 
 @dataclass
 class RunResult:
@@ -44,6 +48,9 @@ class RunResult:
         qoi: quantities of interest (see :func:`quantities.quantities_of_interest`).
         top_flux: inflow through the top (positive in), same units as the discharge.
         wall_time_s: total wall time of the run (mesh, set-up, solve, post-processing), s.
+        ellipticity: the per-cell ellipticity indicator (DG0; < 0 elliptic, >= 0 ill-posed).
+        wellposedness: the law, its margin, the share of ill-posed cells per cell group and the
+            largest indicator (see :func:`wellposedness`).
     """
 
     scene: Scene
@@ -54,6 +61,8 @@ class RunResult:
     qoi: dict
     top_flux: float
     wall_time_s: float
+    ellipticity: fem.Function
+    wellposedness: dict
 
 
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
@@ -93,4 +102,51 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     problem.times["mesh"] = mesh_time
     if not all(math.isfinite(v) for v in qoi.values()):
         raise SolverError(f"quantities of interest are not finite: {qoi}")
-    return RunResult(scene, problem, solve, wall, axis, qoi, top_flux, time.perf_counter() - start)
+    field, report = wellposedness(scene, problem)
+    if report["ill_posed_cells"] and comm.rank == 0:
+        shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
+        logger.warning(
+            "warning: the steady equations are not elliptic in %d cells (%s) with law %r: there "
+            "the discrete solution depends on the mesh; law 'wellposed' keeps every cell "
+            "elliptic (docs/wellposedness.md)",
+            report["ill_posed_cells"],
+            shares,
+            report["law"],
+        )
+    return RunResult(
+        scene,
+        problem,
+        solve,
+        wall,
+        axis,
+        qoi,
+        top_flux,
+        time.perf_counter() - start,
+        field,
+        report,
+    )
+
+
+def wellposedness(scene: Scene, problem) -> tuple[fem.Function, dict]:
+    """The per-cell ellipticity indicator of a solved problem and its summary (collective).
+
+    Returns:
+        (DG0 field ``ellipticity``, dict with ``law``, ``margin``, ``ill_posed_share`` per cell
+        group, ``ill_posed_cells`` and ``max_indicator``).
+    """
+    values = problem.law.indicator()
+    field = fem.Function(problem.mu.function_space, name="ellipticity")
+    field.x.array[field.function_space.dofmap.list[: values.size, 0]] = cell_law.finite(values)
+    field.x.scatter_forward()
+    comm = problem.comm
+    reg = getattr(scene.bulk, "reg", None)
+    report = {
+        "law": reg.law if reg else "newtonian",
+        "margin": reg.margin if reg and reg.law == "wellposed" else None,
+        "ill_posed_share": problem.law.ill_posed_shares(values),
+        "ill_posed_cells": comm.allreduce(int(np.count_nonzero(values >= 0)), op=MPI.SUM),
+        "max_indicator": float(
+            cell_law.finite(comm.allreduce(float(np.max(values, initial=-1.0)), op=MPI.MAX))
+        ),
+    }
+    return field, report

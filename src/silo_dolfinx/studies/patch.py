@@ -1,0 +1,145 @@
+"""The discrete check of the ellipticity criterion: the solver's linearised operator on a patch.
+
+A homogeneous flowing state (simple shear at rate gdot and pressure p; in an axisymmetric scene
+also the radial stretching u_r = a r, u_z = -2 a z, whose hoop rate is a) is set on a unit
+square of n x n cells, and the exact Jacobian dF/dw + C H of the solver's own mixed form
+(:meth:`~silo_dolfinx.mixed.MixedProblem.assemble_jacobian`: Q2 velocity, DQ1 pressure at the
+reduced points, eq. 52 cell means) is assembled there, with zero velocity on the whole boundary.
+Its smallest singular values in the norms of the problem (the viscous energy norm of the
+velocity, the L2 norm of the pressure; both r-weighted when axisymmetric) are divided by the
+state's viscosity.
+
+Where the law is elliptic they fall under refinement only as fast as those of a Newtonian fluid
+on the same patch (the Q2-DQ1 pair's own, weakly stable, inf-sup constant: about h). Where it is
+not, plane waves along the characteristic directions cost almost nothing at any wavelength, so
+the smallest singular value falls faster (about h^2). The observed order
+-d log sigma / d log n tells the two apart. Dense linear algebra on one rank: n <= 24.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mpi4py import MPI
+
+import dolfinx.fem.petsc
+import numpy as np
+import ufl
+from dolfinx import fem
+
+from ..forms import penalty
+from ..material import Material
+from ..meshes import ChannelGeometry
+from ..mixed import MixedProblem
+from ..scene import Numerics, Scene
+from ..simulation import build_mesh
+
+#: Singular values below this (relative to the viscosity) are the pressure modes that the
+#: all-Dirichlet patch leaves undetermined up to 1/zeta (the constant and one spurious mode).
+PRESSURE_MODE_FLOOR = 1e-8
+
+
+@dataclass(frozen=True)
+class PatchState:
+    """A homogeneous flowing state of the patch.
+
+    Attributes:
+        p: pressure, kPa.
+        shear_rate: engineering shear rate gdot of u_x = gdot y (plane) or u_z = gdot r, 1/s.
+        hoop_rate: axisymmetric only: a of u_r = a r, u_z = -2 a z (D_33 = a), 1/s.
+    """
+
+    p: float
+    shear_rate: float
+    hoop_rate: float = 0.0
+
+    def velocity(self, kinematics: str):
+        """The state's velocity as an interpolation callable."""
+        g, a = self.shear_rate, self.hoop_rate
+        if kinematics == "plane":
+            return lambda x: np.vstack([g * (x[1] - 0.5), 0.0 * x[0]])
+        return lambda x: np.vstack([a * x[0], -2.0 * a * x[1] + g * x[0]])
+
+
+@dataclass
+class PatchResult:
+    """Smallest singular values of one patch, and the state's indicator.
+
+    Attributes:
+        n: cells per side.
+        sigma: the smallest singular values (pressure modes removed) over the viscosity.
+        pressure_modes: how many singular values fell below :data:`PRESSURE_MODE_FLOOR`.
+        indicator: the ellipticity indicator of the state (< 0 elliptic).
+        mu: the state's viscosity, kPa s.
+    """
+
+    n: int
+    sigma: np.ndarray
+    pressure_modes: int
+    indicator: float
+    mu: float
+
+
+def _zero(x):
+    return np.zeros((2, x.shape[1]))
+
+
+def singular_values(
+    material: Material, state: PatchState, n: int, kinematics: str = "plane", count: int = 4
+) -> PatchResult:
+    """Smallest singular values of the linearised operator on an n x n patch (one rank).
+
+    Args:
+        material: the law (a GrayStiles material, or Newtonian for the reference).
+        state: the homogeneous state the law is linearised at.
+        n: cells per side of the unit square.
+        kinematics: ``"plane"`` or ``"axisymmetric"`` (the patch spans r = 0 to 1).
+        count: how many singular values to return.
+    """
+    comm = MPI.COMM_SELF
+    scene = Scene(
+        "patch",
+        kinematics,
+        ChannelGeometry(1.0, 1.0, n, n),
+        material,
+        prescribed={"axis": _zero, "top": _zero, "outlet": _zero},
+        numerics=Numerics(zeta=1e12),
+    )
+    pb = MixedProblem(build_mesh(scene, comm), scene)
+    pb.w.sub(0).interpolate(state.velocity(kinematics))
+    pb.w.sub(1).interpolate(lambda x: np.full(x.shape[1], state.p))
+    pb.w.x.scatter_forward()
+    x = pb.w.x.petsc_vec.copy()
+    K = pb.assemble_jacobian(x)
+    mu = float(pb.mu.x.array[0])
+    indicator = float(np.max(pb.law.indicator()))
+
+    # The norm: viscous energy (unit viscosity) for the velocity, L2 for the pressure.
+    v, q = ufl.TestFunctions(pb.W)
+    du, dp = ufl.TrialFunctions(pb.W)
+    mesh, kin = pb.W.mesh, pb.kin
+    wt = kin.weight(mesh)
+    norm = fem.form(
+        2 * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * wt * penalty.full_measure(mesh)
+        + q * dp * wt * penalty.reduced_measure(mesh)
+    )
+    N = dolfinx.fem.petsc.assemble_matrix(norm)
+    N.assemble()
+    fixed = np.unique(np.concatenate([bc.dof_indices()[0] for bc in pb.bcs]))
+    free = np.setdiff1d(np.arange(K.getSize()[0]), fixed)
+
+    def dense(mat):
+        return mat.convert("dense").getDenseArray()[np.ix_(free, free)]
+
+    L = np.linalg.cholesky(dense(N))
+    Li = np.linalg.inv(L)
+    s = np.sort(np.linalg.svd(Li @ dense(K) @ Li.T, compute_uv=False)) / mu
+    N.destroy()
+    modes = int(np.count_nonzero(s < PRESSURE_MODE_FLOOR))
+    return PatchResult(n, s[modes : modes + count], modes, indicator, mu)
+
+
+def observed_order(coarse: PatchResult, fine: PatchResult) -> float:
+    """-d log sigma_min / d log n between two patches."""
+    return -math.log(fine.sigma[0] / coarse.sigma[0]) / math.log(fine.n / coarse.n)

@@ -1,0 +1,164 @@
+"""Ellipticity of the law: the criterion against the symbol, the well-posed law's margin, and the
+solver's linearised operator on a patch under refinement."""
+
+import math
+
+import numpy as np
+import pytest
+
+from silo_dolfinx.ellipticity import KAPPA, critical_sensitivity, indicator
+from silo_dolfinx.ellipticity import worst_critical_sensitivity as worst
+from silo_dolfinx.material import GrayStiles, Newtonian, Regularisation
+
+SILO = dict(phi_deg=33.0, m=0.65, gamma=1.0)
+
+
+def paper(**kw):
+    return GrayStiles(**{**SILO, **kw}, reg=Regularisation(law="paper", mu_max=1e12, cap="hard"))
+
+
+def wellposed(margin=0.1, uncapped=False, **kw):
+    caps = dict(mu_max=1e12, cap="hard") if uncapped else {}
+    return GrayStiles(**{**SILO, **kw}, reg=Regularisation(margin=margin, **caps))
+
+
+def tangents(mat, dii, p, kinematics="plane"):
+    """r = 1 + dlog mu / dlog gdot and beta' = gdot dmu/dp by central differences."""
+    mu = lambda d, q: mat.viscosity_numpy(d, q, kinematics)  # noqa: E731
+    h = 1e-6
+    r = 1 + 2 * (np.log(mu(dii * (1 + h), p)) - np.log(mu(dii * (1 - h), p))) / (
+        math.log1p(h) - math.log1p(-h)
+    )
+    dp = 1e-6 * np.maximum(np.abs(p), 1e-3)
+    beta = 2 * np.sqrt(dii) * (mu(dii, p + dp) - mu(dii, p - dp)) / (2 * dp)
+    return r, beta
+
+
+def symbol_changes_sign(mat, D, p) -> bool:
+    """The 3x3 principal symbol [[-C_ijkl k_j k_l, ((M - I) k)_i], [k, 0]] of the law at (D, p)
+    changes sign over in-plane wave directions: computed from S = 2 mu(D_II, p) D alone."""
+
+    def stress(E, q):
+        return 2 * mat.viscosity_numpy(0.5 * np.sum(E * E), q) * E
+
+    C = np.zeros((3, 3, 3, 3))
+    s = 1e-7 * np.abs(D).max()
+    for k in range(3):
+        for m in range(3):
+            E = np.zeros((3, 3))
+            E[k, m] += 0.5
+            E[m, k] += 0.5
+            C[:, :, k, m] = (stress(D + s * E, p) - stress(D - s * E, p)) / (2 * s)
+    hp = 1e-6 * max(p, 1.0)
+    M = (stress(D, p + hp) - stress(D, p - hp)) / (2 * hp)
+    dets = []
+    for th in np.linspace(0, math.pi, 721):
+        k = np.array([math.cos(th), math.sin(th), 0.0])
+        Z = np.zeros((3, 3))
+        Z[:2, :2] = -np.einsum("ijkl,j,l->ik", C, k, k)[:2, :2]
+        Z[:2, 2] = ((M - np.eye(3)) @ k)[:2]
+        Z[2, :2] = k[:2]
+        dets.append(np.linalg.det(Z))
+    return min(dets) < 0 < max(dets)
+
+
+def strain(rate, n33, angle):
+    """A deviatoric D of engineering rate `rate` whose unit direction has hoop share n33."""
+    b = math.sqrt(1 - 1.5 * n33**2)
+    P = np.array([[math.cos(angle), math.sin(angle)], [math.sin(angle), -math.cos(angle)]])
+    n = np.zeros((3, 3))
+    n[:2, :2] = P * b / math.sqrt(2) - n33 / 2 * np.eye(2)
+    n[2, 2] = n33
+    return n * rate / math.sqrt(2)
+
+
+@pytest.mark.parametrize("law", [paper, wellposed])
+def test_indicator_agrees_with_the_symbol(law):
+    # The closed-form criterion (plane and with a hoop component) against a sign change of the
+    # determinant of the symbol built numerically from the law: no normalisation shared.
+    mat = law()
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(160):
+        p = 10 ** rng.uniform(-1, 1.5)
+        rate = 10 ** rng.uniform(-3, 1.5)
+        n33 = rng.uniform(-0.5, 0.5) if rng.random() < 0.7 else 0.0
+        D = strain(rate, n33, rng.uniform(0, math.pi))
+        dii = 0.5 * np.sum(D * D)
+        r, beta = tangents(mat, dii, p)
+        value = float(indicator(r, beta, n33))
+        if abs(value) < 0.02:
+            continue  # too close to the boundary for the finite differences
+        assert symbol_changes_sign(mat, D, p) == (value > 0), (p, rate, n33, value)
+        checked += 1
+    assert checked > 120
+
+
+def test_worst_strain_direction():
+    r = np.array([1e-3, 0.02, 0.1, 0.3, 0.5])
+    for kind, kappa in KAPPA.items():
+        np.testing.assert_allclose(worst(r, kind) ** 2 / (r * (1 - r)), kappa, rtol=2e-3)
+    # hoop shortening lowers the threshold below the plane value, hoop stretching raises it
+    assert float(critical_sensitivity(0.05, -0.05)) < float(critical_sensitivity(0.05, 0.0))
+    assert float(critical_sensitivity(0.05, 0.05)) > float(critical_sensitivity(0.05, 0.0))
+
+
+GRID_P = np.logspace(-4, 3, 71)
+GRID_RATE = np.logspace(-6, 4, 101)
+
+
+@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
+@pytest.mark.parametrize("m", [0.4, 0.65, 1.0, 1.5, 2.0])
+def test_wellposed_law_keeps_its_margin(kinematics, m):
+    G, P = np.meshgrid(GRID_RATE, GRID_P)
+    dii = (G / 2) ** 2
+    ratio = {}
+    for name, mat in (("paper", paper(m=m)), ("wellposed", wellposed(m=m))):
+        r, beta = tangents(mat, dii, P, kinematics)
+        ratio[name] = beta**2 / worst(r, kinematics) ** 2
+    assert ratio["paper"].max() > 1.5  # eq. 19 itself is ill-posed on this grid
+    assert ratio["wellposed"].max() <= 0.9 * (1 + 3e-3)  # margin 0.1 kept everywhere
+    assert ratio["wellposed"].max() >= 0.85  # and used: the change is no larger than needed
+
+
+def test_wellposed_law_is_eq19_where_elliptic_and_c1_at_the_pivot():
+    mat, raw = wellposed(uncapped=True), paper()
+    p = np.full(2001, 15.0)
+    rate = np.logspace(-3, 2, 2001)
+    dii = (rate / 2) ** 2
+    mu, mu_raw = mat.viscosity_numpy(dii, p), raw.viscosity_numpy(dii, p)
+    r, beta = tangents(raw, dii, p)
+    keeps = beta**2 <= 0.9 * KAPPA["plane"] * r * (1 - r)
+    assert keeps.any() and (~keeps).any()
+    np.testing.assert_allclose(mu[keeps], mu_raw[keeps], rtol=1e-14)
+    assert np.all(mu[~keeps] < mu_raw[~keeps])  # the creep law is softer below the pivot
+    # C^1 at the pivot: no jump in mu or in its rate sensitivity between neighbouring rates
+    lm = np.log(mu)
+    slope = np.diff(lm) / np.diff(np.log(rate))
+    assert np.max(np.abs(np.diff(slope))) < 2e-3
+
+
+def test_constant_viscosity_is_elliptic():
+    assert float(indicator(1.0, 0.0)) == pytest.approx(-1.0)
+    assert Newtonian(2.0).viscosity_numpy(np.ones(3), np.ones(3)).tolist() == [2.0] * 3
+
+
+def test_linearised_operator_on_a_patch_under_refinement():
+    # The solver's own exact Jacobian (Q2 / DQ1 mixed form, eq. 52) at a homogeneous shear,
+    # smallest singular value in the problem's norms: a Newtonian fluid and an elliptic state
+    # of eq. 19 fall like the pair's inf-sup constant (order ~1 in h); a state that is not
+    # elliptic falls faster (the characteristic plane waves cost almost nothing).
+    from silo_dolfinx.studies.patch import PatchState, observed_order, singular_values
+
+    def order(material, state):
+        a, b = (singular_values(material, state, n) for n in (8, 12))
+        assert a.pressure_modes == b.pressure_modes == 2
+        return observed_order(a, b), a.indicator
+
+    newtonian, _ = order(Newtonian(1.0), PatchState(15.0, 1.0))
+    ill, ind_ill = order(paper(), PatchState(15.0, 0.1))
+    ell, ind_ell = order(paper(), PatchState(15.0, 10.0))
+    assert ind_ill > 1 and ind_ell < -0.5
+    assert 0.7 < newtonian < 1.2
+    assert ill > newtonian + 0.5
+    assert ell < newtonian + 0.2
