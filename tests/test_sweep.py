@@ -24,3 +24,8 @@ def test_mini_sweep(mpi_tmp_path):
     report = (out / "report.md").read_text()
     assert "| silo | zeta | 1e+07 |" in report
     assert "solution plateau for zeta" in report
+    # every run records its ill-posed share; the well-posed law leaves no cell ill-posed
+    assert all(float(r["wellposed_ill_posed_bulk_percent"]) == 0.0 for r in rows)
+    assert all(float(r["wellposed_ill_posed_wall_layer_percent"]) == 0.0 for r in rows)
+    assert all(float(r["paper_ill_posed_bulk_percent"]) >= 0.0 for r in rows)
+    assert "## Ellipticity and the well-posed law" in report

@@ -20,8 +20,8 @@ CASE_DEFAULTS = {
 }
 GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
 _MATERIAL = ("phi", "phi_wall", "m", "gamma", "c", "c_wall", "rho", "kinematics", "g")
-_REG = tuple(f.name for f in dataclasses.fields(Regularisation))
-_NUMERICS = tuple(f.name for f in dataclasses.fields(Numerics))
+REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
+NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))
 
 
 def paper_scene(case: str, geometry=None, **overrides) -> Scene:
@@ -31,21 +31,21 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
         case: ``"silo"`` (plane) or ``"hopper"`` (axisymmetric).
         geometry: a geometry (or .msh path) instead of the case's default geometry.
         **overrides: material keys (phi, phi_wall, m, gamma, c, c_wall, rho, g, kinematics),
-            regularisation keys (dii_floor, mu_min, mu_max), numerics keys (zeta, epsilon,
+            regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys (zeta, epsilon, cell_mean,
             mu0, max_iterations, solver, rtol, atol, petsc_options) and geometry keys.
     """
     if case not in CASE_DEFAULTS:
         raise ValueError(f"case = {case!r} is out of range: allowed {sorted(CASE_DEFAULTS)}")
     d = dict(CASE_DEFAULTS[case])
     geo_keys = {f.name for f in dataclasses.fields(GEOMETRY[case])}
-    unknown = set(overrides) - set(_MATERIAL) - set(_REG) - set(_NUMERICS) - geo_keys
+    unknown = set(overrides) - set(_MATERIAL) - set(REGULARISATION_KEYS) - set(NUMERICS_KEYS) - geo_keys
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)} for case {case!r}")
     d.update({k: v for k, v in overrides.items() if k in _MATERIAL})
-    reg = Regularisation(**{k: v for k, v in overrides.items() if k in _REG})
+    reg = Regularisation(**{k: v for k, v in overrides.items() if k in REGULARISATION_KEYS})
     if geometry is None:
         geometry = GEOMETRY[case](**{k: v for k, v in overrides.items() if k in geo_keys})
     bulk = GrayStiles(d["phi"], d["m"], d["gamma"], d["c"], reg)
     wall = GrayStiles(d["phi_wall"], d["m"], d["gamma"], d.get("c_wall", d["c"]), reg)
-    numerics = Numerics(**{k: v for k, v in overrides.items() if k in _NUMERICS})
+    numerics = Numerics(**{k: v for k, v in overrides.items() if k in NUMERICS_KEYS})
     return Scene(case, d["kinematics"], geometry, bulk, wall, d["rho"], d.get("g", 9.81), numerics)

@@ -89,6 +89,7 @@ class CellLaw:
             )
             self.groups.append(group)
         self.kinematics = kind
+        self.cell_mean = resolve_cell_mean(scene)
 
     @property
     def nonlinear(self) -> bool:
@@ -100,16 +101,27 @@ class CellLaw:
         """Smallest and largest viscosity any material can take, kPa s."""
         return min(g.low for g in self.groups), max(g.high for g in self.groups)
 
+    @property
+    def geometric(self) -> bool:
+        """True if the cell mean is taken of log mu (the geometric mean)."""
+        return self.cell_mean == "geometric"
+
+    def mean_integrand(self, group: Group) -> ufl.core.expr.Expr:
+        """What the cell mean averages: mu (eq. 52) or log mu (geometric mean)."""
+        return ufl.ln(group.mu) if self.geometric else group.mu
+
     def means(self) -> np.ndarray:
-        """Eq. 52: the mean of the law over the 4 reduced points of each owned cell, kPa s."""
+        """Eq. 52 per owned cell: the mean of the law over its 4 reduced points, kPa s.
+
+        Arithmetic (the paper's eq. 52) or geometric, exp(mean log mu), per ``cell_mean``.
+        """
         out = np.empty(self.num_cells)
         for g in self.groups:
             if g.mu is None:
                 out[g.cells] = g.value
             elif g.cells.size:
-                import os
                 vals = g.mu_kernel.eval(self.mesh, g.cells)
-                if os.environ.get("SILO_MEAN") == "geo":
+                if self.geometric:
                     out[g.cells] = np.exp(np.log(vals).mean(axis=1)).reshape(-1)
                 else:
                     out[g.cells] = vals.mean(axis=1).reshape(-1)
@@ -136,6 +148,23 @@ class CellLaw:
             total = self.comm.allreduce(int(g.cells.size), op=MPI.SUM)
             shares[g.name] = bad / total if total else 0.0
         return shares
+
+
+def resolve_cell_mean(scene: Scene) -> str:
+    """The scene's cell mean: ``auto`` is arithmetic for the paper's law, else geometric.
+
+    The arithmetic mean of eq. 52 is dominated by the stiffest of a cell's 4 points: one point
+    at the rigid cap makes the whole cell rigid, which stiffens its neighbours in turn. On the
+    fine silo this feedback gives cells hopping between flowing and rigid from one step to the
+    next; the geometric mean weighs the 4 points evenly on the log scale of mu, where the law
+    spans 4 decades (docs/wellposedness.md).
+    """
+    mean = scene.numerics.cell_mean
+    if mean != "auto":
+        return mean
+    materials = [scene.bulk] + ([scene.wall] if scene.wall else [])
+    paper = any(getattr(getattr(m, "reg", None), "law", None) == "paper" for m in materials)
+    return "arithmetic" if paper else "geometric"
 
 
 def _tangents(material, q, dii, p, strain, kinematics: str):

@@ -13,9 +13,9 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .cases import CASE_DEFAULTS, GEOMETRY, paper_scene
-from .material import Regularisation
-from .scene import Numerics, Scene
+from .cases import NUMERICS_KEYS, REGULARISATION_KEYS, CASE_DEFAULTS, GEOMETRY, paper_scene
+from .material import LAWS, Regularisation
+from .scene import CELL_MEANS, Numerics, Scene
 
 logger = logging.getLogger(__name__)
 
@@ -84,6 +84,19 @@ def parser() -> argparse.ArgumentParser:
             default=reg.cap,
             help="mu_max in series (smooth, default) or clipped (hard)",
         )
+        m.add_argument(
+            "--law",
+            choices=LAWS,
+            default=reg.law,
+            help="wellposed (default): eq. 19 where it is elliptic with the margin, a creep law "
+            "continuing it where not (docs/wellposedness.md); paper: eq. 19 as printed",
+        )
+        m.add_argument(
+            "--margin",
+            type=float,
+            default=reg.margin,
+            help=f"ellipticity margin of the wellposed law, 0 <= margin < 1 (default {reg.margin})",
+        )
         n = p.add_argument_group("numerics")
         n.add_argument(
             "--solver",
@@ -112,6 +125,13 @@ def parser() -> argparse.ArgumentParser:
             help="Picard tolerance on the relative velocity change",
         )
         n.add_argument("--mu0", type=float, default=num.mu0, help="initial viscosity, kPa s")
+        n.add_argument(
+            "--cell-mean",
+            choices=CELL_MEANS,
+            default=num.cell_mean,
+            help="mean of mu over a cell's 4 reduced points: arithmetic (eq. 52), geometric, "
+            "or auto (default: arithmetic with --law paper, geometric otherwise)",
+        )
         n.add_argument("--max-iterations", type=int, default=num.max_iterations)
         n.add_argument(
             "--petsc",
@@ -133,27 +153,8 @@ def parser() -> argparse.ArgumentParser:
 def scene_from_args(args: argparse.Namespace) -> Scene:
     """Build and validate the scene of parsed options (raises ValueError on bad input)."""
     geo = {k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
-    keys = (
-        "phi",
-        "phi_wall",
-        "m",
-        "gamma",
-        "c",
-        "rho",
-        "g",
-        "kinematics",
-        "dii_floor",
-        "mu_min",
-        "mu_max",
-        "cap",
-        "zeta",
-        "epsilon",
-        "mu0",
-        "max_iterations",
-        "solver",
-        "rtol",
-        "atol",
-    )
+    material = ("phi", "phi_wall", "m", "gamma", "c", "rho", "g", "kinematics")
+    keys = material + REGULARISATION_KEYS + tuple(k for k in NUMERICS_KEYS if k != "petsc_options")
     params = {k: getattr(args, k) for k in keys}
     if args.c_wall is not None:
         params["c_wall"] = args.c_wall

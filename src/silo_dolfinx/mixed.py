@@ -130,10 +130,11 @@ class MixedProblem:
             subdomain_data=tagged.cell_tags,
             metadata={"quadrature_degree": penalty.REDUCED_DEGREE},
         )
-        import os
-        self._geo = os.environ.get("SILO_MEAN") == "geo"
-        f = (lambda m: ufl.ln(m)) if self._geo else (lambda m: m)
-        terms = [psi * f(g.mu) / detj * dx_tags(g.tag) for g in self.law.groups if g.mu is not None]
+        terms = [
+            psi * self.law.mean_integrand(g) / detj * dx_tags(g.tag)
+            for g in self.law.groups
+            if g.mu is not None
+        ]
         mean_form = sum(terms[1:], terms[0]) if terms else None
         self.mu_bounds = self.law.bounds
         self.nonlinear = self.law.nonlinear
@@ -159,7 +160,7 @@ class MixedProblem:
         self.A = self.P = self.linear = None
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
-        self._Hs = self._CH = self._scale = None
+        self._Hs = self._CH = self._scale = self._means = None
         if self.nonlinear:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
             self.dM_dw = fem.form(ufl.derivative(mean_form, self.w, dw))
@@ -315,11 +316,11 @@ class MixedProblem:
                 mat.zeroEntries()
                 dolfinx.fem.petsc.assemble_matrix(mat, form, bcs=self.bcs)
                 mat.assemble()
-            if self._geo:
-                v = self.mu.x.petsc_vec.duplicate()
-                v.array[:] = self.law.means()
-                self.H.diagonalScale(L=v)
-                v.destroy()
+            if self.law.geometric:  # M = exp(mean log mu): dM/dw = M d(mean log mu)/dw
+                if self._means is None:
+                    self._means = self.mu.x.petsc_vec.duplicate()
+                self._means.array[:] = self.law.means()
+                self.H.diagonalScale(L=self._means)
 
     def _add_coupling(self, d: np.ndarray | None = None) -> None:
         """A <- A + C diag(d) H (None: d = 1); C H has A's sparsity pattern."""

@@ -48,35 +48,36 @@ logger = logging.getLogger(__name__)
 
 
 class _FixedPointJacobian:
-    """diag(a) - G'(y) at the current step: a PETSc shell matrix, or solved directly.
+    """(1 + s) I - G'(y) at the current step: a PETSc shell matrix, or solved directly.
 
-    ``a`` (1 + s + sigma: the global and the per-cell pseudo-time shifts), ``mu`` (exp y) and
-    ``means`` (M) are set before each step.
+    ``shift`` (s), ``mu`` (exp y) and ``means`` (M) are set before each step.
     """
 
     def __init__(self, problem: MixedProblem):
         self.pb = problem
-        self.a = self.mu = self.means = None
+        self.shift = 1.0
+        self.mu = self.means = None
         self._cw = problem.R.duplicate()
         self._sw = problem.R.duplicate()
         self._hq = problem.mu.x.petsc_vec.duplicate()
         self._dmu = problem.mu.x.petsc_vec.duplicate()
 
     def mult(self, mat, dy, out):
-        """Out <- a dy - G' dy, one back-substitution with the current factorisation."""
+        """Out <- (1 + s) dy - G' dy, one back-substitution with the current factorisation."""
         pb = self.pb
         self._dmu.array[:] = self.mu * dy.array_r
         pb.C.mult(self._dmu, self._cw)
         pb.ksp.solve(self._cw, self._sw)
         pb.H.mult(self._sw, self._hq)
-        out.array[:] = self.a * dy.array_r + self._hq.array_r / self.means
+        out.array[:] = (1.0 + self.shift) * dy.array_r + self._hq.array_r / self.means
 
     def solve_direct(self, r: np.ndarray, dy: PETSc.Vec) -> None:
-        """Dy <- -(diag(a) - G')^-1 r by Woodbury, one factorisation, no iterations.
+        """Dy <- -((1 + s) I - G')^-1 r by Woodbury, one factorisation, no iterations.
 
-        With U = diag(1/M) H, V = C diag(mu): dy = -r/a + U (J + V diag(1/a) U)^-1 V r/a / a.
+        With U = diag(1/M) H, V = C diag(mu), a = 1 + s:
+        dy = -r/a + U (J + V U / a)^-1 V r / a^2.
         """
-        a = self.a
+        a = 1.0 + self.shift
         self._dmu.array[:] = self.mu * r / a
         self.pb.C.mult(self._dmu, self._cw)
         self.pb.shifted_solve(self._cw, self._sw, self.mu / (self.means * a))
@@ -107,10 +108,6 @@ def solve_newton(
     direct_above: int = 25,
     backtracks: int = 1,
     newton_halvings: int = 2,
-    oscillation: float = 1.0,
-    clip: str = "cell",
-    newton_window: int = 8,
-    global_halvings: int = 6,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -154,11 +151,6 @@ def solve_newton(
             6 halvings the silo at r = 13 crept through 17 such steps (1-3 % progress each)
             before returning to pseudo-time steps. With 2 (t >= 1/4) a mu_max continuation at
             r = 13 converges at 5000 (it stalled before), and nothing else measured changes.
-        oscillation: a cell whose accepted log-viscosity step exceeds this and reverses the sign
-            of its previous one gets a shift of its own (1, then x4 per further reversal,
-            halved per step without one). With the well-posed law the silo at r = 13 otherwise
-            ends in a two-cycle of the outlet-axis corner cell (mu 289 <-> 2130 kPa s, capped
-            steps) while the rest has converged.
 
     Returns:
         The convergence record. Named stops (converged = False): ``iteration limit``,
@@ -267,8 +259,6 @@ def solve_newton(
         raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
     mode = "direct" if step == "direct" else "krylov"
     shift, rejections, best = shift0, 0, [res]
-    sigma, last_step = np.zeros_like(y), np.zeros_like(y)
-    damped_newton, ptc_start = False, 0
     stale = False
     x_try, x_step = x.duplicate(), x.duplicate()
     eta = krylov_rtol
@@ -295,7 +285,7 @@ def solve_newton(
             )
             break
         tic = time.perf_counter()
-        if res <= switch or damped_newton:
+        if res <= switch:
             # Close to the solution: exact Newton in (u, p), quadratic, no Krylov iterations,
             # with a backtracking line search on the true residual (trials cost a residual
             # assembly each, no factorisation).
@@ -304,8 +294,7 @@ def solve_newton(
             solves += 1
             x_try.aypx(-1.0, x)  # x_try <- x - x_try = the Newton correction dx
             accepted = False
-            halvings = global_halvings if damped_newton else newton_halvings
-            for t in 0.5 ** np.arange(1 + halvings):
+            for t in 0.5 ** np.arange(1 + newton_halvings):
                 x.copy(x_step)
                 x_step.axpy(-t, x_try)
                 ok = all_finite(comm, x_step.array_r)
@@ -324,7 +313,6 @@ def solve_newton(
             if comm.rank == 0:
                 logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
             switch = 0.5 * res  # retry once pseudo-time steps have halved the residual
-            damped_newton, ptc_start = False, len(best)
             pb.set_state(x)
             stale = True
         if stale:
@@ -334,7 +322,7 @@ def solve_newton(
             stale = False
         # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
         pb.linearise()
-        op.a, op.mu, op.means = 1.0 + shift + sigma, np.exp(y), means
+        op.shift, op.mu, op.means = shift, np.exp(y), means
         used = mode
         if mode == "direct":
             op.solve_direct(r, dy)
@@ -356,10 +344,7 @@ def solve_newton(
         step_y = dy.array_r
         big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
         if big > max_log_step:
-            if clip == "scale":
-                step_y = step_y * (max_log_step / big)
-            else:
-                step_y = np.clip(step_y, -max_log_step, max_log_step)
+            step_y = step_y * (max_log_step / big)
         for t in 0.5 ** np.arange(1 + backtracks):
             y_new = np.clip(y + t * step_y, lo, hi)
             g_new, res_new, means_new = evaluate(y_new)
@@ -381,15 +366,6 @@ def solve_newton(
             g, res, means = evaluate(y)
             continue
         rejections = 0
-        # Per-cell pseudo-time: a cell whose log-viscosity step reverses a large previous one
-        # is in a two-cycle (e.g. the outlet-axis corner cell, where p -> 0 and D_II -> 0 meet
-        # in eq. 19) that the global shift, driven by ||R||, does not damp: raise its own shift.
-        applied = y_new - y
-        flips = (applied * last_step < 0) & (np.abs(applied) > oscillation)
-        sigma = np.where(flips, np.maximum(4.0 * sigma, 1.0), 0.5 * sigma)
-        sigma[sigma < 1e-3] = 0.0
-        last_step = applied
-        damped = comm.allreduce(int(np.count_nonzero(sigma)), op=MPI.SUM)
         # Eisenstat-Walker (choice 2) forcing term: tighter Krylov solves as Newton converges.
         eta_ew = 0.9 * (rnorm_new / rnorm) ** 2
         if 0.9 * eta**2 > 0.1:
@@ -399,10 +375,6 @@ def solve_newton(
         shift *= min(rnorm_new / rnorm, 1.0)
         y, g, r, rnorm, res, means = y_new, g_new, r_new, rnorm_new, res_new, means_new
         best.append(min(best[-1], res))
-        if len(best) - ptc_start > newton_window and best[-1] > 0.5 * best[-1 - newton_window]:
-            damped_newton = True  # pseudo-time steps stopped making progress
-            if comm.rank == 0:
-                logger.info("newton   %3d  no halving in %d steps: damped Newton", k, newton_window)
         record(
             k,
             rel_change(),
@@ -412,8 +384,7 @@ def solve_newton(
             krylov_its,
             tic,
             f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}"
-            f"{f'  step {float(t):g}' if t < 1 else ''}"
-            f"{f'  damped cells {damped}' if damped else ''}",
+            f"{f'  step {float(t):g}' if t < 1 else ''}",
         )
 
     pb.set_state(x)

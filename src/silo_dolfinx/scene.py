@@ -19,6 +19,8 @@ from .meshes.groups import FACET_GROUPS
 
 Geometry = SiloGeometry | HopperGeometry | ChannelGeometry
 SOLVERS = ("newton", "picard")
+#: The per-cell mean of the viscosity at the 4 reduced points (eq. 52 is the arithmetic one).
+CELL_MEANS = ("auto", "arithmetic", "geometric")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
@@ -41,6 +43,10 @@ class Numerics:
         atol: absolute floor on the true residual, kPa m^2 (newton), >= 0.
         mu0: initial viscosity everywhere, kPa s, > 0.
         max_iterations: iteration limit, >= 1; reaching it is reported as not converged.
+        cell_mean: the mean of mu over a cell's 4 reduced points: ``"arithmetic"`` (eq. 52),
+            ``"geometric"`` (exp of the mean of log mu), or ``"auto"`` (default: arithmetic with
+            the paper's law, geometric with the well-posed one; see
+            :func:`silo_dolfinx.cell_law.resolve_cell_mean`).
         petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
             "pc_factor_mat_solver_type": "mumps"}``; see :mod:`silo_dolfinx.linear_solver`).
@@ -54,8 +60,11 @@ class Numerics:
     solver: str = "newton"
     rtol: float = 1e-8
     atol: float = 0.0
+    cell_mean: str = "auto"
 
     def __post_init__(self):
+        if self.cell_mean not in CELL_MEANS:
+            raise _range_error("cell_mean", self.cell_mean, f"one of {CELL_MEANS}")
         if self.solver not in SOLVERS:
             raise _range_error("solver", self.solver, f"one of {SOLVERS}")
         for name in ("rtol", "atol"):

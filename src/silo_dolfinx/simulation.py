@@ -131,8 +131,8 @@ def wellposedness(scene: Scene, problem) -> tuple[fem.Function, dict]:
     """The per-cell ellipticity indicator of a solved problem and its summary (collective).
 
     Returns:
-        (DG0 field ``ellipticity``, dict with ``law``, ``margin``, ``ill_posed_share`` per cell
-        group, ``ill_posed_cells`` and ``max_indicator``).
+        (DG0 field ``ellipticity``, dict with ``law``, ``margin``, ``cell_mean``,
+        ``ill_posed_share`` per cell group, ``ill_posed_cells`` and ``max_indicator``).
     """
     values = problem.law.indicator()
     field = fem.Function(problem.mu.function_space, name="ellipticity")
@@ -143,6 +143,7 @@ def wellposedness(scene: Scene, problem) -> tuple[fem.Function, dict]:
     report = {
         "law": reg.law if reg else "newtonian",
         "margin": reg.margin if reg and reg.law == "wellposed" else None,
+        "cell_mean": problem.law.cell_mean,
         "ill_posed_share": problem.law.ill_posed_shares(values),
         "ill_posed_cells": comm.allreduce(int(np.count_nonzero(values >= 0)), op=MPI.SUM),
         "max_indicator": float(
