@@ -14,7 +14,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx import accuracy
-from silo_dolfinx.tables import read_rows, write_rows
+from silo_dolfinx.tables import parse_value, read_rows, write_rows
 
 SENSITIVITY = {
     "layer_thickness": (0.01, 0.02, 0.04),
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
 
 
 def _params(args) -> dict:
-    return {k: float(v) for k, v in (item.split("=") for item in args.param)}
+    return {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.param)}
 
 
 def write(args, rows, sens, size) -> None:
@@ -90,7 +90,7 @@ def write(args, rows, sens, size) -> None:
     refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
     accuracy.add_errors(rows, refs)
     accuracy.plot(rows, args.out / "convergence.png", args.scene)
-    changed = ", ".join(f"{k} = {v:g}" for k, v in _params(args).items())
+    changed = ", ".join(f"{k} = {v}" for k, v in _params(args).items())
     note = f"Changed from the paper's defaults for the whole series: {changed}." if changed else ""
     text = accuracy.report(args.scene, rows, refs, sens, size, note)
     (args.out / "convergence.md").write_text(text)

@@ -1,6 +1,6 @@
 """Stiff and extreme cases: which regime breaks which solver, and how each run ends.
 
-``mpiexec -n 2 python scripts/stability.py --out DIR``
+``mpiexec -n 2 python scripts/stability.py --out DIR [--param law=paper]``
 
 One parameter at a time is moved away from the paper's plane silo (and two hopper cells), and
 each cell is solved with the default pseudo-transient Newton solver (true residual 1e-8) and
@@ -19,7 +19,7 @@ from mpi4py import MPI
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.simulation import run
-from silo_dolfinx.tables import write_rows
+from silo_dolfinx.tables import parse_value, write_rows
 
 MATRIX = [
     ("zeta", [1e4, 1e7, 1e10, 1e12]),
@@ -46,6 +46,7 @@ COLUMNS = [
     "seconds",
     "max_wall_stress_kPa",
     "axis_velocity_outlet_m_s",
+    "ill_posed_percent",
     "reason",
 ]
 
@@ -75,6 +76,7 @@ def cell(case, parameter, value, solver, **params):
             reason=r.solve.reason,
             max_wall_stress_kPa=r.qoi["max_wall_stress_kPa"],
             axis_velocity_outlet_m_s=r.qoi["axis_velocity_outlet_m_s"],
+            ill_posed_percent=100.0 * max(r.wellposedness["ill_posed_share"].values()),
         )
     except SolverError as exc:
         row.update(outcome="NaN caught", reason=str(exc))
@@ -89,17 +91,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--solvers", default="newton,picard")
+    ap.add_argument("--param", action="append", default=[], help="KEY=VALUE for every cell")
     args = ap.parse_args(argv)
     solvers = args.solvers.split(",")
+    base = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.param)}
     rows = []
     for solver in solvers:
         for parameter, values in MATRIX:
             for value in values:
-                rows.append(cell("silo", parameter, value, solver, **{parameter: value}))
+                rows.append(cell("silo", parameter, value, solver, **{**base, parameter: value}))
         for name, params in MESHES.items():
-            rows.append(cell("silo", "mesh", name, solver, **params))
+            rows.append(cell("silo", "mesh", name, solver, **base, **params))
         for name, params in {"defaults": {}, "refinement 4": dict(refinement=4)}.items():
-            rows.append(cell("hopper", "mesh", name, solver, **params))
+            rows.append(cell("hopper", "mesh", name, solver, **base, **params))
     if MPI.COMM_WORLD.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
         write_rows(rows, args.out / "stability.csv", COLUMNS)
@@ -112,7 +116,8 @@ def _fmt(row) -> str:
     if row["outcome"] in ("converged", "round-off floor"):
         return (
             f"{row['outcome']}: {row['linear_solves']} solves, residual "
-            f"{row['residual']:.1e}, {row['seconds']:.1f} s"
+            f"{row['residual']:.1e}, {row['seconds']:.1f} s, ill-posed "
+            f"{row['ill_posed_percent']:.1f} %"
         )
     extra = f", residual {row['residual']:.1e}" if "residual" in row else ""
     return f"**{row['outcome']}** ({row.get('iterations', 0)} its{extra}, {row['seconds']:.1f} s)"
@@ -130,7 +135,9 @@ def report(rows, solvers) -> str:
         "Newton: pseudo-transient Newton on the log viscosities (Krylov or direct Woodbury "
         "steps, exact (u, p) Newton at the end) to a true residual of 1e-8. Picard: the "
         "paper's protocol (epsilon = 0.01 on the velocity change; its final true residual "
-        "is shown). Base scene: the paper's plane silo.",
+        "is shown). Base scene: the paper's plane silo, default (well-posed) law unless "
+        "`--param law=paper`. 'ill-posed': the larger of the bulk's and the wall layer's share "
+        "of cells where the steady equations are not elliptic at the solution.",
         "",
         f"| case | parameter | value | {head} |",
         "| --- | --- | --- |" + " --- |" * len(solvers),

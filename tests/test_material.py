@@ -24,7 +24,11 @@ def hand_mu(dii, p, phi, m, gamma, c):
 )
 def test_eq19_hand_values(dii, p, c):
     mat = GrayStiles(
-        phi_deg=33.0, m=0.65, gamma=1.0, c=c, reg=Regularisation(mu_max=1e9, cap="hard", law="paper")
+        phi_deg=33.0,
+        m=0.65,
+        gamma=1.0,
+        c=c,
+        reg=Regularisation(mu_max=1e9, cap="hard", law="paper"),
     )
     assert mat.viscosity_numpy(dii, p) == pytest.approx(
         hand_mu(dii, p, 33.0, 0.65, 1.0, c), rel=1e-14
@@ -65,9 +69,7 @@ def test_dii_floor_and_bounds():
     assert raw > 10 * reg.mu_max  # mu_max in series: mu = raw mu_max / (raw + mu_max)
     smooth = mat.viscosity_numpy(1e-12, 1e4)
     assert smooth == pytest.approx(raw * reg.mu_max / (raw + reg.mu_max), rel=1e-13)
-    hard = GrayStiles(
-        33.0, 0.65, 1.0, reg=Regularisation(1e-6, 1e-2, 1e4, cap="hard", law="paper")
-    )
+    hard = GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(1e-6, 1e-2, 1e4, cap="hard", law="paper"))
     assert hard.viscosity_numpy(1e-12, 1e4) == reg.mu_max
     assert hard.viscosity_numpy(1.0, 1.0) == pytest.approx(hand_mu(1.0, 1.0, 33, 0.65, 1.0, 0.0))
     values = mat.viscosity_numpy(np.array([0.0, 1e300, 1e-300]), np.array([-1e300, 1e100, 1e3]))
@@ -76,7 +78,9 @@ def test_dii_floor_and_bounds():
 
 @pytest.mark.parametrize("c, m", [(0.0, 0.65), (3.0, 1.5), (1.0, 2.0)])
 def test_eq19_satisfies_eq17(c, m):
-    mat = GrayStiles(25.0, m, 0.7, c=c, reg=Regularisation(mu_min=1e-12, mu_max=1e12, cap="hard", law="paper"))
+    mat = GrayStiles(
+        25.0, m, 0.7, c=c, reg=Regularisation(mu_min=1e-12, mu_max=1e12, cap="hard", law="paper")
+    )
     dii = np.array([1e-4, 1e-2, 1.0, 30.0])
     p = np.array([15.0, 4.0, 8.0, 20.0])
     mu = mat.viscosity_numpy(dii, p)

@@ -12,7 +12,7 @@ from silo_dolfinx.errors import SolverError
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
 from silo_dolfinx.mixed import MixedProblem
-from silo_dolfinx.newton import solve_newton
+from silo_dolfinx.newton import diagnose, solve_newton
 from silo_dolfinx.scene import Scene
 from silo_dolfinx.simulation import build_mesh, run
 
@@ -81,6 +81,30 @@ def mixed_problem(small=True, **params):
 def test_named_stop_iteration_limit():
     result = solve_newton(mixed_problem(), mu0=150.0, max_iterations=4)
     assert not result.converged and result.reason.startswith("iteration limit 4")
+    assert "largest viscosity" in result.reason and "ill-posed" in result.reason
+
+
+def test_stop_diagnosis_states_what_was_measured():
+    # All of R_y in one cell of rank 0: the diagnosis names 1 cell at that cell's centre, the
+    # largest viscosity given, and advises a smaller cap only when that cell is at the cap.
+    comm = MPI.COMM_WORLD
+    pb = mixed_problem()
+    n = pb.law.num_cells
+    mesh = pb.tagged.mesh
+    r_y, means = np.zeros(n), np.full(n, 10.0)
+    if comm.rank == 0:
+        r_y[0] = 1.0
+    centre = comm.bcast(mesh.geometry.x[mesh.geometry.dofmap[0]].mean(axis=0), root=0)
+    text = diagnose(pb, r_y, means)
+    assert f"in 1 cell(s) at x {centre[0]:.3g}-{centre[0]:.3g} m" in text, text
+    assert f"y {centre[1]:.3g}-{centre[1]:.3g} m" in text, text
+    assert "largest viscosity 10 kPa s" in text and "0 % of ||R_y||^2 in cells at the cap" in text
+    assert "--mu-max" not in text
+    if comm.rank == 0:
+        means[0] = 9000.0
+    text = diagnose(pb, r_y, means)
+    assert "largest viscosity 9e+03 kPa s" in text and "100 % of ||R_y||^2" in text, text
+    assert "--mu-max" in text
 
 
 def test_named_stop_stalled():

@@ -112,6 +112,9 @@ def test_demo_outputs(mpi_tmp_path):
     ):
         assert key in summary, key
     assert summary["mpi_size"] == MPI.COMM_WORLD.size
+    well = summary["wellposedness"]
+    assert (well["law"], well["margin"], well["cell_mean"]) == ("wellposed", 0.1, "geometric")
+    assert set(well["ill_posed_share"]) == {"bulk", "wall_layer"}
     assert summary["ndofs"] == 2 * (2 * 10 + 1) * (2 * 13 + 1)  # Q2 on 10 x 13 quads
     assert set(summary["qoi"]) == {
         "max_wall_stress_kPa",

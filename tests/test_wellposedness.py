@@ -162,3 +162,51 @@ def test_linearised_operator_on_a_patch_under_refinement():
     assert 0.7 < newtonian < 1.2
     assert ill > newtonian + 0.5
     assert ell < newtonian + 0.2
+
+
+def test_every_run_reports_its_ellipticity(caplog):
+    # The paper's law leaves a large share of the default silo ill-posed: the run says so in
+    # its record, its per-cell field and a warning; the default law leaves no cell ill-posed.
+    from mpi4py import MPI
+
+    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.simulation import run
+
+    comm = MPI.COMM_WORLD
+    with caplog.at_level("WARNING", logger="silo_dolfinx.simulation"):
+        paper_run = run(paper_scene("silo", law="paper"), comm)
+    record = paper_run.wellposedness
+    assert (record["law"], record["margin"], record["cell_mean"]) == ("paper", None, "arithmetic")
+    assert 0.2 < record["ill_posed_share"]["bulk"] < 0.6
+    assert 0.2 < record["ill_posed_share"]["wall_layer"] < 0.8
+    owned = paper_run.problem.tagged.mesh.topology.index_map(2).size_local
+    field = paper_run.ellipticity.x.array[:owned]
+    assert (
+        comm.allreduce(int(np.count_nonzero(field >= 0)), op=MPI.SUM) == record["ill_posed_cells"]
+    )
+    if comm.rank == 0:
+        assert any("not elliptic" in r.getMessage() for r in caplog.records)
+    default = run(paper_scene("silo"), comm).wellposedness
+    assert (default["law"], default["margin"], default["cell_mean"]) == (
+        "wellposed",
+        0.1,
+        "geometric",
+    )
+    assert default["ill_posed_cells"] == 0 and default["max_indicator"] < 0
+
+
+@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
+def test_wellposed_law_with_cohesion(kinematics):
+    # Below p = c eq. 9's yield term is negative and eq. 19 loses ellipticity where its radicand
+    # vanishes; the well-posed law takes Y = 0 there (W0). From p = 3c on the margin is kept;
+    # in between it is not (docs/wellposedness.md, limits).
+    c = 5.0
+    for p_lo, p_hi, bound in ((-0.99 * c, 0.999 * c, 1e-12), (3 * c, 1e3, 0.9 * (1 + 3e-3))):
+        G, P = np.meshgrid(GRID_RATE, np.linspace(p_lo, p_hi, 60))
+        dii = (G / 2) ** 2
+        ratio = {}
+        for name, mat in (("paper", paper(c=c)), ("wellposed", wellposed(c=c))):
+            r, beta = tangents(mat, dii, P, kinematics)
+            ratio[name] = beta**2 / worst(r, kinematics) ** 2
+        assert np.nanmax(ratio["wellposed"]) <= bound, (p_lo, np.nanmax(ratio["wellposed"]))
+        assert np.nanmax(ratio["paper"]) > 1.0  # eq. 19 is ill-posed in both ranges

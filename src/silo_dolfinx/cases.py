@@ -31,14 +31,17 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
         case: ``"silo"`` (plane) or ``"hopper"`` (axisymmetric).
         geometry: a geometry (or .msh path) instead of the case's default geometry.
         **overrides: material keys (phi, phi_wall, m, gamma, c, c_wall, rho, g, kinematics),
-            regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys (zeta, epsilon, cell_mean,
-            mu0, max_iterations, solver, rtol, atol, petsc_options) and geometry keys.
+            regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys
+            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, petsc_options)
+            and geometry keys.
     """
     if case not in CASE_DEFAULTS:
         raise ValueError(f"case = {case!r} is out of range: allowed {sorted(CASE_DEFAULTS)}")
     d = dict(CASE_DEFAULTS[case])
     geo_keys = {f.name for f in dataclasses.fields(GEOMETRY[case])}
-    unknown = set(overrides) - set(_MATERIAL) - set(REGULARISATION_KEYS) - set(NUMERICS_KEYS) - geo_keys
+    unknown = (
+        set(overrides) - set(_MATERIAL) - set(REGULARISATION_KEYS) - set(NUMERICS_KEYS) - geo_keys
+    )
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)} for case {case!r}")
     d.update({k: v for k, v in overrides.items() if k in _MATERIAL})

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .cases import NUMERICS_KEYS, REGULARISATION_KEYS, CASE_DEFAULTS, GEOMETRY, paper_scene
+from .cases import CASE_DEFAULTS, GEOMETRY, NUMERICS_KEYS, REGULARISATION_KEYS, paper_scene
 from .material import LAWS, Regularisation
 from .scene import CELL_MEANS, Numerics, Scene
 

@@ -72,12 +72,14 @@ class Regularisation:
             steady problem then has no well-behaved solution. ``"wellposed"`` keeps eq. 19
             wherever it is elliptic with the margin below, and replaces it where it is not by a
             creep law tau ~ gdot^rho_1 that continues it with value and slope (C^1) from the
-            rate where it loses the margin (docs/wellposedness.md, eqs. W1-W4).
+            rate where it loses the margin, and takes Y = 0 below p = c with cohesion
+            (docs/wellposedness.md, eqs. W0-W4).
         margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) KAPPA r (1 - r),
             i.e. its pressure sensitivity could grow by 1/sqrt(1 - delta) before the steady
-            equations lost ellipticity. Guaranteed for c = 0 and 1/3 <= m <= 2 (a test checks a
-            grid of (p, D_II)); for m < 1/3 and near p = c with cohesion it is approached, not
-            kept (measured in docs/wellposedness.md).
+            equations lost ellipticity. Kept for c = 0 and 0.4 <= m <= 2, and with cohesion for
+            p <= c and p >= 3c (tests check grids of (p, D_II)); approached for 0.25 <= m < 0.4,
+            not kept for c < p < 3c (ratio up to 1.57) and m = 0.2 (measured in
+            docs/wellposedness.md).
     """
 
     dii_floor: float = 1e-12
@@ -150,10 +152,17 @@ class GrayStiles:
         s = p + q.c
         y = ops.where(ops.gt(s, 0.0), q.k2 * ops.maximum(s, 0.0) ** q.m * (p - q.c), 0.0)
         sg = ops.maximum(s, _Y_EPS)
-        return y, ops.where(ops.gt(s, 0.0), q.k2 * sg ** (q.m - 1) * (q.m * (p - q.c) + sg), 0.0)
+        slope = ops.where(ops.gt(s, 0.0), q.k2 * sg ** (q.m - 1) * (q.m * (p - q.c) + sg), 0.0)
+        if self.reg.law == "paper":
+            return y, slope
+        # W0: below p = c eq. 9 gives Y < 0, a yield term that lowers the stress and whose
+        # pressure sensitivity is unbounded where the radicand of eq. 19 vanishes; the
+        # well-posed law takes Y = 0 there (purely rate-dependent, elliptic).
+        above = ops.gt(p, q.c)
+        return ops.where(above, y, 0.0), ops.where(above, slope, 0.0)
 
     def _law(self, d, p, q, kappa: float, ops):
-        """Mu before its bounds: eq. 19, or the well-posed law (eqs. W1-W4), kPa s.
+        """Mu before its bounds: eq. 19, or the well-posed law (eqs. W0-W4), kPa s.
 
         ``d`` is the floored D_II (1/s^2). With the rate term R = 2 sqrt(D_II) / gamma and
         J = R / Y, eq. 19 reads tau = sqrt(Y (1 + J)) (tau = mu gdot = sqrt(S_II)); it keeps
@@ -173,9 +182,9 @@ class GrayStiles:
         four_b2 = slope**2 / ys  # W1: 4 b^2, b = d sqrt(Y) / dp
         j1 = (four_b2 - 2 * kp + ops.sqrt(four_b2**2 + 4 * kp**2)) / (2 * kp)  # W2
         j1 = ops.maximum(j1, 1e-12)  # J_1 = 0 only where Y' = 0 (p <= -c): eq. 19 is kept
-        rho = j1 / (2 * (1 + j1))  # W3
-        log_j = ops.ln(ops.maximum(rate / (ys * j1), 1e-300))
-        creep = ops.sqrt(ys * (1 + j1) / (4 * d)) * ops.exp(rho * log_j)  # W4
+        rho = j1 / (2 * (1 + j1))  # W3: the rate sensitivity of eq. 19 at the pivot
+        xi = ops.maximum(rate / (ys * j1), 1e-300)  # J / J_1 < 1 in the creep branch
+        creep = ops.sqrt(ys * (1 + j1) / (4 * d)) * ops.exp(rho * ops.ln(xi))  # W4
         return ops.where(ops.lt(rate, j1 * y), creep, mu)
 
     def constants(self, mesh) -> SimpleNamespace:
@@ -229,7 +238,7 @@ class GrayStiles:
     def viscosity_from_stress(self, s_ii, p) -> np.ndarray:
         """Eq. 17: mu from the deviatoric invariant S_II (kPa^2) and p, for checks of eq. 19."""
         s_ii = np.asarray(s_ii, dtype=float)
-        y, _ = self._yield(np.asarray(p, dtype=float), self, _NUMPY)
+        y, _ = self._yield(np.asarray(p, dtype=float), self._numbers(), _NUMPY)
         return np.sqrt(s_ii) / (self.gamma * (s_ii - y))
 
 

@@ -90,6 +90,48 @@ class _FixedPointJacobian:
             vec.destroy()
 
 
+def diagnose(pb: MixedProblem, r_y: np.ndarray, means: np.ndarray) -> str:
+    """What was measured where a solve stopped: the text appended to its stop reason.
+
+    Where the cell residual R_y concentrates (the fewest cells holding half of ||R_y||^2 and
+    their bounding box), the largest viscosity against the cap and the share of that residual
+    in cells at the cap, and the share of ill-posed cells (collective). The --mu-max advice is
+    given only if cells at the cap hold most of the residual, the --law advice only if cells are
+    ill-posed under the paper's law.
+    """
+    comm = pb.comm
+    w = np.asarray(r_y) ** 2
+    total = comm.allreduce(float(w.sum()), op=MPI.SUM)
+    if not total > 0:
+        return ""
+    top = np.sort(np.concatenate(comm.allgather(np.sort(w)[::-1][:2000])))[::-1]
+    count = int(np.searchsorted(np.cumsum(top), 0.5 * total)) + 1
+    mask = w >= top[min(count, top.size) - 1]
+    mesh = pb.tagged.mesh
+    centres = mesh.geometry.x[mesh.geometry.dofmap[: w.size]].mean(axis=1)[mask, :2]
+    lo, hi = np.empty(2), np.empty(2)
+    comm.Allreduce(centres.min(axis=0, initial=np.inf), lo, op=MPI.MIN)
+    comm.Allreduce(centres.max(axis=0, initial=-np.inf), hi, op=MPI.MAX)
+    materials = [m for m in (pb.scene.bulk, pb.scene.wall) if getattr(m, "reg", None)]
+    rigid = min(m.reg.rigid_viscosity for m in materials)
+    capped = comm.allreduce(float(w[means >= rigid].sum()), op=MPI.SUM) / total
+    mu_max = comm.allreduce(float(np.max(means, initial=0.0)), op=MPI.MAX)
+    values = pb.law.indicator()
+    ncells = comm.allreduce(int(values.size), op=MPI.SUM)
+    ill = comm.allreduce(int(np.count_nonzero(values >= 0)), op=MPI.SUM) / ncells
+    text = (
+        f"; half of ||R_y||^2 in {count} cell(s) at x {lo[0]:.3g}-{hi[0]:.3g} m, "
+        f"y {lo[1]:.3g}-{hi[1]:.3g} m; largest viscosity {mu_max:.3g} kPa s (cap "
+        f"{pb.mu_bounds[1]:g}), {100 * capped:.0f} % of ||R_y||^2 in cells at the cap; "
+        f"{100 * ill:.1f} % of the cells ill-posed"
+    )
+    if capped >= 0.5:
+        text += ": the rigid zones dominate, a smaller --mu-max (e.g. 1000) is easier"
+    if ill > 0 and any(m.reg.law == "paper" for m in materials):
+        text += ": --law wellposed keeps them elliptic (for c = 0 and m >= 0.25)"
+    return text
+
+
 def solve_newton(
     problem: MixedProblem,
     mu0: float,
@@ -248,13 +290,6 @@ def solve_newton(
     gmres.setGMRESRestart(krylov_max)
     rhs, dy = jac.createVecRight(), jac.createVecRight()
 
-    # Measured: refined silos that stall at mu_max = 1e4 converge at 1e3 (README, Solvers).
-    hint = (
-        f"; nearly rigid-plastic zones are stiffer the larger mu_max ({pb.mu_bounds[1]:g} "
-        "kPa s): a smaller --mu-max, e.g. 1000, converges on finer meshes"
-        if pb.mu_bounds[1] > 1e3
-        else ""
-    )
     if step not in ("auto", "krylov", "direct"):
         raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
     mode = "direct" if step == "direct" else "krylov"
@@ -273,7 +308,10 @@ def solve_newton(
             result.reason = f"true residual {res:.3e} <= rtol {rtol:g}"
             break
         if k > max_iterations:
-            result.reason = f"iteration limit {max_iterations} reached at residual {res:.3e}"
+            result.reason = (
+                f"iteration limit {max_iterations} reached at residual {res:.3e}"
+                f"{diagnose(pb, r, means)}"
+            )
             break
         if len(best) > stall_window and best[-1] > 0.5 * best[-1 - stall_window]:
             floor = res <= 1e-6
@@ -281,7 +319,7 @@ def solve_newton(
             result.reason = (
                 f"converged to the round-off floor: residual {res:.3e} stopped decreasing"
                 if floor
-                else f"stalled at residual {res:.3e}{hint}"
+                else f"stalled at residual {res:.3e}{diagnose(pb, r, means)}"
             )
             break
         tic = time.perf_counter()
@@ -360,7 +398,7 @@ def solve_newton(
             if rejections > max_rejections:
                 result.reason = (
                     f"diverged: {rejections} rejected pseudo-time steps in a row "
-                    f"(shift {shift:.3g}) at residual {res:.3e}{hint}"
+                    f"(shift {shift:.3g}) at residual {res:.3e}{diagnose(pb, r, means)}"
                 )
                 break
             g, res, means = evaluate(y)

@@ -126,7 +126,10 @@ def _solve(scene, comm):
         "converged": r.solve.converged,
         "reason": r.solve.reason,
         "cells_at_mu_max_percent": 100.0 * at_cap / ncells,
-        **{f"ill_posed_{k}_percent": 100.0 * v for k, v in r.wellposedness["ill_posed_share"].items()},
+        **{
+            f"ill_posed_{k}_percent": 100.0 * v
+            for k, v in r.wellposedness["ill_posed_share"].items()
+        },
         "iterations": r.solve.iterations,
         "linear_solves": r.solve.linear_solves,
         "residual": r.solve.residual,
@@ -419,7 +422,10 @@ def report(outcomes: list[Outcome], pngs: list[str], wall_time: float, size: int
         shares = [
             " / ".join(
                 f"{r[key]:.0f} %"
-                for key in (f"{proto}_ill_posed_bulk_percent", f"{proto}_ill_posed_wall_layer_percent")
+                for key in (
+                    f"{proto}_ill_posed_bulk_percent",
+                    f"{proto}_ill_posed_wall_layer_percent",
+                )
                 if key in r
             )
             or "-"

@@ -105,13 +105,18 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     field, report = wellposedness(scene, problem)
     if report["ill_posed_cells"] and comm.rank == 0:
         shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
+        advice = (
+            "--law wellposed keeps them elliptic (for c = 0 and m >= 0.25)"
+            if report["law"] == "paper"
+            else "the well-posed law keeps its margin only for c = 0 and m >= 0.25"
+        )
         logger.warning(
             "warning: the steady equations are not elliptic in %d cells (%s) with law %r: there "
-            "the discrete solution depends on the mesh; law 'wellposed' keeps every cell "
-            "elliptic (docs/wellposedness.md)",
+            "the discrete solution depends on the mesh; %s (docs/wellposedness.md)",
             report["ill_posed_cells"],
             shares,
             report["law"],
+            advice,
         )
     return RunResult(
         scene,

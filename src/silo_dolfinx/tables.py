@@ -6,7 +6,8 @@ import csv
 from pathlib import Path
 
 
-def _value(text: str):
+def parse_value(text: str):
+    """A CSV cell or a KEY=VALUE option value as bool, int, float or str."""
     if text in ("True", "False"):
         return text == "True"
     for kind in (int, float):
@@ -20,7 +21,7 @@ def _value(text: str):
 def read_rows(path: Path) -> list[dict]:
     """Rows of a CSV written by :func:`write_rows`, numbers and booleans restored."""
     with open(path, newline="") as f:
-        return [{k: _value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+        return [{k: parse_value(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
 
 
 def write_rows(rows: list[dict], path: Path, columns: list[str] | None = None) -> None:

@@ -1,7 +1,8 @@
 """A scene solved on a series of refinements: steps, cost, ellipticity and field convergence.
 
-Each level is solved with the default solver; its velocity and viscosity are compared with the
-previous (coarser) level's, interpolated onto the finer mesh (the meshes need not be nested).
+Each level is solved with the default solver; its velocity and viscosity are compared with those
+of the level it refines by a factor 2 if that was solved (else the previous one), interpolated
+onto the finer mesh (the meshes need not be nested).
 Field differences are relative L2 norms on the finer mesh (plain dx, also in axisymmetric
 scenes): of the velocity, of the viscosity and of log10 of the viscosity, and the area where
 one level is rigid (mu at the cap) and the other is not, which measures how far the plug
@@ -48,7 +49,8 @@ def field_differences(coarse: dict, fine: dict, rigid: float) -> dict:
     """Relative L2 differences of u, mu and log10 mu, and the rigid-zone mismatch area (m^2).
 
     Args:
-        coarse, fine: dicts with the ``u`` and ``mu`` Functions of two levels.
+        coarse: dict with the ``u`` and ``mu`` Functions of the coarser level.
+        fine: the same of the finer level.
         rigid: viscosity from which a cell counts as rigid, kPa s.
     """
     u_c = _interpolate(fine["u"].function_space, coarse["u"])
@@ -79,7 +81,7 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
     interest, the ill-posed shares, the share of cells at the cap and the field differences
     from the previous level.
     """
-    rows, previous = [], None
+    rows, solved = [], {}
     for level in levels:
         scene = paper_scene(case, refinement=level, **params)
         tic = time.perf_counter()
@@ -88,7 +90,6 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
             result = run(scene, comm)
         except SolverError as exc:
             rows.append({**row, "converged": False, "reason": str(exc)})
-            previous = None
             continue
         seconds = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
         pb, solve = result.problem, result.solve
@@ -115,9 +116,11 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
             **with_discharge(result.qoi),
         )
         current = {"u": pb.u, "mu": pb.mu}
-        if previous is not None and solve.converged:
-            row.update(field_differences(previous, current, rigid))
-        previous = current if solve.converged else None
+        base = level // 2 if level % 2 == 0 and level // 2 in solved else max(solved, default=None)
+        if base is not None and solve.converged:
+            row.update(compared_with=base, **field_differences(solved[base], current, rigid))
+        if solve.converged:
+            solved[level] = current
         rows.append(row)
         if comm.rank == 0:
             print(
@@ -132,21 +135,28 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
 def orders(rows: list[dict], key: str) -> list[float]:
     """Observed orders of a difference series against the mesh size h ~ 1 / refinement.
 
-    The difference of row i (levels r_{i-1} -> r_i) is taken at h_i; NaN where undefined.
+    Row b's difference (levels c_b -> r_b) against the row a whose level is c_b and which is
+    itself compared at the same ratio: order log(d_a / d_b) / log(r_b / r_a); NaN otherwise.
     """
-    out = [math.nan]
-    for a, b in zip(rows, rows[1:], strict=False):
-        ea, eb = a.get(key), b.get(key)
-        if ea and eb and ea > 0 and eb > 0:
-            out.append(math.log(ea / eb) / math.log(b["refinement"] / a["refinement"]))
-        else:
-            out.append(math.nan)
+    by_level = {r["refinement"]: r for r in rows}
+    out = []
+    for b in rows:
+        a = by_level.get(b.get("compared_with"))
+        order = math.nan
+        if a is not None and a.get("compared_with"):
+            same = a["refinement"] / a["compared_with"] == b["refinement"] / b["compared_with"]
+            ea, eb = a.get(key), b.get(key)
+            if same and ea and eb and ea > 0 and eb > 0:
+                order = math.log(ea / eb) / math.log(b["refinement"] / a["refinement"])
+        out.append(order)
     return out
 
 
 def _cell(value, spec: str) -> str:
-    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else format(
-        value, spec
+    return (
+        "-"
+        if value is None or (isinstance(value, float) and math.isnan(value))
+        else format(value, spec)
     )
 
 
@@ -160,8 +170,8 @@ def report(rows: list[dict], ranks: int) -> str:
         "largest rank's peak memory so far (an upper bound for the level), ill-posed cells "
         "(bulk / wall layer), cells at the viscosity cap, the quantities of interest, and the "
         "relative L2 difference of the velocity, the viscosity and log10 of the viscosity from "
-        "the previous level (with its observed order in h), and the area where one of the two "
-        "levels is rigid and the other is not (plug-boundary mismatch).",
+        "the level it refines by 2 (column 'from'; with its observed order in h), and the area "
+        "where one of the two levels is rigid and the other is not (plug-boundary mismatch).",
     ]
     groups: dict = {}
     for r in rows:
@@ -175,15 +185,16 @@ def report(rows: list[dict], ranks: int) -> str:
             "",
             f"## {case}, law {law}, {mean} cell mean",
             "",
-            "| r | unknowns | converged | steps | solves | s | peak MB | ill-posed % | at cap % "
+            "| r | from | unknowns | converged | steps | solves | s | peak MB | ill-posed % "
+            "| at cap % "
             "| wall stress kPa | height m | discharge | axis vel. m/s | du L2 (order) "
             "| dmu L2 (order) | dlog mu L2 (order) | rigid mismatch m^2 (order) |",
-            "| " + " | ".join(["---"] * 17) + " |",
+            "| " + " | ".join(["---"] * 18) + " |",
         ]
         for i, r in enumerate(series):
             if not r.get("converged"):
                 lines.append(
-                    f"| {r['refinement']} | {r.get('ndofs', '-')} | no: {r.get('reason', '')} |"
+                    f"| {r['refinement']} | - | {r.get('ndofs', '-')} | no: {r.get('reason', '')} |"
                     + " - |" * 14
                 )
                 continue
@@ -202,8 +213,9 @@ def report(rows: list[dict], ranks: int) -> str:
                 )
             ]
             lines.append(
-                f"| {r['refinement']} | {r['ndofs']} | yes | {r['iterations']} | "
-                f"{r['linear_solves']} | {r['seconds']:.1f} | {r['peak_mb']:.0f} | {ill} | "
+                f"| {r['refinement']} | {r.get('compared_with', '-')} | {r['ndofs']} | yes | "
+                f"{r['iterations']} | {r['linear_solves']} | {r['seconds']:.1f} | "
+                f"{r['peak_mb']:.0f} | {ill} | "
                 f"{r['cells_at_cap_percent']:.1f} | {r['max_wall_stress_kPa']:.3f} | "
                 f"{r['max_wall_stress_height_m']:.3f} | {r['discharge']:.5g} | "
                 f"{r['axis_velocity_outlet_m_s']:.4f} | " + " | ".join(diffs) + " |"

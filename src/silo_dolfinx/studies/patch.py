@@ -143,3 +143,54 @@ def singular_values(
 def observed_order(coarse: PatchResult, fine: PatchResult) -> float:
     """-d log sigma_min / d log n between two patches."""
     return -math.log(fine.sigma[0] / coarse.sigma[0]) / math.log(fine.n / coarse.n)
+
+
+def series(cases: dict, sizes: tuple[int, ...] = (4, 8, 12, 16)) -> list[dict]:
+    """Smallest singular value and its observed order per case and patch size (one rank).
+
+    Args:
+        cases: label -> (material, state, kinematics).
+        sizes: cells per side, ascending.
+    """
+    rows = []
+    for label, (material, state, kinematics) in cases.items():
+        previous = None
+        for n in sizes:
+            res = singular_values(material, state, n, kinematics)
+            rows.append(
+                dict(
+                    case=label,
+                    kinematics=kinematics,
+                    n=n,
+                    indicator=res.indicator,
+                    mu=res.mu,
+                    sigma_min=float(res.sigma[0]),
+                    order=observed_order(previous, res) if previous else math.nan,
+                )
+            )
+            previous = res
+    return rows
+
+
+def report(rows: list[dict]) -> str:
+    """Markdown table of :func:`series` rows: sigma_min (order) per size, one line per case."""
+    sizes = sorted({r["n"] for r in rows})
+    lines = [
+        "| state | kinematics | indicator | mu kPa s | "
+        + " | ".join(f"n = {n}: sigma_min (order)" for n in sizes)
+        + " |",
+        "| " + " | ".join(["---"] * (4 + len(sizes))) + " |",
+    ]
+    for label in dict.fromkeys(r["case"] for r in rows):
+        mine = [r for r in rows if r["case"] == label]
+        cells = [
+            f"{r['sigma_min']:.3g}" + ("" if math.isnan(r["order"]) else f" ({r['order']:.2f})")
+            for r in mine
+        ]
+        first = mine[0]
+        lines.append(
+            f"| {label} | {first['kinematics']} | {first['indicator']:+.2f} | {first['mu']:.3g} | "
+            + " | ".join(cells)
+            + " |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,92 @@
+"""The cell mean of the viscosity (eq. 52 or geometric) and the exact Jacobian that uses it."""
+
+import math
+
+from mpi4py import MPI
+
+import numpy as np
+import pytest
+
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cell_law import resolve_cell_mean
+from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.simulation import build_mesh
+
+SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
+
+
+def _consistent_residual(pb: MixedProblem, x):
+    """F(x; M(x)) as a new vector."""
+    pb.set_state(x)
+    pb.set_viscosity(pb.viscosity_means())
+    out = pb.R.duplicate()
+    pb.residual(x, out)
+    return out
+
+
+@pytest.mark.parametrize("mean", ["arithmetic", "geometric"])
+def test_jacobian_matches_finite_differences(mean):
+    # A wrong dM/dw for the chosen mean (e.g. the geometric mean's factor M left out of
+    # H = M d(mean log mu)/dw) changes J v by the coupling term C H v, far above 1e-5.
+    scene = paper_scene("silo", cell_mean=mean, **SMALL)
+    pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    assert pb.law.cell_mean == mean
+    x = pb.w.x.petsc_vec.copy()
+    pb.set_viscosity(150.0)
+    for _ in range(3):  # a flowing, yielded state: three Picard steps from mu = 150 kPa s
+        pb.solve_frozen(x)
+        pb.set_viscosity(pb.viscosity_means())
+    rng = np.random.default_rng(1 + MPI.COMM_WORLD.rank)
+    v = x.duplicate()
+    scale = np.abs(x.array) + 1e-3 * np.abs(x.array).max()
+    v.array[:] = rng.standard_normal(v.array.size) * scale
+    for bc in pb.bcs:  # a direction that keeps the boundary data (Dirichlet columns are zero)
+        dofs, owned = bc.dof_indices()
+        v.array[dofs[:owned]] = 0.0
+    v.ghostUpdate()
+    jv = x.duplicate()
+    pb.assemble_jacobian(x).mult(v, jv)
+    eps = 1e-6
+    xp, xm = x.copy(), x.copy()
+    xp.axpy(eps, v)
+    xm.axpy(-eps, v)
+    fd = _consistent_residual(pb, xp)
+    fd.axpy(-1.0, _consistent_residual(pb, xm))
+    fd.scale(1.0 / (2 * eps))
+    coupling = fd.copy()  # what the viscosity's dependence contributes
+    pb.set_state(x)
+    pb.set_viscosity(pb.viscosity_means())
+    pb._assemble_operators()
+    frozen = x.duplicate()
+    pb.A.mult(v, frozen)
+    coupling.axpy(-1.0, frozen)
+    jv.axpy(-1.0, fd)
+    assert coupling.norm() > 1e-2 * fd.norm()  # the coupling matters at this state
+    assert jv.norm() <= 1e-5 * fd.norm(), (jv.norm(), fd.norm())
+
+
+def test_geometric_mean_is_below_the_arithmetic_one():
+    # AM-GM per cell, equal only where the 4 points agree; the silo has both kinds of cells.
+    means = {}
+    for mean in ("arithmetic", "geometric"):
+        scene = paper_scene("silo", cell_mean=mean, **SMALL)
+        pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+        x = pb.w.x.petsc_vec.copy()
+        pb.set_viscosity(150.0)
+        pb.solve_frozen(x)
+        means[mean] = pb.viscosity_means()
+    a, g = means["arithmetic"], means["geometric"]
+    assert np.all(g <= a * (1 + 1e-12))
+    spread = MPI.COMM_WORLD.allreduce(float(np.max(a / g)), op=MPI.MAX)
+    assert spread > 1.2  # some cell's points differ a lot: the two means are not the same
+    assert math.isfinite(spread)
+
+
+def test_auto_mean_follows_the_law():
+    assert resolve_cell_mean(paper_scene("silo", law="paper")) == "arithmetic"
+    assert resolve_cell_mean(paper_scene("silo")) == "geometric"
+    assert resolve_cell_mean(paper_scene("silo", law="paper", cell_mean="geometric")) == (
+        "geometric"
+    )
+    with pytest.raises(ValueError, match="cell_mean"):
+        paper_scene("silo", cell_mean="harmonic")
