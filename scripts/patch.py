@@ -17,18 +17,24 @@ from silo_dolfinx.tables import write_rows
 
 
 def cases() -> dict:
-    """Label -> (material, state, kinematics): the silo's bulk material at p = 15 kPa."""
+    """Label -> (material, state, kinematics): the silo's bulk material at one rate sensitivity.
+
+    All states of eq. 19 have J = 1/9 (rate term / yield term), i.e. r = 0.05: at p = 0.05 kPa
+    the pressure sensitivity makes the state ill-posed, at p = 3 kPa it is elliptic; the
+    well-posed law at the first state, and a Newtonian fluid as the pair's reference.
+    """
 
     def silo(law):
-        return GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(law=law))
+        return GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(law=law, mu_max=1e12, cap="hard"))
 
-    slow, fast = PatchState(15.0, 0.1), PatchState(15.0, 10.0)
+    paper = silo("paper")
+    low, high = (PatchState.at_rate_ratio(paper, p, 1.0 / 9.0) for p in (0.05, 3.0))
     out = {}
     for kind in ("plane", "axisymmetric"):
-        out[f"Newtonian ({kind})"] = (Newtonian(1.0), slow, kind)
-        out[f"paper law, gdot = 0.1 1/s ({kind})"] = (silo("paper"), slow, kind)
-        out[f"paper law, gdot = 10 1/s ({kind})"] = (silo("paper"), fast, kind)
-        out[f"well-posed law, gdot = 0.1 1/s ({kind})"] = (silo("wellposed"), slow, kind)
+        out[f"Newtonian ({kind})"] = (Newtonian(1.0), high, kind)
+        out[f"paper law, p = 0.05 kPa ({kind})"] = (paper, low, kind)
+        out[f"paper law, p = 3 kPa ({kind})"] = (paper, high, kind)
+        out[f"well-posed law, p = 0.05 kPa ({kind})"] = (silo("wellposed"), low, kind)
     return out
 
 

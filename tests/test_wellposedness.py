@@ -145,9 +145,10 @@ def test_constant_viscosity_is_elliptic():
 
 def test_linearised_operator_on_a_patch_under_refinement():
     # The solver's own exact Jacobian (Q2 / DQ1 mixed form, eq. 52) at a homogeneous shear,
-    # smallest singular value in the problem's norms: a Newtonian fluid and an elliptic state
-    # of eq. 19 fall like the pair's inf-sup constant (order ~1 in h); a state that is not
-    # elliptic falls faster (the characteristic plane waves cost almost nothing).
+    # smallest singular value in the problem's (viscosity-weighted) norms. Two states of eq. 19
+    # with the same rate sensitivity r = 0.05 (J = 1/9) differ only in beta': the elliptic one
+    # (p = 3 kPa) falls like a Newtonian fluid (the pair's inf-sup constant, order ~1 in h),
+    # the ill-posed one (p = 0.05 kPa) much faster; the well-posed law at that state does not.
     from silo_dolfinx.studies.patch import PatchState, observed_order, singular_values
 
     def order(material, state):
@@ -155,13 +156,16 @@ def test_linearised_operator_on_a_patch_under_refinement():
         assert a.pressure_modes == b.pressure_modes == 2
         return observed_order(a, b), a.indicator
 
-    newtonian, _ = order(Newtonian(1.0), PatchState(15.0, 1.0))
-    ill, ind_ill = order(paper(), PatchState(15.0, 0.1))
-    ell, ind_ell = order(paper(), PatchState(15.0, 10.0))
-    assert ind_ill > 1 and ind_ell < -0.5
-    assert 0.7 < newtonian < 1.2
-    assert ill > newtonian + 0.5
-    assert ell < newtonian + 0.2
+    uncapped = paper()
+    low, high = (PatchState.at_rate_ratio(uncapped, p, 1.0 / 9.0) for p in (0.05, 3.0))
+    newtonian, _ = order(Newtonian(1.0), high)
+    ill, ind_ill = order(uncapped, low)
+    ell, ind_ell = order(uncapped, high)
+    fixed, ind_fixed = order(wellposed(uncapped=True), low)
+    assert ind_ill > 1 and ind_ell < -0.2 and ind_fixed < -0.1
+    assert 0.6 < newtonian < 1.2
+    assert ill > newtonian + 1.0
+    assert ell < newtonian + 0.3 and fixed < newtonian + 0.3
 
 
 def test_every_run_reports_its_ellipticity(caplog):

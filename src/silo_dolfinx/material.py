@@ -63,7 +63,7 @@ class Regularisation:
         cap: how mu_max is applied. ``"smooth"`` (default): mu_max in series,
             mu = mu_raw mu_max / (mu_raw + mu_max), smooth in mu_raw, so that Newton's method
             sees no kink where a cell turns rigid; on refined meshes the clipped variant stalls
-            (silo r = 16, hopper r = 8, docs/solvers.md). ``"hard"``: min(mu_raw, mu_max), the
+            (silo r = 16, hopper r = 8, docs/solver_research.md). ``"hard"``: min(mu_raw, mu_max), the
             earlier default. Both tend to the rigid-plastic limit as mu_max grows; the series
             form lowers mu by mu^2 / (mu + mu_max), i.e. 9 % at mu = mu_max / 10.
         law: ``"wellposed"`` (default) or ``"paper"``. The paper's eq. 19 is not elliptic at
@@ -234,6 +234,10 @@ class GrayStiles:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             mu = self._law(d, p, self._numbers(), KAPPA[kinematics], _NUMPY)
         return r.bound(mu, r.mu_min, r.mu_max, np.minimum, np.maximum)
+
+    def yield_term(self, p) -> np.ndarray:
+        """Y(p) of eq. 9 as this law uses it (W0 below p = c for the well-posed law), kPa^2."""
+        return self._yield(np.asarray(p, dtype=float), self._numbers(), _NUMPY)[0]
 
     def viscosity_from_stress(self, s_ii, p) -> np.ndarray:
         """Eq. 17: mu from the deviatoric invariant S_II (kPa^2) and p, for checks of eq. 19."""

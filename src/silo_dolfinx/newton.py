@@ -25,7 +25,7 @@ log-viscosity by more than 2 (scaled down as a whole); a step that more than dou
 the solution the solver takes exact Newton steps in (u, p) instead (J + C H at mu = M(w),
 quadratic). Newton in the velocity variables from far away overshoots badly, and PETSc's SNES
 (newtonls, newtontr, anderson, ngmres, NPC compositions) was measured slower or failing on
-refined meshes; see docs/solvers.md.
+refined meshes; see docs/solver_research.md.
 """
 
 from __future__ import annotations

@@ -5,14 +5,14 @@ also the radial stretching u_r = a r, u_z = -2 a z, whose hoop rate is a) is set
 square of n x n cells, and the exact Jacobian dF/dw + C H of the solver's own mixed form
 (:meth:`~silo_dolfinx.mixed.MixedProblem.assemble_jacobian`: Q2 velocity, DQ1 pressure at the
 reduced points, eq. 52 cell means) is assembled there, with zero velocity on the whole boundary.
-Its smallest singular values in the norms of the problem (the viscous energy norm of the
-velocity, the L2 norm of the pressure; both r-weighted when axisymmetric) are divided by the
-state's viscosity.
+Its smallest singular values are taken in the norms of the problem at the state's viscosity mu
+(the viscous energy 2 mu |D(u)|^2 of the velocity, |p|^2 / mu of the pressure; both r-weighted
+when axisymmetric), which makes them independent of the scale of mu.
 
 Where the law is elliptic they fall under refinement only as fast as those of a Newtonian fluid
 on the same patch (the Q2-DQ1 pair's own, weakly stable, inf-sup constant: about h). Where it is
 not, plane waves along the characteristic directions cost almost nothing at any wavelength, so
-the smallest singular value falls faster (about h^2). The observed order
+the smallest singular value collapses (measured orders 3 to 7). The observed order
 -d log sigma / d log n tells the two apart. Dense linear algebra on one rank: n <= 24.
 """
 
@@ -54,6 +54,15 @@ class PatchState:
     shear_rate: float
     hoop_rate: float = 0.0
 
+    @classmethod
+    def at_rate_ratio(cls, material, p: float, ratio: float) -> PatchState:
+        """The simple shear at pressure p whose eq. 19 rate term is ``ratio`` x the yield term.
+
+        J = (gdot / gamma) / Y(p) fixes eq. 19's rate sensitivity r = J / (2 (1 + J)), so states
+        at one J and different p differ only in their pressure sensitivity beta'.
+        """
+        return cls(p, material.gamma * ratio * float(material.yield_term(p)))
+
     def velocity(self, kinematics: str):
         """The state's velocity as an interpolation callable."""
         g, a = self.shear_rate, self.hoop_rate
@@ -68,7 +77,7 @@ class PatchResult:
 
     Attributes:
         n: cells per side.
-        sigma: the smallest singular values (pressure modes removed) over the viscosity.
+        sigma: the smallest singular values (pressure modes removed), scale-free.
         pressure_modes: how many singular values fell below :data:`PRESSURE_MODE_FLOOR`.
         indicator: the ellipticity indicator of the state (< 0 elliptic).
         mu: the state's viscosity, kPa s.
@@ -115,14 +124,21 @@ def singular_values(
     mu = float(pb.mu.x.array[0])
     indicator = float(np.max(pb.law.indicator()))
 
-    # The norm: viscous energy (unit viscosity) for the velocity, L2 for the pressure.
+    # The norms of the problem at this viscosity: viscous energy 2 mu |D(u)|^2 for the
+    # velocity, (1/mu) |p|^2 for the pressure. They make the singular values independent of
+    # the viscosity's scale (an unweighted pair would give the Schur mode ~ beta^2 / mu).
     v, q = ufl.TestFunctions(pb.W)
     du, dp = ufl.TrialFunctions(pb.W)
     mesh, kin = pb.W.mesh, pb.kin
     wt = kin.weight(mesh)
+    mu_c = fem.Constant(mesh, mu)
     norm = fem.form(
-        2 * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * wt * penalty.full_measure(mesh)
-        + q * dp * wt * penalty.reduced_measure(mesh)
+        2
+        * mu_c
+        * ufl.inner(kin.strain_rate(du), kin.strain_rate(v))
+        * wt
+        * penalty.full_measure(mesh)
+        + q * dp / mu_c * wt * penalty.reduced_measure(mesh)
     )
     N = dolfinx.fem.petsc.assemble_matrix(norm)
     N.assemble()
@@ -134,7 +150,7 @@ def singular_values(
 
     L = np.linalg.cholesky(dense(N))
     Li = np.linalg.inv(L)
-    s = np.sort(np.linalg.svd(Li @ dense(K) @ Li.T, compute_uv=False)) / mu
+    s = np.sort(np.linalg.svd(Li @ dense(K) @ Li.T, compute_uv=False))
     N.destroy()
     modes = int(np.count_nonzero(s < PRESSURE_MODE_FLOOR))
     return PatchResult(n, s[modes : modes + count], modes, indicator, mu)
