@@ -186,18 +186,18 @@ def report(rows, solvers) -> str:
     lines += [
         "",
         "The paper's Picard stops on the velocity change, so its 'converged' cells end at a "
-        "true residual of order 1 (the iterate is still far from the discrete solution); "
-        "with the paper's law it fails where the fixed-point map is not contractive (m = 1, "
-        "high cohesion, refined hoppers; docs/solver_research.md). The default solver's "
-        "defences, each for a regime of this matrix: the mixed form (zeta enters as 1/zeta: "
-        "no round-off at zeta = 1e12); the series viscosity cap (no kink where cells turn rigid: stiff "
-        "gamma, thin layers, refined meshes); a step changes no log-viscosity by more than 2 "
-        "and a step that doubles the residual is halved once, then rejected with a 4x larger "
-        "pseudo-time shift (mu0 far from the solution, c = 20 kPa); direct Woodbury steps "
+        "true residual of order 1 (the iterate is still far from the discrete solution); with"
+        " the paper's law it fails where the fixed-point map is not contractive (m = 1, high "
+        "cohesion, refined hoppers; docs/solver_research.md). The default solver's defences, "
+        "each for a regime of this matrix: the mixed form (zeta enters as 1/zeta: no round-"
+        "off at zeta = 1e12); the series viscosity cap (no kink where cells turn rigid: stiff"
+        " gamma, thin layers, refined meshes); a step changes no log-viscosity by more than 2"
+        " and a step that doubles the residual is halved once, then rejected with a 4x larger"
+        " pseudo-time shift (mu0 far from the solution, c = 20 kPa); direct Woodbury steps "
         "once GMRES needs more back-substitutions than a factorisation costs (fine meshes); "
         "exact Newton in (u, p) below a residual of 1e-2 (quadratic end). Its solve count "
-        "grows with gamma: the rate term 2 sqrt(D_II) / gamma of eq. 19 shrinks, and where "
-        "it is small against the yield term the fixed-point map is nearly neutral "
+        "grows with gamma: the rate term 2 sqrt(D_II) / gamma of eq. 19 shrinks, and where it"
+        " is small against the yield term the fixed-point map is nearly neutral "
         "(docs/solver_research.md), so the pseudo-time transient is long.",
     ]
     return "\n".join(lines) + "\n"

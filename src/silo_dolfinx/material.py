@@ -65,7 +65,8 @@ class Regularisation:
             sees no kink where a cell turns rigid; on refined meshes the clipped variant stalls
             (silo r = 16, hopper r = 8, docs/solver_research.md). ``"hard"``:
             min(mu_raw, mu_max), the earlier default. Both tend to the rigid-plastic limit as
-            mu_max grows; the series form lowers mu by mu^2 / (mu + mu_max), i.e. 9 % at mu = mu_max / 10.
+            mu_max grows; the series form lowers mu by mu^2 / (mu + mu_max), i.e. 9 % at
+            mu = mu_max / 10.
         law: ``"wellposed"`` (default) or ``"paper"``. The paper's eq. 19 is not elliptic at
             slow shear, where its stress is nearly rate-independent but pressure-dependent
             (beta'^2 >= KAPPA r (1 - r), :mod:`silo_dolfinx.ellipticity`); on fine meshes the
