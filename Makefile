@@ -43,10 +43,10 @@ demo: venv
 test: test-serial test-mpi
 
 test-serial: venv
-	$(VPY) -m pytest -q tests
+	timeout 600 $(VPY) -m pytest -q tests
 
 test-mpi: venv
-	$(MPIEXEC) -n $(NP) $(VPY) -m pytest -q tests
+	timeout 600 $(MPIEXEC) -n $(NP) $(VPY) -m pytest -q tests
 
 lint: venv
 	$(VENV)/bin/ruff check .

@@ -77,10 +77,25 @@ def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
 
     Raises:
         FileNotFoundError: if ``path`` does not exist (raised on every rank).
+        ValueError: if gmsh cannot read it, or it holds no 2D cells (raised on every rank).
     """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {str(path)!r} (--mesh) does not exist")
+    # gmsh reads the file on rank 0 only: check there that it can, and tell every rank, so that
+    # a corrupt file is an error on all ranks instead of a hang of the others.
+    problem = None
+    with GmshSession(comm) as active:
+        if active:
+            try:
+                gmsh.open(str(path))
+                if not gmsh.model.mesh.getElements(2)[0]:
+                    problem = "it holds no 2D cells"
+            except Exception as exc:  # noqa: BLE001 - reported on every rank below
+                problem = f"gmsh cannot read it ({exc})"
+    problem = comm.bcast(problem, root=0)
+    if problem is not None:
+        raise ValueError(f"mesh file {str(path)!r} (--mesh): {problem}")
     data = gmshio.read_from_msh(str(path), comm, 0, gdim=2)
     groups = {name: (int(g.dim), int(g.tag)) for name, g in data.physical_groups.items()}
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)

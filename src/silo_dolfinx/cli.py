@@ -15,6 +15,7 @@ from mpi4py import MPI
 
 from .cases import CASE_DEFAULTS, GEOMETRY, NUMERICS_KEYS, REGULARISATION_KEYS, paper_scene
 from .material import LAWS, Regularisation
+from .outdir import check_out
 from .scene import CELL_MEANS, Numerics, Scene
 
 logger = logging.getLogger(__name__)
@@ -49,7 +50,12 @@ def parser() -> argparse.ArgumentParser:
     num = Numerics()
     for case, d in CASE_DEFAULTS.items():
         p = cases.add_parser(case, help=f"the paper's {case} case")
-        p.add_argument("--out", type=Path, required=True, help="output folder (replaced)")
+        p.add_argument(
+            "--out",
+            type=Path,
+            required=True,
+            help="output folder: new, empty, or a previous results folder (replaced)",
+        )
         p.add_argument(
             "--mesh",
             type=Path,
@@ -171,12 +177,24 @@ def main(argv: list[str] | None = None) -> int:
         level=logging.INFO if comm.rank == 0 else logging.WARNING, format="%(message)s"
     )
     args = parser().parse_args(argv)
+    outputs = tuple(s for s in args.outputs.split(",") if s)
     try:
         scene = scene_from_args(args)
-        outputs = tuple(s for s in args.outputs.split(",") if s)
     except (ValueError, FileNotFoundError) as exc:
         if comm.rank == 0:
             print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
+        return 2
+    # The output folder, on rank 0 (one file system view), before any mesh is built.
+    problem = None
+    if comm.rank == 0:
+        try:
+            check_out(args.out, outputs, args.mesh)
+        except ValueError as exc:
+            problem = str(exc)
+    problem = comm.bcast(problem, root=0)
+    if problem is not None:
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {problem}", file=sys.stderr)
         return 2
     from .io import write_results  # dolfinx is imported only once the input is valid
     from .simulation import run
@@ -187,7 +205,12 @@ def main(argv: list[str] | None = None) -> int:
         if comm.rank == 0:
             print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
         return 2
-    out = write_results(result, args.out, outputs)
+    try:
+        out = write_results(result, args.out, outputs)
+    except ValueError as exc:  # the folder changed during the run, or cannot be written
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
+        return 2
     if comm.rank == 0:
         s = result.solve
         logger.info(

@@ -20,9 +20,8 @@ import dolfinx
 import numpy as np
 
 from . import __version__, plots
+from .outdir import MARKER, OUTPUTS, replaceable
 from .simulation import RunResult
-
-OUTPUTS = ("csv", "summary", "fields", "plots")
 
 
 def summary(result: RunResult) -> dict:
@@ -69,7 +68,8 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
 
     Args:
         result: the run.
-        out: output folder; replaced as a whole if it exists.
+        out: output folder; replaced as a whole if it is empty or a previous results folder
+            (:mod:`silo_dolfinx.outdir`), else refused.
         outputs: any of ``csv`` (wall.csv, axis.csv, history.csv), ``summary`` (summary.json),
             ``fields`` (u.bp with the Q2 velocity, cells.bp with DG0 p, mu and the ellipticity
             indicator, for ParaView) and
@@ -83,12 +83,18 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
         raise ValueError(f"outputs {sorted(unknown)} are unknown: allowed {OUTPUTS}")
     comm = result.problem.comm
     out = Path(out).resolve()
-    tmp = None
+    tmp = problem = None
     if comm.rank == 0:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent)
-        os.chmod(tmp, 0o755)
-    tmp = Path(comm.bcast(tmp, root=0))
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            tmp = tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent)
+            os.chmod(tmp, 0o755)
+        except OSError as exc:
+            problem = f"--out {str(out)!r} cannot be written: {exc}"
+    tmp, problem = comm.bcast((tmp, problem), root=0)
+    if problem is not None:
+        raise ValueError(problem)
+    tmp = Path(tmp)
     error = None
     try:
         if "fields" in outputs:
@@ -98,16 +104,23 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
     except Exception as exc:  # noqa: BLE001 - re-raised below on every rank
         error = exc
     failed = comm.allreduce(error is not None, op=MPI.LOR)
+    refused = None
     if comm.rank == 0:
         if failed:
             shutil.rmtree(tmp, ignore_errors=True)
+        elif not replaceable(out):  # checked before the run too; never delete what we did not make
+            shutil.rmtree(tmp, ignore_errors=True)
+            refused = f"--out {str(out)!r} is not a results folder of silo-dolfinx: not replaced"
         else:
+            (tmp / MARKER).write_text("results of silo-dolfinx; a run may replace this folder\n")
             if out.exists():
                 shutil.rmtree(out)
             os.replace(tmp, out)
-    comm.Barrier()
+    refused = comm.bcast(refused, root=0)
     if failed:
         raise error if error is not None else RuntimeError("writing results failed on another rank")
+    if refused:
+        raise ValueError(refused)
     return out
 
 
