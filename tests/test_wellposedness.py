@@ -108,7 +108,7 @@ GRID_RATE = np.logspace(-6, 4, 101)
 
 
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
-@pytest.mark.parametrize("m", [0.4, 0.65, 1.0, 1.5, 2.0])
+@pytest.mark.parametrize("m", [0.1, 0.2, 0.4, 0.65, 1.0, 1.5, 2.0])
 def test_wellposed_law_keeps_its_margin(kinematics, m):
     G, P = np.meshgrid(GRID_RATE, GRID_P)
     dii = (G / 2) ** 2
@@ -118,7 +118,8 @@ def test_wellposed_law_keeps_its_margin(kinematics, m):
         ratio[name] = beta**2 / worst(r, kinematics) ** 2
     assert ratio["paper"].max() > 1.5  # eq. 19 itself is ill-posed on this grid
     assert ratio["wellposed"].max() <= 0.9 * (1 + 3e-3)  # margin 0.1 kept everywhere
-    assert ratio["wellposed"].max() >= 0.85  # and used: the change is no larger than needed
+    if m >= 0.4:  # the pivot is built with the margin itself: it is used, no larger change
+        assert ratio["wellposed"].max() >= 0.85
 
 
 def test_wellposed_law_is_eq19_where_elliptic_and_c1_at_the_pivot():
@@ -200,17 +201,20 @@ def test_every_run_reports_its_ellipticity(caplog):
 
 
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
-def test_wellposed_law_with_cohesion(kinematics):
+@pytest.mark.parametrize("c, m", [(1.0, 0.65), (5.0, 0.65), (20.0, 0.65), (5.0, 1.5)])
+def test_wellposed_law_with_cohesion(kinematics, c, m):
     # Below p = c eq. 9's yield term is negative and eq. 19 loses ellipticity where its radicand
-    # vanishes; the well-posed law takes Y = 0 there (W0). From p = 3c on the margin is kept;
-    # in between it is not (docs/wellposedness.md, limits).
-    c = 5.0
-    for p_lo, p_hi, bound in ((-0.99 * c, 0.999 * c, 1e-12), (3 * c, 1e3, 0.9 * (1 + 3e-3))):
-        G, P = np.meshgrid(GRID_RATE, np.linspace(p_lo, p_hi, 60))
-        dii = (G / 2) ** 2
-        ratio = {}
-        for name, mat in (("paper", paper(c=c)), ("wellposed", wellposed(c=c))):
-            r, beta = tangents(mat, dii, P, kinematics)
-            ratio[name] = beta**2 / worst(r, kinematics) ** 2
-        assert np.nanmax(ratio["wellposed"]) <= bound, (p_lo, np.nanmax(ratio["wellposed"]))
-        assert np.nanmax(ratio["paper"]) > 1.0  # eq. 19 is ill-posed in both ranges
+    # vanishes (W0: Y = 0 there); just above p = c the pivot J_1(p) varies steeply, which the
+    # pivot margin delta' covers. The margin is kept over the whole pressure range.
+    p = np.concatenate([np.linspace(-0.99 * c, 0.999 * c, 40), c * (1 + np.logspace(-4, 0.3, 80))])
+    p = np.concatenate([p, np.logspace(np.log10(3 * c), 3, 30)])
+    G, P = np.meshgrid(GRID_RATE, p)
+    dii = (G / 2) ** 2
+    ratio = {}
+    for name, mat in (("paper", paper(c=c, m=m)), ("wellposed", wellposed(c=c, m=m))):
+        r, beta = tangents(mat, dii, P, kinematics)
+        ratio[name] = beta**2 / worst(r, kinematics) ** 2
+    assert np.nanmax(ratio["wellposed"]) <= 0.9 * (1 + 3e-3)
+    assert np.nanmax(ratio["paper"]) > 1.5
+    below = P < c
+    assert np.nanmax(ratio["wellposed"][below]) < 1e-12  # W0: rate-only below p = c

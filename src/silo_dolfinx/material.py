@@ -18,6 +18,9 @@ from .ellipticity import KAPPA
 
 #: The constitutive laws: eq. 19 partially regularised to stay elliptic, or eq. 19 as printed.
 LAWS = ("wellposed", "paper")
+#: Largest measured rise of beta'^2 / beta_crit^2 below the pivot over its value at the pivot
+#: (1.75 with cohesion near p = c, 1.19 at m = 0.2; docs/wellposedness.md).
+PIVOT_AMPLIFICATION = 1.8
 #: Smallest yield term used in the well-posed branch's divisions, kPa^2 (guards p -> 0).
 _Y_EPS = 1e-30
 
@@ -74,13 +77,12 @@ class Regularisation:
             wherever it is elliptic with the margin below, and replaces it where it is not by a
             creep law tau ~ gdot^rho_1 that continues it with value and slope (C^1) from the
             rate where it loses the margin, and takes Y = 0 below p = c with cohesion
-            (docs/wellposedness.md, eqs. W0-W4).
+            (docs/wellposedness.md, eqs. W0-W5).
         margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) KAPPA r (1 - r),
             i.e. its pressure sensitivity could grow by 1/sqrt(1 - delta) before the steady
-            equations lost ellipticity. Kept for c = 0 and 0.4 <= m <= 2, and with cohesion for
-            p <= c and p >= 3c (tests check grids of (p, D_II)); approached for 0.25 <= m < 0.4,
-            not kept for c < p < 3c (ratio up to 1.57) and m = 0.2 (measured in
-            docs/wellposedness.md).
+            equations lost ellipticity. Kept on grids of (p, D_II) for 0.1 <= m <= 2 and
+            c = 0 to 20 kPa (tests; docs/wellposedness.md), with the pivot margin
+            :attr:`GrayStiles.pivot_margin` where the creep branch needs more.
     """
 
     dii_floor: float = 1e-12
@@ -163,7 +165,7 @@ class GrayStiles:
         return ops.where(above, y, 0.0), ops.where(above, slope, 0.0)
 
     def _law(self, d, p, q, kappa: float, ops):
-        """Mu before its bounds: eq. 19, or the well-posed law (eqs. W0-W4), kPa s.
+        """Mu before its bounds: eq. 19, or the well-posed law (eqs. W0-W5), kPa s.
 
         ``d`` is the floored D_II (1/s^2). With the rate term R = 2 sqrt(D_II) / gamma and
         J = R / Y, eq. 19 reads tau = sqrt(Y (1 + J)) (tau = mu gdot = sqrt(S_II)); it keeps
@@ -178,7 +180,7 @@ class GrayStiles:
         mu = ops.where(ops.gt(radicand, 0.0), ops.sqrt(ops.maximum(radicand, 0.0) / (4 * d)), 0.0)
         if self.reg.law == "paper":
             return mu
-        kp = kappa * (1 - q.margin)
+        kp = kappa * (1 - q.pivot_margin)  # W2 with the pivot's margin (see pivot_margin)
         ys = ops.maximum(y, _Y_EPS)
         four_b2 = slope**2 / ys  # W1: 4 b^2, b = d sqrt(Y) / dp
         j1 = (four_b2 - 2 * kp + ops.sqrt(four_b2**2 + 4 * kp**2)) / (2 * kp)  # W2
@@ -191,7 +193,7 @@ class GrayStiles:
     def constants(self, mesh) -> SimpleNamespace:
         """The parameters as dolfinx Constants on ``mesh``.
 
-        k2, m, gamma, c, dii_floor, mu_min, mu_max and margin as Constants, so that forms
+        k2, m, gamma, c, dii_floor, mu_min, mu_max and the pivot margin as Constants, so that forms
         compiled once serve every parameter value.
         """
         from dolfinx import fem
@@ -204,12 +206,33 @@ class GrayStiles:
             dii_floor=self.reg.dii_floor,
             mu_min=self.reg.mu_min,
             mu_max=self.reg.mu_max,
-            margin=self.reg.margin,
+            pivot_margin=self.pivot_margin,
         )
         return SimpleNamespace(**{k: fem.Constant(mesh, float(v)) for k, v in values.items()})
 
     def _numbers(self) -> SimpleNamespace:
-        return SimpleNamespace(**vars(self.reg), k2=self.k2, m=self.m, gamma=self.gamma, c=self.c)
+        return SimpleNamespace(
+            **vars(self.reg),
+            k2=self.k2,
+            m=self.m,
+            gamma=self.gamma,
+            c=self.c,
+            pivot_margin=self.pivot_margin,
+        )
+
+    @property
+    def pivot_margin(self) -> float:
+        """The margin delta' the well-posed law's pivot J_1 is built with (W2).
+
+        Below the pivot, the creep branch depends on p also through J_1(p), which raises
+        beta'^2 / beta_crit^2 above its pivot value by up to PIVOT_AMPLIFICATION where J_1
+        varies fast with p: with cohesion near p = c, and for m < 0.4. There the pivot is built
+        with 1 - delta' = (1 - delta) / PIVOT_AMPLIFICATION, so that the margin delta is kept;
+        for c = 0 and m >= 0.4 (amplification <= 1.0 measured) delta' = delta.
+        """
+        if self.c == 0.0 and self.m >= 0.4:
+            return self.reg.margin
+        return 1.0 - (1.0 - self.reg.margin) / PIVOT_AMPLIFICATION
 
     def viscosity(self, dii, p, q=None, kinematics: str = "plane") -> ufl.core.expr.Expr:
         """Apparent viscosity mu(D_II, p) (eq. 19 or the well-posed law) as UFL, kPa s.

@@ -128,7 +128,7 @@ def diagnose(pb: MixedProblem, r_y: np.ndarray, means: np.ndarray) -> str:
     if capped >= 0.5:
         text += ": the rigid zones dominate, a smaller --mu-max (e.g. 1000) is easier"
     if ill > 0 and any(m.reg.law == "paper" for m in materials):
-        text += ": --law wellposed keeps them elliptic (for c = 0 and m >= 0.25)"
+        text += ": --law wellposed keeps them elliptic"
     return text
 
 

@@ -106,9 +106,9 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     if report["ill_posed_cells"] and comm.rank == 0:
         shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
         advice = (
-            "--law wellposed keeps them elliptic (for c = 0 and m >= 0.25)"
+            "--law wellposed keeps them elliptic"
             if report["law"] == "paper"
-            else "the well-posed law keeps its margin only for c = 0 and m >= 0.25"
+            else "such states lie outside the grids on which the well-posed law was checked"
         )
         logger.warning(
             "warning: the steady equations are not elliptic in %d cells (%s) with law %r: there "
