@@ -108,7 +108,7 @@ GRID_RATE = np.logspace(-6, 4, 101)
 
 
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
-@pytest.mark.parametrize("m", [0.1, 0.2, 0.4, 0.65, 1.0, 1.5, 2.0])
+@pytest.mark.parametrize("m", [0.02, 0.1, 0.2, 0.4, 0.65, 1.0, 1.5, 2.0])
 def test_wellposed_law_keeps_its_margin(kinematics, m):
     G, P = np.meshgrid(GRID_RATE, GRID_P)
     dii = (G / 2) ** 2

@@ -80,7 +80,7 @@ class Regularisation:
             (docs/wellposedness.md, eqs. W0-W5).
         margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) KAPPA r (1 - r),
             i.e. its pressure sensitivity could grow by 1/sqrt(1 - delta) before the steady
-            equations lost ellipticity. Kept on grids of (p, D_II) for 0.1 <= m <= 2 and
+            equations lost ellipticity. Kept on grids of (p, D_II) for 0.02 <= m <= 2 and
             c = 0 to 20 kPa (tests; docs/wellposedness.md), with the pivot margin
             :attr:`GrayStiles.pivot_margin` where the creep branch needs more.
     """
