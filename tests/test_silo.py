@@ -115,6 +115,8 @@ def test_demo_outputs(mpi_tmp_path):
     well = summary["wellposedness"]
     assert (well["law"], well["margin"], well["cell_mean"]) == ("wellposed", 0.1, "geometric")
     assert set(well["ill_posed_share"]) == {"bulk", "wall_layer"}
+    assert summary["rigidity"]["mostly_rigid"] is False
+    assert 0 < summary["rigidity"]["cells_at_cap_share"] < 0.2  # the silo's plug (3 %)
     assert summary["ndofs"] == 2 * (2 * 10 + 1) * (2 * 13 + 1)  # Q2 on 10 x 13 quads
     assert set(summary["qoi"]) == {
         "max_wall_stress_kPa",

@@ -52,6 +52,7 @@ def summary(result: RunResult) -> dict:
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
         "wellposedness": result.wellposedness,
+        "rigidity": result.rigidity,
         "residual_history": [h.residual for h in sv.history],
     }
 

@@ -51,6 +51,8 @@ class RunResult:
         ellipticity: the per-cell ellipticity indicator (DG0; < 0 elliptic, >= 0 ill-posed).
         wellposedness: the law, its margin, the share of ill-posed cells per cell group and the
             largest indicator (see :func:`wellposedness`).
+        rigidity: the share of cells at the viscosity cap and whether it exceeds
+            :data:`RIGID_SHARE` (see :func:`rigidity`).
     """
 
     scene: Scene
@@ -63,6 +65,11 @@ class RunResult:
     wall_time_s: float
     ellipticity: fem.Function
     wellposedness: dict
+    rigidity: dict
+
+
+#: Above this share of cells at the viscosity cap a run is flagged as nearly rigid.
+RIGID_SHARE = 0.2
 
 
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
@@ -103,6 +110,15 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     if not all(math.isfinite(v) for v in qoi.values()):
         raise SolverError(f"quantities of interest are not finite: {qoi}")
     field, report = wellposedness(scene, problem)
+    rigid = rigidity(scene, problem)
+    if rigid["mostly_rigid"] and comm.rank == 0:
+        logger.warning(
+            "warning: %.0f %% of the cells are at the viscosity cap (mu >= %g kPa s): the "
+            "material is nearly rigid there and the computed velocities are a creep set by "
+            "mu_max, not a flow of the model (refine the mesh, or check the parameters)",
+            100 * rigid["cells_at_cap_share"],
+            rigid["rigid_viscosity_kPa_s"],
+        )
     if report["ill_posed_cells"] and comm.rank == 0:
         shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
         advice = (
@@ -129,7 +145,29 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         time.perf_counter() - start,
         field,
         report,
+        rigid,
     )
+
+
+def rigidity(scene: Scene, problem) -> dict:
+    """Share of the cells whose viscosity is at the cap (collective).
+
+    A cell counts as at the cap when mu >= the rigid viscosity of its regularisation (mu_max / 2
+    with the series cap). Above :data:`RIGID_SHARE` the run is flagged ``mostly_rigid``.
+    """
+    regs = [m.reg for m in (scene.bulk, scene.wall) if getattr(m, "reg", None)]
+    if not regs:
+        return {"cells_at_cap_share": 0.0, "mostly_rigid": False, "rigid_viscosity_kPa_s": None}
+    threshold = min(r.rigid_viscosity for r in regs)
+    comm = problem.comm
+    n = problem.tagged.mesh.topology.index_map(2).size_local
+    at_cap = comm.allreduce(int(np.count_nonzero(problem.mu.x.array[:n] >= threshold)), MPI.SUM)
+    share = at_cap / problem.tagged.mesh.topology.index_map(2).size_global
+    return {
+        "cells_at_cap_share": share,
+        "mostly_rigid": share > RIGID_SHARE,
+        "rigid_viscosity_kPa_s": threshold,
+    }
 
 
 def wellposedness(scene: Scene, problem) -> tuple[fem.Function, dict]:
