@@ -22,7 +22,7 @@ import numpy as np
 from . import figures, quantities
 from .cases import paper_scene
 from .errors import SolverError
-from .simulation import run
+from .simulation import RIGID_SHARE, run
 from .standards import HopperSlice, JanssenBin
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
@@ -448,7 +448,8 @@ def _name(row) -> str:
 
 def _rigid(row) -> str:
     share = row.get("converged_cells_at_mu_max_percent", 0.0)
-    return f"; nearly rigid: {share:.0f} % of the cells at mu_max" if share > 80 else ""
+    flagged = share > 100 * RIGID_SHARE
+    return f"; nearly rigid: {share:.0f} % of the cells at mu_max" if flagged else ""
 
 
 def _get(rows, case, parameter, value, key):
