@@ -1,6 +1,7 @@
 """The paper's plane silo at defaults: convergence, peak location, conservation, ranks."""
 
 import json
+from pathlib import Path
 
 from mpi4py import MPI
 
@@ -82,9 +83,13 @@ def test_second_order_geometry_gives_the_same_answer():
         assert second.qoi[key] == pytest.approx(value, rel=1e-8), key
 
 
-def test_demo_outputs(mpi_tmp_path):
+def test_demo_outputs(mpi_tmp_path, capsys):
     out = mpi_tmp_path / "silo"
     assert cli_main(["run", "silo", "--out", str(out), "--solver", "picard"]) == 0
+    if MPI.COMM_WORLD.rank == 0:  # the result on stdout, progress on stderr
+        streams = capsys.readouterr()
+        assert "silo: converged after" in streams.out and "max_wall_stress_kPa" in streams.out
+        assert "max_wall_stress_kPa" not in streams.err
     for name in (
         "wall.csv",
         "axis.csv",
@@ -109,8 +114,11 @@ def test_demo_outputs(mpi_tmp_path):
         "residual",
         "wall_time_s",
         "qoi",
+        "command",
+        "timestamp",
     ):
         assert key in summary, key
+    assert "git_commit" in summary["versions"]
     assert summary["mpi_size"] == MPI.COMM_WORLD.size
     well = summary["wellposedness"]
     assert (well["law"], well["margin"], well["cell_mean"]) == ("wellposed", 0.1, "geometric")
@@ -125,4 +133,8 @@ def test_demo_outputs(mpi_tmp_path):
         "axis_velocity_outlet_m_s",
     }
     history = (out / "history.csv").read_text().strip().splitlines()
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    row = next(line for line in readme.splitlines() if line.startswith("| `history.csv`"))
+    for column in history[0].split(","):  # the README names every column of the file
+        assert f"`{column}`" in row, column
     assert len(history) == summary["iterations"] + 1

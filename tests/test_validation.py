@@ -113,3 +113,43 @@ def test_nan_is_caught_on_every_rank():
 
     with pytest.raises(SolverError, match="NaN"):
         solve_picard(problem, 0.01, 5, 1.0)
+
+
+@pytest.mark.parametrize(
+    "args, flag",
+    [
+        (["--phi-wall", "95"], "--phi-wall"),
+        (["--phi", "0"], "--phi"),
+        (["--c-wall", "-1"], "--c-wall"),
+        (["--rho", "-3"], "--rho"),
+        (["--margin", "1.2"], "--margin"),
+        (["--solver", "picard", "--epsilon", "1.5"], "--epsilon"),
+        (["--epsilon", "0.1"], "--epsilon"),  # the newton solver has no epsilon
+    ],
+)
+def test_cli_errors_name_the_flag(mpi_tmp_path, capsys, args, flag):
+    out = mpi_tmp_path / "r"
+    assert cli_main(["run", "silo", "--out", str(out), *args]) == 2
+    assert not out.exists()
+    if MPI.COMM_WORLD.rank == 0:
+        err = capsys.readouterr().err
+        assert f"error: {flag} " in err, err
+
+
+def test_interrupt_exits_130(monkeypatch, mpi_tmp_path):
+    import silo_dolfinx.simulation as simulation
+
+    def interrupted(scene, comm):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(simulation, "run", interrupted)
+    assert cli_main(["run", "silo", "--out", str(mpi_tmp_path / "r")]) == 130
+
+
+def test_mesh_file_geometry_is_recorded_as_a_path(mpi_tmp_path):
+    path = mpi_tmp_path / "m.msh"
+    if MPI.COMM_WORLD.rank == 0:
+        path.write_text("$MeshFormat\n")
+    MPI.COMM_WORLD.Barrier()
+    scene = Scene("x", "plane", path, Newtonian(1.0))
+    assert scene.parameters()["geometry"] == {"type": "mesh file", "file": str(path.resolve())}

@@ -49,6 +49,15 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
     if geometry is None:
         geometry = GEOMETRY[case](**{k: v for k, v in overrides.items() if k in geo_keys})
     bulk = GrayStiles(d["phi"], d["m"], d["gamma"], d["c"], reg)
-    wall = GrayStiles(d["phi_wall"], d["m"], d["gamma"], d.get("c_wall", d["c"]), reg)
+    try:
+        wall = GrayStiles(d["phi_wall"], d["m"], d["gamma"], d.get("c_wall", d["c"]), reg)
+    except ValueError as exc:  # name the wall's own parameters, not the bulk's
+        text = str(exc)
+        for bulk_name, wall_name in (("phi =", "phi_wall ="), ("c =", "c_wall =")):
+            if text.startswith(bulk_name):
+                text = wall_name + text[len(bulk_name) :].replace(
+                    f"< {bulk_name[:-2]} <", f"< {wall_name[:-2]} <"
+                )
+        raise ValueError(text) from None
     numerics = Numerics(**{k: v for k, v in overrides.items() if k in NUMERICS_KEYS})
     return Scene(case, d["kinematics"], geometry, bulk, wall, d["rho"], d.get("g", 9.81), numerics)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 from pathlib import Path
 
@@ -36,7 +37,7 @@ def _add_geometry_options(parser: argparse.ArgumentParser, cls) -> None:
             dest=f"geo_{name}",
             type=type(fld.default),
             default=fld.default,
-            help=f"default {fld.default}",
+            help="m" if isinstance(fld.default, float) else "integer",
         )
 
 
@@ -49,7 +50,11 @@ def parser() -> argparse.ArgumentParser:
     reg = Regularisation()
     num = Numerics()
     for case, d in CASE_DEFAULTS.items():
-        p = cases.add_parser(case, help=f"the paper's {case} case")
+        p = cases.add_parser(
+            case,
+            help=f"the paper's {case} case",
+            formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        )
         p.add_argument(
             "--out",
             type=Path,
@@ -62,7 +67,12 @@ def parser() -> argparse.ArgumentParser:
             default=None,
             help="gmsh .msh file with the named groups, instead of the built-in geometry",
         )
-        p.add_argument("--kinematics", choices=("plane", "axisymmetric"), default=d["kinematics"])
+        p.add_argument(
+            "--kinematics",
+            choices=("plane", "axisymmetric"),
+            default=d["kinematics"],
+            help="plane (per unit depth) or axisymmetric (about x = 0)",
+        )
         m = p.add_argument_group("material")
         m.add_argument("--phi", type=float, default=d["phi"], help="friction angle, deg")
         m.add_argument(
@@ -82,8 +92,10 @@ def parser() -> argparse.ArgumentParser:
         m.add_argument(
             "--dii-floor", type=float, default=reg.dii_floor, help="floor on D_II, 1/s^2"
         )
-        m.add_argument("--mu-min", type=float, default=reg.mu_min, help="kPa s")
-        m.add_argument("--mu-max", type=float, default=reg.mu_max, help="kPa s")
+        m.add_argument("--mu-min", type=float, default=reg.mu_min, help="lower bound on mu, kPa s")
+        m.add_argument(
+            "--mu-max", type=float, default=reg.mu_max, help="viscosity cap of rigid zones, kPa s"
+        )
         m.add_argument(
             "--cap",
             choices=("smooth", "hard"),
@@ -127,8 +139,9 @@ def parser() -> argparse.ArgumentParser:
         n.add_argument(
             "--epsilon",
             type=float,
-            default=num.epsilon,
-            help="Picard tolerance on the relative velocity change",
+            default=None,
+            help=f"--solver picard only: tolerance on the relative velocity change, "
+            f"0 < epsilon < 1 (default {num.epsilon})",
         )
         n.add_argument("--mu0", type=float, default=num.mu0, help="initial viscosity, kPa s")
         n.add_argument(
@@ -138,7 +151,12 @@ def parser() -> argparse.ArgumentParser:
             help="mean of mu over a cell's 4 reduced points: arithmetic (eq. 52), geometric, "
             "or auto (default: arithmetic with --law paper, geometric otherwise)",
         )
-        n.add_argument("--max-iterations", type=int, default=num.max_iterations)
+        n.add_argument(
+            "--max-iterations",
+            type=int,
+            default=num.max_iterations,
+            help="iteration limit (reaching it: not converged, exit 1)",
+        )
         n.add_argument(
             "--petsc",
             type=_petsc_option,
@@ -161,7 +179,11 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     geo = {k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
     material = ("phi", "phi_wall", "m", "gamma", "c", "rho", "g", "kinematics")
     keys = material + REGULARISATION_KEYS + tuple(k for k in NUMERICS_KEYS if k != "petsc_options")
-    params = {k: getattr(args, k) for k in keys}
+    if args.epsilon is not None and args.solver != "picard":
+        raise ValueError(
+            "--epsilon applies to --solver picard only (the newton solver stops on --rtol)"
+        )
+    params = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
     if args.c_wall is not None:
         params["c_wall"] = args.c_wall
     params["petsc_options"] = dict(args.petsc)
@@ -170,8 +192,29 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     return paper_scene(args.case, **params, **geo)
 
 
+#: Parameters whose command-line flag is not their name with dashes.
+_FLAGS = {"density": "--rho", "gravity": "--g", "phi_deg": "--phi"}
+
+
+def _with_flag(message: str) -> str:
+    """A range error 'name = value is out of range: ...' with the flag the user typed."""
+    match = re.match(r"^(\w+) = ", message)
+    if not match:
+        return message
+    name = match.group(1)
+    flag = _FLAGS.get(name, "--" + name.replace("_", "-"))
+    return flag + message[len(name) :]
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns 0 on a converged run, 1 if not converged, 2 on bad input."""
+    """Entry point; 0 converged, 1 not converged, 2 bad input, 130 interrupted (Ctrl-C)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        return 130
+
+
+def _main(argv: list[str] | None = None) -> int:
     comm = MPI.COMM_WORLD
     logging.basicConfig(
         level=logging.INFO if comm.rank == 0 else logging.WARNING, format="%(message)s"
@@ -182,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
         scene = scene_from_args(args)
     except (ValueError, FileNotFoundError) as exc:
         if comm.rank == 0:
-            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
+            print(f"silo-dolfinx: error: {_with_flag(str(exc))}", file=sys.stderr)
         return 2
     # The output folder, on rank 0 (one file system view), before any mesh is built.
     problem = None
@@ -211,18 +254,14 @@ def main(argv: list[str] | None = None) -> int:
         if comm.rank == 0:
             print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
         return 2
-    if comm.rank == 0:
+    if comm.rank == 0:  # the result on stdout, progress and warnings on stderr
         s = result.solve
-        logger.info(
-            "%s: %s after %d iterations (%s), residual %.3e, %.2f s -> %s",
-            scene.name,
-            "converged" if s.converged else "NOT converged",
-            s.iterations,
-            s.reason,
-            s.residual,
-            result.wall_time_s,
-            out,
+        print(
+            f"{scene.name}: {'converged' if s.converged else 'NOT converged'} after "
+            f"{s.iterations} iterations ({s.reason}), residual {s.residual:.3e}, "
+            f"{result.wall_time_s:.2f} s -> {out}"
         )
         for key, value in result.qoi.items():
-            logger.info("  %-28s %.6g", key, value)
+            print(f"  {key:<28s} {value:.6g}")
+        sys.stdout.flush()
     return 0 if result.solve.converged else 1

@@ -7,9 +7,12 @@ so a failed run leaves no half-written results.
 from __future__ import annotations
 
 import csv
+import datetime
 import json
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -30,9 +33,12 @@ def summary(result: RunResult) -> dict:
     pb = result.problem
     return {
         "scene": s.name,
+        "command": " ".join(sys.argv),
+        "timestamp": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "parameters": s.parameters(),
         "versions": {
             "silo_dolfinx": __version__,
+            "git_commit": _git_commit(),
             "dolfinx": dolfinx.__version__,
             "petsc": ".".join(map(str, PETSc.Sys.getVersion())),
         },
@@ -55,6 +61,20 @@ def summary(result: RunResult) -> dict:
         "rigidity": result.rigidity,
         "residual_history": [h.residual for h in sv.history],
     }
+
+
+def _git_commit() -> str | None:
+    """The commit of the source tree this package runs from, if it is a git checkout."""
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
 
 
 def _write_csv(path: Path, header: list[str], rows) -> None:

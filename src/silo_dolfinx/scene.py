@@ -37,7 +37,8 @@ class Numerics:
             mixed form, stops on the true residual) or ``"picard"`` (the paper's direct
             iteration on the penalty form, stops on the velocity change epsilon).
         zeta: penalty factor of eq. 53, alpha_e = zeta mu_e; > 0 (paper: 1e4 to 1e10).
-        epsilon: Picard stopping tolerance on the relative change of the velocity vector, > 0.
+        epsilon: Picard stopping tolerance on the relative change of the velocity vector,
+            0 < epsilon < 1 (a relative change of 1 or more is met by any first iterate).
         rtol: tolerance on the true relative residual ||K(mu(a)) a - f|| / ||f|| (newton; for
             picard an additional stop, 0 = off), >= 0.
         atol: absolute floor on the true residual, kPa m^2 (newton), >= 0.
@@ -71,7 +72,9 @@ class Numerics:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise _range_error(name, value, f"{name} >= 0")
-        for name in ("zeta", "epsilon", "mu0"):
+        if not (isinstance(self.epsilon, int | float) and 0 < self.epsilon < 1):
+            raise _range_error("epsilon", self.epsilon, "0 < epsilon < 1")
+        for name in ("zeta", "mu0"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise _range_error(name, value, f"{name} > 0")
@@ -151,14 +154,10 @@ class Scene:
 
         out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity")}
         out["rho_g_kPa_per_m"] = self.rho_g
-        out["geometry"] = {
-            "type": type(self.geometry).__name__,
-            **(
-                plain(self.geometry)
-                if not isinstance(self.geometry, Path)
-                else {"file": str(self.geometry)}
-            ),
-        }
+        if isinstance(self.geometry, str | Path):
+            out["geometry"] = {"type": "mesh file", "file": str(Path(self.geometry).resolve())}
+        else:
+            out["geometry"] = {"type": type(self.geometry).__name__, **plain(self.geometry)}
         out["bulk"] = {"type": type(self.bulk).__name__, **plain(self.bulk)}
         out["wall"] = (
             None if self.wall is None else {"type": type(self.wall).__name__, **plain(self.wall)}

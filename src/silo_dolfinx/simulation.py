@@ -95,6 +95,8 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     tagged = build_mesh(scene, comm)
     mesh_time = time.perf_counter() - start
     num = scene.numerics
+    if comm.rank == 0:
+        logger.info("building the forms (compiled on the first run only, then cached: ~6 s)")
     if num.solver == "picard":
         problem = ViscoplasticProblem(tagged, scene)
         solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0, num.rtol)
