@@ -72,6 +72,10 @@ def from_gmsh_model(comm: MPI.Comm, rank: int = 0) -> TaggedMesh:
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
 
 
+#: gmsh element types of the supported cells: 4-node and 9-node quadrilaterals.
+QUADRILATERALS = (3, 10)
+
+
 def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
     """Read a user's gmsh ``.msh`` file (first or second order quadrilaterals).
 
@@ -89,8 +93,15 @@ def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
         if active:
             try:
                 gmsh.open(str(path))
-                if not gmsh.model.mesh.getElements(2)[0]:
+                types = [int(t) for t in gmsh.model.mesh.getElements(2)[0]]
+                names = [gmsh.model.mesh.getElementProperties(t)[0] for t in types]
+                if not types:
                     problem = "it holds no 2D cells"
+                elif any(t not in QUADRILATERALS for t in types):
+                    problem = (
+                        f"it holds {', '.join(names)} cells; supported: 4- and 9-node "
+                        "quadrilaterals only (recombine the mesh, e.g. Mesh.RecombineAll = 1)"
+                    )
             except Exception as exc:  # noqa: BLE001 - reported on every rank below
                 problem = f"gmsh cannot read it ({exc})"
     problem = comm.bcast(problem, root=0)

@@ -59,18 +59,18 @@ def test_cli_bad_input_writes_nothing(mpi_tmp_path, capsys, args, word):
         assert word in capsys.readouterr().err
 
 
-def write_rectangle_msh(path, groups):
+def write_rectangle_msh(path, groups, x0=0.0, quads=True):
     comm = MPI.COMM_WORLD
     if comm.rank == 0:
         gmsh.initialize()
         gmsh.option.setNumber("General.Terminal", 0)
-        s = gmsh.model.occ.addRectangle(0, 0, 0, 1, 2)
+        s = gmsh.model.occ.addRectangle(x0, 0, 0, 1, 2)
         gmsh.model.occ.synchronize()
         gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, [s]), "bulk")
         curves = {"outlet": 1, "wall": 2, "top": 3, "axis": 4}
         for name in groups:
             gmsh.model.setPhysicalName(1, gmsh.model.addPhysicalGroup(1, [curves[name]]), name)
-        gmsh.option.setNumber("Mesh.RecombineAll", 1)
+        gmsh.option.setNumber("Mesh.RecombineAll", 1 if quads else 0)
         gmsh.option.setNumber("Mesh.MeshSizeMax", 0.5)
         gmsh.model.mesh.generate(2)
         gmsh.write(str(path))
@@ -153,3 +153,33 @@ def test_mesh_file_geometry_is_recorded_as_a_path(mpi_tmp_path):
     MPI.COMM_WORLD.Barrier()
     scene = Scene("x", "plane", path, Newtonian(1.0))
     assert scene.parameters()["geometry"] == {"type": "mesh file", "file": str(path.resolve())}
+
+
+ALL_GROUPS = ["wall", "top", "axis", "outlet"]
+
+
+def test_user_mesh_of_triangles_is_refused(mpi_tmp_path, capsys):
+    path = mpi_tmp_path / "tri.msh"
+    write_rectangle_msh(path, ALL_GROUPS, quads=False)
+    assert cli_main(["run", "silo", "--out", str(mpi_tmp_path / "r"), "--mesh", str(path)]) == 2
+    if MPI.COMM_WORLD.rank == 0:
+        assert "quadrilaterals only" in capsys.readouterr().err
+
+
+def test_axisymmetric_mesh_off_the_axis_is_refused(mpi_tmp_path, capsys):
+    # a mesh shifted to x = 1 ... 2 once ran and returned a discharge 1e4 too large
+    path = mpi_tmp_path / "shifted.msh"
+    write_rectangle_msh(path, ALL_GROUPS, x0=1.0)
+    out = str(mpi_tmp_path / "r")
+    assert cli_main(["run", "hopper", "--out", out, "--mesh", str(path)]) == 2
+    if MPI.COMM_WORLD.rank == 0:
+        assert "x = 0" in capsys.readouterr().err
+
+
+def test_geometry_flags_with_a_mesh_are_refused(mpi_tmp_path, capsys):
+    path = mpi_tmp_path / "ok.msh"
+    write_rectangle_msh(path, ALL_GROUPS)
+    out = str(mpi_tmp_path / "r")
+    assert cli_main(["run", "silo", "--out", out, "--mesh", str(path), "--refinement", "2"]) == 2
+    if MPI.COMM_WORLD.rank == 0:
+        assert "--refinement cannot be combined with --mesh" in capsys.readouterr().err

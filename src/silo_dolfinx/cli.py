@@ -7,6 +7,7 @@ Units: m, kPa, s, degrees; density in kg/m^3.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 import re
 import sys
@@ -188,6 +189,11 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         params["c_wall"] = args.c_wall
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
+        defaults = {f.name: f.default for f in dataclasses.fields(GEOMETRY[args.case])}
+        given = sorted(k for k, v in geo.items() if v != defaults[k])
+        if given:
+            flags = ", ".join("--" + k.replace("_", "-") for k in given)
+            raise ValueError(f"{flags} cannot be combined with --mesh (the mesh is the geometry)")
         return paper_scene(args.case, geometry=args.mesh, **params)
     return paper_scene(args.case, **params, **geo)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+import dolfinx.mesh
 import numpy as np
 from dolfinx import fem
 
@@ -84,6 +85,30 @@ def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
     return read_msh(Path(g), comm)
 
 
+def check_axis(tagged: TaggedMesh, scene: Scene) -> None:
+    """Axisymmetric scenes: the ``axis`` group must lie on r = 0 and the mesh in r >= 0.
+
+    Raises ValueError on every rank (collective) otherwise.
+    """
+    if scene.kinematics != "axisymmetric" or "axis" not in tagged.groups:
+        return
+    mesh, comm = tagged.mesh, tagged.mesh.comm
+    x = mesh.geometry.x[:, 0]
+    facets = tagged.facet_tags.find(tagged.groups["axis"][1])
+    nodes = dolfinx.mesh.entities_to_geometry(mesh, mesh.topology.dim - 1, facets).reshape(-1)
+    on_axis = np.abs(x[nodes]).max(initial=0.0)
+    on_axis = comm.allreduce(float(on_axis), op=MPI.MAX)
+    lowest = comm.allreduce(float(x.min(initial=np.inf)), op=MPI.MIN)
+    extent = comm.allreduce(float(np.abs(x).max(initial=0.0)), op=MPI.MAX)
+    tol = 1e-9 * max(extent, 1.0)
+    if on_axis > tol or lowest < -tol:
+        raise ValueError(
+            f"--mesh: in an axisymmetric scene the 'axis' group must lie on x = 0 (r = 0) and the "
+            f"mesh in x >= 0; its axis reaches |x| = {on_axis:.4g} m and the mesh x = "
+            f"{lowest:.4g} m"
+        )
+
+
 def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     """Solve a scene with the paper's Picard iteration and evaluate its quantities.
 
@@ -93,6 +118,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     """
     start = time.perf_counter()
     tagged = build_mesh(scene, comm)
+    check_axis(tagged, scene)
     mesh_time = time.perf_counter() - start
     num = scene.numerics
     if comm.rank == 0:
