@@ -183,3 +183,12 @@ def test_geometry_flags_with_a_mesh_are_refused(mpi_tmp_path, capsys):
     assert cli_main(["run", "silo", "--out", out, "--mesh", str(path), "--refinement", "2"]) == 2
     if MPI.COMM_WORLD.rank == 0:
         assert "--refinement cannot be combined with --mesh" in capsys.readouterr().err
+
+
+def test_a_mesh_too_large_for_the_machine_is_refused(mpi_tmp_path, capsys):
+    out = mpi_tmp_path / "r"
+    assert cli_main(["run", "silo", "--out", str(out), "--refinement", "1000"]) == 2
+    assert not out.exists()
+    if MPI.COMM_WORLD.rank == 0:
+        err = capsys.readouterr().err
+        assert "--refinement 1000" in err and "GB" in err and "--allow-large" in err

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import logging
+import os
 import re
 import sys
 from pathlib import Path
@@ -167,6 +168,11 @@ def parser() -> argparse.ArgumentParser:
             help="PETSc option of the linear solver (repeatable)",
         )
         n.add_argument(
+            "--allow-large",
+            action="store_true",
+            help="run even if the estimated memory exceeds 80 %% of this machine's",
+        )
+        n.add_argument(
             "--outputs",
             default="csv,summary,fields,plots",
             help="comma-separated subset of csv,summary,fields,plots",
@@ -196,6 +202,32 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
             raise ValueError(f"{flags} cannot be combined with --mesh (the mesh is the geometry)")
         return paper_scene(args.case, geometry=args.mesh, **params)
     return paper_scene(args.case, **params, **geo)
+
+
+#: Measured on the plane silo at 1.06M unknowns, 2 ranks: 2.3 GB peak per rank, 162 s.
+BYTES_PER_UNKNOWN = 4.5e3
+UNKNOWNS_PER_CELL = 12.0
+
+
+def check_size(geometry, allow_large: bool = False) -> None:
+    """Refuse a built-in geometry whose estimated memory exceeds 80 % of this machine's.
+
+    The estimate: about 12 unknowns per cell and 4.5 kB per unknown over all ranks (measured).
+    A user mesh (a path) is not estimated.
+    """
+    if not hasattr(geometry, "n_across"):
+        return
+    rows = geometry.n_hopper + (geometry.n_bin if getattr(geometry, "bin_height", 1.0) > 0 else 0)
+    cells = (geometry.n_across + geometry.layer_rows) * rows * geometry.refinement**2
+    unknowns = UNKNOWNS_PER_CELL * cells
+    need = BYTES_PER_UNKNOWN * unknowns
+    have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    if need > 0.8 * have and not allow_large:
+        raise ValueError(
+            f"--refinement {geometry.refinement} gives about {cells:.3g} cells and "
+            f"{unknowns:.3g} unknowns, an estimated {need / 1e9:.3g} GB of memory; this machine "
+            f"has {have / 1e9:.3g} GB. Use a smaller --refinement, or --allow-large to try anyway"
+        )
 
 
 #: Parameters whose command-line flag is not their name with dashes.
@@ -232,6 +264,12 @@ def _main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as exc:
         if comm.rank == 0:
             print(f"silo-dolfinx: error: {_with_flag(str(exc))}", file=sys.stderr)
+        return 2
+    try:
+        check_size(scene.geometry, args.allow_large)
+    except ValueError as exc:
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
         return 2
     # The output folder, on rank 0 (one file system view), before any mesh is built.
     problem = None
