@@ -192,3 +192,15 @@ def test_a_mesh_too_large_for_the_machine_is_refused(mpi_tmp_path, capsys):
     if MPI.COMM_WORLD.rank == 0:
         err = capsys.readouterr().err
         assert "--refinement 1000" in err and "GB" in err and "--allow-large" in err
+
+
+@pytest.mark.parametrize(
+    "option, text", [("garbage=1", "--petsc garbage=1"), ("ksp_type=nonexistent", "rejected")]
+)
+def test_bad_petsc_options_are_errors(mpi_tmp_path, capsys, option, text):
+    out = mpi_tmp_path / "r"
+    args = ["run", "silo", "--out", str(out), "--petsc", option, "--n-across", "3"]
+    assert cli_main(args) == 2
+    assert not out.exists()
+    if MPI.COMM_WORLD.rank == 0:
+        assert text in capsys.readouterr().err

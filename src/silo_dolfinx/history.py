@@ -5,6 +5,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+#: The header line of the progress log: what each field of a progress line is.
+PROGRESS_HEADER = (
+    "progress: method (picard; newton = pseudo-time step; newton-w = exact (u, p) Newton step), "
+    "iteration, true relative residual, relative velocity change, pseudo-time step dt, Krylov "
+    "iterations, viscosity range [min, max] kPa s, seconds of the step"
+)
+
 
 @dataclass
 class Iteration:

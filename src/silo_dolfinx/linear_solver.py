@@ -56,7 +56,13 @@ class LinearSolver:
         self.ksp = PETSc.KSP().create(comm)
         self.ksp.setOptionsPrefix(self.prefix)
         self.ksp.setOperators(A, P if P is not None else A)
-        self.ksp.setFromOptions()
+        self.user_options = dict(options)
+        try:
+            self.ksp.setFromOptions()
+        except PETSc.Error as exc:  # e.g. ksp_type=nonexistent (same on every rank)
+            self._drop_options()
+            given = " ".join(f"--petsc {k}={v}" for k, v in options.items())
+            raise ValueError(f"PETSc rejected the linear solver options ({given}): {exc}") from None
         pc = self.ksp.getPC()
         if pc.getType() == PETSc.PC.Type.FIELDSPLIT:
             if not fields:
@@ -66,19 +72,32 @@ class LinearSolver:
 
     def solve(self, b: PETSc.Vec, x: PETSc.Vec) -> None:
         """X <- A^-1 b; raises SolverError when PETSc reports a breakdown or no convergence."""
+        unused = []
         try:
             self.ksp.solve(b, x)
         finally:
             if self._pending:
                 # The first solve has read every set-up-time option, including those of
-                # solvers PETSc creates inside it (a Schur split's inner KSPs): drop them now.
+                # solvers PETSc creates inside it (a Schur split's inner KSPs): any option of
+                # the user's PETSc has not used by now is a typo or does not apply. Drop them.
                 db = PETSc.Options()
-                for key in self.options:
-                    db.delValue(self.prefix + key)
+                unused = [k for k in self.user_options if not db.used(self.prefix + k)]
+                self._drop_options()
                 self._pending = False
+        if unused:
+            raise ValueError(
+                "PETSc did not use the option(s) "
+                + ", ".join(f"--petsc {k}={self.user_options[k]}" for k in unused)
+                + " (misspelt, or not for this solver)"
+            )
         reason = self.ksp.getConvergedReason()
         if reason < 0:
             raise SolverError(f"linear solver failed: KSP converged reason {reason}")
+
+    def _drop_options(self) -> None:
+        db = PETSc.Options()
+        for key in self.options:
+            db.delValue(self.prefix + key)
 
     def destroy(self) -> None:
         """Free the KSP (and the factorisation)."""

@@ -40,7 +40,7 @@ from petsc4py import PETSc
 import numpy as np
 
 from .errors import SolverError
-from .history import Iteration, SolveResult
+from .history import PROGRESS_HEADER, Iteration, SolveResult
 from .mixed import MixedProblem
 from .problem import all_finite
 
@@ -203,6 +203,8 @@ def solve_newton(
     """
     comm, pb = problem.comm, problem
     start = time.perf_counter()
+    if comm.rank == 0:
+        logger.info(PROGRESS_HEADER)
     result = SolveResult(solver="newton", converged=False, reason="")
     x = pb.w.x.petsc_vec.duplicate()
     x.set(0.0)

@@ -15,7 +15,7 @@ from mpi4py import MPI
 import numpy as np
 
 from .errors import SolverError
-from .history import Iteration, SolveResult
+from .history import PROGRESS_HEADER, Iteration, SolveResult
 from .problem import ViscoplasticProblem, all_finite
 
 logger = logging.getLogger(__name__)
@@ -46,6 +46,8 @@ def solve_picard(
     """
     comm = problem.comm
     start = time.perf_counter()
+    if comm.rank == 0:
+        logger.info(PROGRESS_HEADER)
     u = problem.u.x.petsc_vec
     previous = u.duplicate()
     previous.set(0.0)
