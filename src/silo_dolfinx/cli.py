@@ -47,6 +47,8 @@ def parser() -> argparse.ArgumentParser:
     """The argument parser of ``silo-dolfinx``."""
     top = argparse.ArgumentParser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
     sub = top.add_subparsers(dest="command", required=True)
+    show = sub.add_parser("show", help="render a results folder's fields to PNG (off-screen)")
+    show.add_argument("results", type=Path, help="a results folder written by 'run'")
     run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
     cases = run.add_subparsers(dest="case", required=True)
     reg = Regularisation()
@@ -244,6 +246,25 @@ def _with_flag(message: str) -> str:
     return flag + message[len(name) :]
 
 
+def _show(results: Path, comm) -> int:
+    """Render RESULTS/cells.vtu to PNG on rank 0; 2 if it is not a results folder."""
+    from .show import render
+
+    problem = None
+    if comm.rank == 0:
+        try:
+            for png in render(results):
+                print(png)
+        except FileNotFoundError as exc:
+            problem = str(exc)
+    problem = comm.bcast(problem, root=0)
+    if problem is not None:
+        if comm.rank == 0:
+            print(f"silo-dolfinx: error: {problem}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; 0 converged, 1 not converged, 2 bad input, 130 interrupted (Ctrl-C)."""
     try:
@@ -258,6 +279,8 @@ def _main(argv: list[str] | None = None) -> int:
         level=logging.INFO if comm.rank == 0 else logging.WARNING, format="%(message)s"
     )
     args = parser().parse_args(argv)
+    if args.command == "show":
+        return _show(args.results, comm)
     outputs = tuple(s for s in args.outputs.split(",") if s)
     try:
         scene = scene_from_args(args)

@@ -22,7 +22,7 @@ from petsc4py import PETSc
 import dolfinx
 import numpy as np
 
-from . import __version__, plots
+from . import __version__, plots, quantities, show
 from .outdir import MARKER, OUTPUTS, replaceable
 from .simulation import RunResult
 
@@ -93,7 +93,8 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
             (:mod:`silo_dolfinx.outdir`), else refused.
         outputs: any of ``csv`` (wall.csv, axis.csv, history.csv), ``summary`` (summary.json),
             ``fields`` (u.bp with the Q2 velocity, cells.bp with DG0 p, mu and the ellipticity
-            indicator, for ParaView) and
+            indicator, for ParaView with ADIOS2; cells.vtu with the same per cell, the velocity
+            at the cell centres, for any VTK reader and ``silo-dolfinx show``) and
             ``plots`` (wall.png, axis.png).
 
     Returns:
@@ -147,6 +148,9 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
 
 def _write_fields(result: RunResult, folder: Path) -> None:
     pb = result.problem
+    fields = quantities.cell_fields(pb, result.ellipticity)  # collective
+    if pb.comm.rank == 0:
+        show.write_vtu(fields, folder / show.VTU)
     with dolfinx.io.VTXWriter(pb.comm, folder / "u.bp", [pb.u], engine="BP4") as vtx:
         vtx.write(0.0)
     with dolfinx.io.VTXWriter(

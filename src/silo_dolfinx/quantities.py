@@ -139,3 +139,29 @@ def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
     mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[:n, 0]]
     comm = problem.comm
     return np.concatenate(comm.allgather(local)), np.concatenate(comm.allgather(mu))
+
+
+def cell_fields(problem, ellipticity) -> dict[str, np.ndarray] | None:
+    """Per-cell fields gathered on rank 0 (None on the other ranks), for a VTU file.
+
+    Returns:
+        ``polygons`` (ncells, 4, 2) in m, ``u`` (ncells, 2) the velocity at the cell centre in
+        m/s, ``p`` kPa, ``mu`` kPa s and ``ellipticity`` (the cell indicator, < 0 elliptic).
+    """
+    mesh = problem.tagged.mesh
+    n = mesh.topology.index_map(2).size_local
+    cells = np.arange(n, dtype=np.int32)
+    nodes = mesh.geometry.dofmap[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
+    centre = fem.Expression(problem.u, np.array([[0.5, 0.5]]), comm=problem.comm)
+    dof = problem.mu.function_space.dofmap.list[:n, 0]
+    local = {
+        "polygons": mesh.geometry.x[nodes][..., :2],
+        "u": centre.eval(mesh, cells).reshape(n, 2),
+        "p": problem.p.x.array[dof],
+        "mu": problem.mu.x.array[dof],
+        "ellipticity": ellipticity.x.array[dof],
+    }
+    gathered = {k: problem.comm.gather(v, root=0) for k, v in local.items()}
+    if problem.comm.rank != 0:
+        return None
+    return {k: np.concatenate(v) for k, v in gathered.items()}
