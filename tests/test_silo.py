@@ -132,9 +132,21 @@ def test_demo_outputs(mpi_tmp_path, capsys):
         "outlet_discharge_m2_s",
         "axis_velocity_outlet_m_s",
     }
+    wall = (out / "wall.csv").read_text().strip().splitlines()
+    assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa"
+    tau = [float(line.split(",")[4]) for line in wall[1:]]
+    assert sorted(tau)[len(tau) // 2] > 0  # the wall holds the downward flow back
     history = (out / "history.csv").read_text().strip().splitlines()
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| `history.csv`"))
     for column in history[0].split(","):  # the README names every column of the file
         assert f"`{column}`" in row, column
     assert len(history) == summary["iterations"] + 1
+
+
+def test_figures_say_whether_the_run_converged():
+    from silo_dolfinx.io import run_label
+
+    stopped = run(silo_scene(solver="newton", max_iterations=2), MPI.COMM_WORLD)
+    assert not stopped.solve.converged
+    assert "NOT converged" in run_label(stopped) and "130 cells" in run_label(stopped)

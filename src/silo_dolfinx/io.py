@@ -25,6 +25,7 @@ import numpy as np
 from . import __version__, plots, quantities, show
 from .outdir import MARKER, OUTPUTS, replaceable
 from .simulation import RunResult
+from .standards import reference_curves
 
 
 def summary(result: RunResult) -> dict:
@@ -161,7 +162,11 @@ def _write_fields(result: RunResult, folder: Path) -> None:
 
 def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> None:
     if "csv" in outputs:
-        _write_csv(folder / "wall.csv", ["height_m", "x_m", "sigma_n_kPa", "p_kPa"], result.wall)
+        _write_csv(
+            folder / "wall.csv",
+            ["height_m", "x_m", "sigma_n_kPa", "p_kPa", "tau_kPa"],
+            result.wall,
+        )
         _write_csv(folder / "axis.csv", ["height_m", "u_y_m_s"], result.axis)
         _write_csv(
             folder / "history.csv",
@@ -176,8 +181,21 @@ def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> N
             json.dump(summary(result), f, indent=2, default=_json_default)
     if "plots" in outputs:
         junction = getattr(result.scene.geometry, "junction_height", None)
-        plots.wall_plot(result.wall, folder / "wall.png", result.scene.name, junction)
-        plots.axis_plot(result.axis, folder / "axis.png", title=result.scene.name)
+        refs, _ = reference_curves(result.scene)
+        label = run_label(result)
+        plots.wall_plot(result.wall, folder / "wall.png", label, junction, refs)
+        plots.axis_plot(result.axis, folder / "axis.png", label)
+
+
+def run_label(result: RunResult) -> str:
+    """Scene, mesh, solver, law and converged / not: the caption of every figure of a run."""
+    s = result.solve
+    ncells = result.problem.tagged.mesh.topology.index_map(2).size_global
+    state = "converged" if s.converged else "NOT converged"
+    return (
+        f"{result.scene.name}, {ncells} cells, {s.solver}, law "
+        f"{result.wellposedness['law']}: {state} (residual {s.residual:.1e})"
+    )
 
 
 def _json_default(obj):

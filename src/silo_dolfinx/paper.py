@@ -23,7 +23,7 @@ from . import figures, quantities
 from .cases import paper_scene
 from .errors import SolverError
 from .simulation import RIGID_SHARE, run
-from .standards import HopperSlice, JanssenBin
+from .standards import reference_curves
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
 #: The solves of every task: label -> scene overrides.
@@ -200,39 +200,12 @@ def _pictures(task: Task, r, comm, out: Path) -> None:
 
 def janssen_reference(case_overrides: dict | None = None):
     """EN 1991-4 Janssen curves (filling, discharge) in the bin of the default plane silo."""
-    s = paper_scene("silo", **(case_overrides or {}))
-    g = s.geometry
-    j = JanssenBin(s.rho_g, s.bulk.phi_deg, s.wall.phi_deg, g.bin_width / 2)
-    y = np.linspace(g.hopper_height, g.height, 60)
-    z = g.height - y
-    note = (
-        f"EN 1991-4 Janssen in the bin: p_h = gamma R / mu_w (1 - exp(-z/z0)), "
-        f"z0 = R/(K mu_w), K = 1.1(1 - sin phi) = {j.K:.3f}, mu_w = tan phi_w = {j.mu_w:.3f}, "
-        f"R = A/U = {j.radius} m, gamma = {j.unit_weight:.2f} kPa/m; discharge C_h = 1.15. "
-        f"Not applicable in the hopper. phi_w = phi: the wall is as rough as the material, "
-        f"so this is the rough-wall limit."
-    )
-    return [
-        ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
-        ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
-    ], note
+    return reference_curves(paper_scene("silo", **(case_overrides or {})))
 
 
 def slice_reference():
     """EN 1991-4 / Walker slice solution (discharge) along the default conical hopper wall."""
-    s = paper_scene("hopper")
-    g = s.geometry
-    beta = g.half_angle_deg
-    below = g.outlet_radius / math.tan(math.radians(beta))
-    h = HopperSlice(s.rho_g, s.bulk.phi_deg, s.wall.phi_deg, beta, g.cone_height + below)
-    y = np.linspace(0.0, g.cone_height, 60)
-    note = (
-        f"EN 1991-4 / Walker slice solution, flowing (discharge) state: p_n = F_e p_v, "
-        f"F_e = {h.F:.3f}, n = {h.n:.2f}, beta = {beta} deg, phi = {h.phi} deg, phi_w = "
-        f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, free surface at the cone top "
-        f"(p_vft = 0). Assumes mass flow and a radial stress field."
-    )
-    return [("EN 1991-4 slice (Walker), discharge", y, h.normal(y + below))], note
+    return reference_curves(paper_scene("hopper"))
 
 
 # -- figures and report ---------------------------------------------------------------------

@@ -12,17 +12,33 @@ import numpy as np  # noqa: E402
 
 
 def wall_plot(
-    wall: np.ndarray, path: Path, title: str = "", junction_height: float | None = None
+    wall: np.ndarray,
+    path: Path,
+    title: str = "",
+    junction_height: float | None = None,
+    references: list | None = None,
 ) -> None:
-    """Wall normal stress (kPa) against height (m), with the element pressure beside it."""
-    fig, ax = plt.subplots(figsize=(4.5, 5.5), layout="constrained")
+    """Wall normal stress and shear traction (kPa) against height (m), with reference curves.
+
+    Args:
+        wall: rows (height, x, sigma_n, p, tau) of :func:`silo_dolfinx.quantities.wall_stress`.
+        path: the PNG to write.
+        title: the run's caption (scene, mesh, solver, converged or not).
+        junction_height: height of the bin-hopper junction, m, if any.
+        references: (label, heights m, kPa) curves, e.g. EN 1991-4's.
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 6.0), layout="constrained")
     if junction_height is not None:
         ax.axhline(junction_height, color="0.7", lw=0.8, ls=":", label="bin-hopper junction")
     ax.plot(wall[:, 2], wall[:, 0], "o-", label=r"$\sigma_n = p - n\cdot S\cdot n$")
     ax.plot(wall[:, 3], wall[:, 0], "--", color="0.5", label="element pressure $p$")
-    ax.set_xlabel("wall normal stress (kPa)")
+    if wall.shape[1] > 4:
+        ax.plot(wall[:, 4], wall[:, 0], "s-", ms=3, label=r"wall shear $\tau = t\cdot S\cdot n$")
+    for i, (label, y, value) in enumerate(references or []):
+        ax.plot(value, y, ls=(0, (4, 2)), color=f"C{i + 2}", label=label)
+    ax.set_xlabel("wall traction (kPa)")
     ax.set_ylabel("height above outlet (m)")
-    ax.set_title(f"{title}: wall normal stress")
+    ax.set_title(title, fontsize="small")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
     fig.savefig(path, dpi=120)
@@ -35,7 +51,7 @@ def axis_plot(axis: np.ndarray, path: Path, title: str = "") -> None:
     ax.plot(-axis[:, 1], axis[:, 0], "o-", ms=3)
     ax.set_xlabel("downward velocity on the axis (m/s)")
     ax.set_ylabel("height above outlet (m)")
-    ax.set_title(f"{title}: axis velocity")
+    ax.set_title(title, fontsize="small")
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=120)
     plt.close(fig)

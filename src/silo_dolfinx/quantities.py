@@ -34,8 +34,10 @@ def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
     div u that the reduced rule does not see, times mu.
 
     Returns:
-        Array of rows (height y, distance x from the axis, sigma_n, p) at the facet midpoints,
-        sorted by height.
+        Array of rows (height y, distance x from the axis, sigma_n, p, tau) at the facet
+        midpoints, sorted by height; tau = t.S.n is the wall shear traction on the material
+        along the upward wall tangent t (kPa; positive where the wall holds back a downward
+        flow, at most about tan(phi_w) sigma_n where the wall layer yields).
     """
     mesh = problem.tagged.mesh
     tdim = mesh.topology.dim
@@ -65,7 +67,10 @@ def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
     )
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
-    return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p])
+    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
+    tangent *= np.where(tangent[:, 1] < 0, -1.0, 1.0)[:, None]  # upward along the wall
+    tau = np.einsum("fi,fij,fj->f", tangent, s, normal)
+    return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p, tau])
 
 
 def axis_velocity(problem: ViscoplasticProblem) -> np.ndarray:

@@ -127,3 +127,50 @@ class HopperSlice:
     def normal(self, x) -> np.ndarray:
         """Wall normal pressure p_ne = F_e p_v at height x above the apex, kPa."""
         return self.F * self.vertical(x)
+
+
+def reference_curves(scene) -> tuple[list, str]:
+    """EN 1991-4 wall pressure curves for a scene's wall plot: (curves, note).
+
+    A plane silo gets the Janssen bin curves (filling and discharge) over its bin; an
+    axisymmetric hopper without a bin the slice solution (discharge) along its cone; anything
+    else (a user mesh, a hopper under a bin) none. Curves are (label, heights m, kPa).
+    """
+    from .meshes import HopperGeometry, SiloGeometry
+
+    g = scene.geometry
+    phi = scene.bulk.phi_deg
+    phi_wall = scene.wall.phi_deg if scene.wall is not None else phi
+    if isinstance(g, SiloGeometry) and scene.kinematics == "plane":
+        j = JanssenBin(scene.rho_g, phi, phi_wall, g.bin_width / 2)
+        y = np.linspace(g.hopper_height, g.height, 60)
+        z = g.height - y
+        note = (
+            f"EN 1991-4 Janssen in the bin: p_h = gamma R / mu_w (1 - exp(-z/z0)), "
+            f"z0 = R/(K mu_w), K = 1.1(1 - sin phi) = {j.K:.3f}, mu_w = tan phi_w = "
+            f"{j.mu_w:.3f}, R = A/U = {j.radius} m, gamma = {j.unit_weight:.2f} kPa/m; discharge "
+            f"C_h = 1.15. Not applicable in the hopper."
+            + (
+                " phi_w = phi: the wall is as rough as the material, so this is the rough-wall "
+                "limit."
+                if phi_wall >= phi
+                else ""
+            )
+        )
+        return [
+            ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
+            ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
+        ], note
+    if isinstance(g, HopperGeometry) and scene.kinematics == "axisymmetric" and g.bin_height == 0:
+        beta = g.half_angle_deg
+        below = g.outlet_radius / math.tan(math.radians(beta))
+        h = HopperSlice(scene.rho_g, phi, phi_wall, beta, g.cone_height + below)
+        y = np.linspace(0.0, g.cone_height, 60)
+        note = (
+            f"EN 1991-4 / Walker slice solution, flowing (discharge) state: p_n = F_e p_v, "
+            f"F_e = {h.F:.3f}, n = {h.n:.2f}, beta = {beta} deg, phi = {h.phi} deg, phi_w = "
+            f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, free surface at the cone top "
+            f"(p_vft = 0). Assumes mass flow and a radial stress field."
+        )
+        return [("EN 1991-4 slice (Walker), discharge", y, h.normal(y + below))], note
+    return [], ""
