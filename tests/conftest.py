@@ -37,6 +37,17 @@ def pytest_unconfigure(config):
         sys.stderr.write(f"--- pytest report of rank {RANK} ---\n{config._rank_report.getvalue()}")
 
 
+def pytest_collection_modifyitems(config, items):
+    # A test marked two_ranks compares a serial solve with a distributed one: on one rank it
+    # would compare a run with itself, so it runs only under mpiexec (make test-mpi).
+    if MPI.COMM_WORLD.size >= 2:
+        return
+    skip = pytest.mark.skip(reason="compares 1 rank with 2: runs under mpiexec -n 2")
+    for item in items:
+        if "two_ranks" in item.keywords:
+            item.add_marker(skip)
+
+
 @pytest.fixture(autouse=True)
 def _mpi_teardown():
     yield

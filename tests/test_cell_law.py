@@ -90,3 +90,38 @@ def test_auto_mean_follows_the_law():
     )
     with pytest.raises(ValueError, match="cell_mean"):
         paper_scene("silo", cell_mean="harmonic")
+
+
+@pytest.mark.parametrize("mean", ["arithmetic", "geometric"])
+def test_cell_viscosity_is_the_mean_over_the_reduced_points(mean):
+    # Eq. 52 recomputed from outside the cell law: D_II and p at the 4 reduced Gauss points
+    # (basix's 2x2 rule) from the solved state, the law in numpy, then the mean per cell.
+    # A point value (one Gauss point, or the cell centre) instead of the mean fails this.
+    import basix
+    import ufl
+    from dolfinx import fem
+
+    scene = paper_scene("silo", cell_mean=mean, **SMALL)
+    pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    x = pb.w.x.petsc_vec.copy()
+    pb.set_viscosity(150.0)
+    pb.solve_frozen(x)
+    means = pb.viscosity_means()
+    points, _ = basix.make_quadrature(basix.CellType.quadrilateral, 3)  # the 2x2 Gauss rule
+    assert points.shape == (4, 2)
+    u, p = ufl.split(pb.w)
+    grad = ufl.grad(u)
+    d = ufl.sym(grad)
+    dii = 0.5 * ufl.inner(d, d)  # plane: the in-plane strain rate is all of D
+    mesh = pb.tagged.mesh
+    cells = np.arange(mesh.topology.index_map(2).size_local, dtype=np.int32)
+    values = fem.Expression(ufl.as_vector([dii, p]), points).eval(mesh, cells).reshape(-1, 4, 2)
+    expected = np.empty(cells.size)
+    for name, material in (("bulk", scene.bulk), ("wall_layer", scene.wall)):
+        mine = pb.tagged.cells(name)
+        mine = mine[mine < cells.size]
+        mu = material.viscosity_numpy(values[mine, :, 0], values[mine, :, 1])
+        expected[mine] = mu.mean(axis=1) if mean == "arithmetic" else np.exp(np.log(mu).mean(1))
+    np.testing.assert_allclose(means, expected, rtol=1e-10)
+    spread = MPI.COMM_WORLD.allreduce(float(np.max(np.abs(np.log(mu[:, 0] / mu[:, 3])))), MPI.MAX)
+    assert spread > 0.1  # the 4 points differ: a single point value could not pass

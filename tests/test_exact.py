@@ -12,7 +12,6 @@ import pytest
 import ufl
 from dolfinx import fem
 
-from silo_dolfinx import quantities
 from silo_dolfinx.forms import penalty
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
@@ -70,25 +69,30 @@ def test_gravity_driven_channel_is_exact(kinematics, exact):
     problem, result = solve(kinematics, {"top": exact, "outlet": exact})
     assert result.converged and result.iterations == 2  # constant mu: second solve repeats
     assert max_rel_error(problem, exact) <= 1e-6
-    # exact flux: plane 2 * int_0^W u dx = -2/3 rho g W^3 / mu; pipe 2 pi int u r dr
-    flux = quantities.boundary_flux(problem, "outlet")
-    expected = (
-        2 * RHO_G * W**3 / (3 * MU) if kinematics == "plane" else np.pi * RHO_G * W**4 / (8 * MU)
-    )
-    assert flux == pytest.approx(expected, rel=1e-6)
+    # the volume integral of the interior field (not the prescribed outlet data): every cross
+    # section carries the exact flux, plane int_0^W u dx = -rho g W^3 / (3 mu), pipe
+    # int_0^W u r dr = -rho g W^4 / (16 mu); over the height H
+    x = ufl.SpatialCoordinate(problem.tagged.mesh)
+    weight = 1 if kinematics == "plane" else x[0]
+    local = fem.assemble_scalar(fem.form(problem.u[1] * weight * ufl.dx))
+    volume = problem.comm.allreduce(local, op=MPI.SUM)
+    per_section = RHO_G * W**3 / (3 * MU) if kinematics == "plane" else RHO_G * W**4 / (16 * MU)
+    assert volume == pytest.approx(-H * per_section, rel=1e-6)
 
 
-def test_channel_error_is_penalty_order():
-    # the residual error is O(1/zeta): lowering zeta by 1e3 raises it, and it stays small
-    errors = [
-        max_rel_error(
+def test_channel_is_exact_up_to_round_off():
+    # Poiseuille flow is divergence-free, so the penalty adds no consistency error: what is
+    # left is round-off, which the penalty's conditioning (alpha_e / mu = zeta) amplifies. A
+    # wrong load, viscosity or penalty scaling shows as an error far above these bounds.
+    errors = {
+        z: max_rel_error(
             *solve("plane", {"top": plane_poiseuille, "outlet": plane_poiseuille}, zeta=z)[:1],
             plane_poiseuille,
         )
-        for z in (1e3, 1e7)
-    ]
-    assert errors[1] <= 1e-6
-    assert errors[0] <= 1e-2
+        for z in (1e3, 1e5, 1e7)
+    }
+    for z, err in errors.items():
+        assert err <= 1e-14 * z, (z, err)
 
 
 def zero(x):

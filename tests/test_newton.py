@@ -64,6 +64,7 @@ def test_zeta_independence():
         assert q10[key] == pytest.approx(value, rel=5e-3), key
 
 
+@pytest.mark.two_ranks
 def test_default_silo_ranks_agree():
     serial = run(paper_scene("silo"), MPI.COMM_SELF)
     distributed = run(paper_scene("silo"), MPI.COMM_WORLD)

@@ -63,6 +63,7 @@ def test_iteration_limit_is_reported():
     assert "iteration limit 3" in result.solve.reason
 
 
+@pytest.mark.two_ranks
 @pytest.mark.parametrize("zeta, rtol", [(1e4, 1e-8), (1e7, 1e-4)])
 def test_one_rank_equals_all_ranks(zeta, rtol):
     # under mpiexec -n 2 this compares a serial solve with a distributed one
