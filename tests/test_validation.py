@@ -204,3 +204,13 @@ def test_bad_petsc_options_are_errors(mpi_tmp_path, capsys, option, text):
     assert not out.exists()
     if MPI.COMM_WORLD.rank == 0:
         assert text in capsys.readouterr().err
+
+
+def test_help_shows_each_case_defaults(capsys):
+    # the material defaults differ by case: --help says which
+    for case, m in (("silo", "0.65"), ("hopper", "1.5")):
+        with pytest.raises(SystemExit):
+            cli_main(["run", case, "--help"])
+        text = " ".join(capsys.readouterr().out.split())
+        assert f"yield exponent, 0 < m <= 2 (default: {m})" in text
+        assert "(default: 150.0)" in text and "(default: None)" not in text

@@ -31,6 +31,15 @@ def _petsc_option(text: str) -> tuple[str, str]:
     return key.lstrip("-"), value
 
 
+class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """--help with every default shown, except where there is none (None, or a flag)."""
+
+    def _get_help_string(self, action):
+        if action.default is None or isinstance(action.default, bool):
+            return action.help
+        return super()._get_help_string(action)
+
+
 def _add_geometry_options(parser: argparse.ArgumentParser, cls) -> None:
     group = parser.add_argument_group(f"geometry ({cls.__name__}, lengths in m)")
     for name, fld in cls.__dataclass_fields__.items():
@@ -57,7 +66,7 @@ def parser() -> argparse.ArgumentParser:
         p = cases.add_parser(
             case,
             help=f"the paper's {case} case",
-            formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+            formatter_class=_DefaultsFormatter,
         )
         p.add_argument(
             "--out",
@@ -87,7 +96,10 @@ def parser() -> argparse.ArgumentParser:
         )
         m.add_argument("--c", type=float, default=0.0, help="cohesion, kPa")
         m.add_argument(
-            "--c-wall", type=float, default=None, help="wall cohesion, kPa (default: the bulk's)"
+            "--c-wall",
+            type=float,
+            default=None,
+            help="wall cohesion, kPa (if not given: the bulk's)",
         )
         m.add_argument("--m", type=float, default=d["m"], help="yield exponent, 0 < m <= 2")
         m.add_argument("--gamma", type=float, default=d["gamma"], help="fluidity, 1/(kPa s)")
@@ -104,27 +116,27 @@ def parser() -> argparse.ArgumentParser:
             "--cap",
             choices=("smooth", "hard"),
             default=reg.cap,
-            help="mu_max in series (smooth, default) or clipped (hard)",
+            help="mu_max in series (smooth) or clipped (hard)",
         )
         m.add_argument(
             "--law",
             choices=LAWS,
             default=reg.law,
-            help="wellposed (default): eq. 19 where it is elliptic with the margin, a creep law "
+            help="wellposed: eq. 19 where it is elliptic with the margin, a creep law "
             "continuing it where not (docs/wellposedness.md); paper: eq. 19 as printed",
         )
         m.add_argument(
             "--margin",
             type=float,
             default=reg.margin,
-            help=f"ellipticity margin of the wellposed law, 0 <= margin < 1 (default {reg.margin})",
+            help="ellipticity margin of the wellposed law, 0 <= margin < 1",
         )
         n = p.add_argument_group("numerics")
         n.add_argument(
             "--solver",
             choices=("newton", "picard"),
             default=num.solver,
-            help="newton: pseudo-transient Newton to the true residual rtol (default); "
+            help="newton: pseudo-transient Newton to the true residual rtol; "
             "picard: the paper's direct iteration to the velocity change epsilon",
         )
         n.add_argument(
@@ -153,7 +165,7 @@ def parser() -> argparse.ArgumentParser:
             choices=CELL_MEANS,
             default=num.cell_mean,
             help="mean of mu over a cell's 4 reduced points: arithmetic (eq. 52), geometric, "
-            "or auto (default: arithmetic with --law paper, geometric otherwise)",
+            "or auto (arithmetic with --law paper, geometric otherwise)",
         )
         n.add_argument(
             "--max-iterations",
