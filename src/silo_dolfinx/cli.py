@@ -262,19 +262,30 @@ def _show(results: Path, comm) -> int:
     """Render RESULTS/cells.vtu to PNG on rank 0; 2 if it is not a results folder."""
     from .show import render
 
+    def draw():
+        for png in render(results):
+            print(png)
+
+    problem = _on_rank0(comm, draw)
+    return _error(comm, problem) if problem is not None else 0
+
+
+def _error(comm, message: str) -> int:
+    """Print the error on rank 0; the bad-input exit code."""
+    if comm.rank == 0:
+        print(f"silo-dolfinx: error: {message}", file=sys.stderr)
+    return 2
+
+
+def _on_rank0(comm, check) -> str | None:
+    """Run ``check`` on rank 0 (one view of the file system); its error message on every rank."""
     problem = None
     if comm.rank == 0:
         try:
-            for png in render(results):
-                print(png)
-        except FileNotFoundError as exc:
+            check()
+        except (ValueError, FileNotFoundError) as exc:
             problem = str(exc)
-    problem = comm.bcast(problem, root=0)
-    if problem is not None:
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {problem}", file=sys.stderr)
-        return 2
-    return 0
+    return comm.bcast(problem, root=0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -297,42 +308,26 @@ def _main(argv: list[str] | None = None) -> int:
     try:
         scene = scene_from_args(args)
     except (ValueError, FileNotFoundError) as exc:
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {_with_flag(str(exc))}", file=sys.stderr)
-        return 2
+        return _error(comm, _with_flag(str(exc)))
     try:
         check_size(scene.geometry, args.allow_large)
     except ValueError as exc:
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
-        return 2
-    # The output folder, on rank 0 (one file system view), before any mesh is built.
-    problem = None
-    if comm.rank == 0:
-        try:
-            check_out(args.out, outputs, args.mesh)
-        except ValueError as exc:
-            problem = str(exc)
-    problem = comm.bcast(problem, root=0)
+        return _error(comm, str(exc))
+    # The output folder, on rank 0, before any mesh is built.
+    problem = _on_rank0(comm, lambda: check_out(args.out, outputs, args.mesh))
     if problem is not None:
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {problem}", file=sys.stderr)
-        return 2
+        return _error(comm, problem)
     from .io import write_results  # dolfinx is imported only once the input is valid
     from .simulation import run
 
     try:
         result = run(scene, comm)
     except ValueError as exc:  # e.g. a mesh without the needed groups
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(comm, str(exc))
     try:
         out = write_results(result, args.out, outputs)
     except ValueError as exc:  # the folder changed during the run, or cannot be written
-        if comm.rank == 0:
-            print(f"silo-dolfinx: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(comm, str(exc))
     if comm.rank == 0:  # the result on stdout, progress and warnings on stderr
         s = result.solve
         print(
