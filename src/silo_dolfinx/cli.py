@@ -40,15 +40,24 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
+def _attribute_help(cls) -> dict[str, str]:
+    """The ``Attributes:`` descriptions of a dataclass's Google docstring, by name."""
+    text = (cls.__doc__ or "").split("Attributes:", 1)[-1]
+    found = re.findall(r"^\s{8}(\w+): (.+?)(?=^\s{8}\w+: |\Z)", text, re.M | re.S)
+    return {name: " ".join(desc.split()) for name, desc in found}
+
+
 def _add_geometry_options(parser: argparse.ArgumentParser, cls) -> None:
     group = parser.add_argument_group(f"geometry ({cls.__name__}, lengths in m)")
+    described = _attribute_help(cls)
     for name, fld in cls.__dataclass_fields__.items():
         group.add_argument(
             f"--{name.replace('_', '-')}",
             dest=f"geo_{name}",
+            metavar=name.upper(),
             type=type(fld.default),
             default=fld.default,
-            help="m" if isinstance(fld.default, float) else "integer",
+            help=described.get(name, "m" if isinstance(fld.default, float) else "integer"),
         )
 
 
