@@ -436,7 +436,7 @@ def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = No
         "Newton solver, MUMPS LU), one `mpiexec` job per row on this 2-core machine. Phase "
         "times are seconds per nonlinear iteration, the maximum over the ranks; *overhead* is "
         "everything except the numeric factorisation and the substitutions divided by those "
-        "two (the issue's floor: one LU per linearisation). Peak memory: the largest rank's "
+        "two (the loop's floor: one LU per linearisation). Peak memory: the largest rank's "
         "maximum resident set.",
         "",
     ]
