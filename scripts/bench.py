@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from silo_dolfinx import benchmark
-from silo_dolfinx.tables import parse_value, read_rows, write_rows
+from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 
 def main(argv=None) -> int:
@@ -56,7 +56,7 @@ def main(argv=None) -> int:
         ranks = [int(v) for v in args.ranks.split(",") if v]
         limits = dict(item.split("=") for item in args.step_limits.split(",") if item)
         limits = {int(k): int(v) for k, v in limits.items()}
-        variant = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.variant)}
+        variant = parse_params(args.variant)
         rows = benchmark.run_series(levels, ranks, args.timeout, limits, variant)
         linear = [
             row

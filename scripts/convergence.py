@@ -14,7 +14,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx import accuracy
-from silo_dolfinx.tables import parse_value, read_rows, write_rows
+from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 SENSITIVITY = {
     "layer_thickness": (0.01, 0.02, 0.04),
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
 
 
 def _params(args) -> dict:
-    return {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.param)}
+    return parse_params(args.param)
 
 
 def write(args, rows, sens, size) -> None:

@@ -13,7 +13,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx.studies import levels
-from silo_dolfinx.tables import parse_value, read_rows, write_rows
+from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 
 def main(argv=None) -> int:
@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     ap.add_argument("--append", action="store_true", help="add the rows to DIR/levels.csv")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
-    params = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.param)}
+    params = parse_params(args.param)
     rows = levels.run_levels(args.scene, [int(v) for v in args.levels.split(",")], comm, **params)
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)

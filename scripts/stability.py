@@ -19,7 +19,7 @@ from mpi4py import MPI
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.simulation import run
-from silo_dolfinx.tables import parse_value, write_rows
+from silo_dolfinx.tables import parse_params, write_rows
 
 MATRIX = [
     ("zeta", [1e4, 1e7, 1e10, 1e12]),
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     ap.add_argument("--param", action="append", default=[], help="KEY=VALUE for every cell")
     args = ap.parse_args(argv)
     solvers = args.solvers.split(",")
-    base = {k: parse_value(v) for k, v in (item.split("=", 1) for item in args.param)}
+    base = parse_params(args.param)
     rows = []
     for solver in solvers:
         for parameter, values in MATRIX:

@@ -19,7 +19,7 @@ CASE_DEFAULTS = {
     ),
 }
 GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
-_MATERIAL = ("phi", "phi_wall", "m", "gamma", "c", "c_wall", "rho", "kinematics", "g")
+MATERIAL_KEYS = ("phi", "phi_wall", "m", "gamma", "c", "c_wall", "rho", "kinematics", "g")
 REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
 NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))
 
@@ -40,11 +40,15 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
     d = dict(CASE_DEFAULTS[case])
     geo_keys = {f.name for f in dataclasses.fields(GEOMETRY[case])}
     unknown = (
-        set(overrides) - set(_MATERIAL) - set(REGULARISATION_KEYS) - set(NUMERICS_KEYS) - geo_keys
+        set(overrides)
+        - set(MATERIAL_KEYS)
+        - set(REGULARISATION_KEYS)
+        - set(NUMERICS_KEYS)
+        - geo_keys
     )
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)} for case {case!r}")
-    d.update({k: v for k, v in overrides.items() if k in _MATERIAL})
+    d.update({k: v for k, v in overrides.items() if k in MATERIAL_KEYS})
     reg = Regularisation(**{k: v for k, v in overrides.items() if k in REGULARISATION_KEYS})
     if geometry is None:
         geometry = GEOMETRY[case](**{k: v for k, v in overrides.items() if k in geo_keys})

@@ -150,6 +150,21 @@ class CellLaw:
         return shares
 
 
+def rigid_viscosity(scene: Scene) -> float | None:
+    """Viscosity from which a cell counts as rigid (at the cap), kPa s; None if no cap.
+
+    The smallest over the scene's regularised materials (mu_max / 2 with the series cap).
+    """
+    regs = [m.reg for m in (scene.bulk, scene.wall) if getattr(m, "reg", None)]
+    return min(r.rigid_viscosity for r in regs) if regs else None
+
+
+def uses_paper_law(scene: Scene) -> bool:
+    """True if any material of the scene has the paper's law (eq. 19 as printed)."""
+    materials = [scene.bulk] + ([scene.wall] if scene.wall else [])
+    return any(getattr(getattr(m, "reg", None), "law", None) == "paper" for m in materials)
+
+
 def resolve_cell_mean(scene: Scene) -> str:
     """The scene's cell mean: ``auto`` is arithmetic for the paper's law, else geometric.
 
@@ -162,9 +177,7 @@ def resolve_cell_mean(scene: Scene) -> str:
     mean = scene.numerics.cell_mean
     if mean != "auto":
         return mean
-    materials = [scene.bulk] + ([scene.wall] if scene.wall else [])
-    paper = any(getattr(getattr(m, "reg", None), "law", None) == "paper" for m in materials)
-    return "arithmetic" if paper else "geometric"
+    return "arithmetic" if uses_paper_law(scene) else "geometric"
 
 
 def _tangents(material, q, dii, p, strain, kinematics: str):

@@ -16,7 +16,14 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .cases import CASE_DEFAULTS, GEOMETRY, NUMERICS_KEYS, REGULARISATION_KEYS, paper_scene
+from .cases import (
+    CASE_DEFAULTS,
+    GEOMETRY,
+    MATERIAL_KEYS,
+    NUMERICS_KEYS,
+    REGULARISATION_KEYS,
+    paper_scene,
+)
 from .material import LAWS, Regularisation
 from .outdir import check_out
 from .scene import CELL_MEANS, Numerics, Scene
@@ -207,15 +214,16 @@ def parser() -> argparse.ArgumentParser:
 def scene_from_args(args: argparse.Namespace) -> Scene:
     """Build and validate the scene of parsed options (raises ValueError on bad input)."""
     geo = {k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
-    material = ("phi", "phi_wall", "m", "gamma", "c", "rho", "g", "kinematics")
-    keys = material + REGULARISATION_KEYS + tuple(k for k in NUMERICS_KEYS if k != "petsc_options")
+    keys = (
+        MATERIAL_KEYS
+        + REGULARISATION_KEYS
+        + tuple(k for k in NUMERICS_KEYS if k != "petsc_options")
+    )
     if args.epsilon is not None and args.solver != "picard":
         raise ValueError(
             "--epsilon applies to --solver picard only (the newton solver stops on --rtol)"
         )
     params = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
-    if args.c_wall is not None:
-        params["c_wall"] = args.c_wall
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
         defaults = {f.name: f.default for f in dataclasses.fields(GEOMETRY[args.case])}

@@ -23,7 +23,7 @@ import dolfinx
 import numpy as np
 
 from . import __version__, plots, quantities, show
-from .outdir import MARKER, OUTPUTS, replaceable
+from .outdir import MARKER, OUTPUTS, check_outputs, replaceable
 from .simulation import RunResult
 from .standards import reference_curves
 
@@ -101,9 +101,7 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
     Returns:
         The output folder.
     """
-    unknown = set(outputs) - set(OUTPUTS)
-    if unknown:
-        raise ValueError(f"outputs {sorted(unknown)} are unknown: allowed {OUTPUTS}")
+    check_outputs(outputs)
     comm = result.problem.comm
     out = Path(out).resolve()
     tmp = problem = None

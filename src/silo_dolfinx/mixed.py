@@ -309,8 +309,12 @@ class MixedProblem:
         x.axpy(-1.0, self._dx)
         self.set_state(x)
 
-    def linearise(self) -> None:
-        """Assemble C = dF/dmu and H = dM/dw at the current state and mu."""
+    def linearise(self, means: np.ndarray | None = None) -> None:
+        """Assemble C = dF/dmu and H = dM/dw at the current state and mu.
+
+        ``means`` is M(w) at the current state if the caller has it (else it is evaluated): the
+        geometric cell mean needs it to scale H.
+        """
         with self.times("assembly"):
             for mat, form in ((self.C, self.dF_dmu), (self.H, self.dM_dw)):
                 mat.zeroEntries()
@@ -319,7 +323,7 @@ class MixedProblem:
             if self.law.geometric:  # M = exp(mean log mu): dM/dw = M d(mean log mu)/dw
                 if self._means is None:
                     self._means = self.mu.x.petsc_vec.duplicate()
-                self._means.array[:] = self.law.means()
+                self._means.array[self._dof_of_cell] = self.law.means() if means is None else means
                 self.H.diagonalScale(L=self._means)
 
     def _add_coupling(self, d: np.ndarray | None = None) -> None:
@@ -353,10 +357,11 @@ class MixedProblem:
         next assembly overwrites it).
         """
         self.set_state(x)
-        self.set_viscosity(self.viscosity_means())
+        means = self.viscosity_means()
+        self.set_viscosity(means)
         self._assemble_operators()
         if self.nonlinear:
-            self.linearise()
+            self.linearise(means)
             self._add_coupling()
         return self.A
 

@@ -39,6 +39,7 @@ from petsc4py import PETSc
 
 import numpy as np
 
+from .cell_law import rigid_viscosity, uses_paper_law
 from .errors import SolverError
 from .history import PROGRESS_HEADER, Iteration, SolveResult
 from .mixed import MixedProblem
@@ -112,8 +113,7 @@ def diagnose(pb: MixedProblem, r_y: np.ndarray, means: np.ndarray) -> str:
     lo, hi = np.empty(2), np.empty(2)
     comm.Allreduce(centres.min(axis=0, initial=np.inf), lo, op=MPI.MIN)
     comm.Allreduce(centres.max(axis=0, initial=-np.inf), hi, op=MPI.MAX)
-    materials = [m for m in (pb.scene.bulk, pb.scene.wall) if getattr(m, "reg", None)]
-    rigid = min(m.reg.rigid_viscosity for m in materials)
+    rigid = rigid_viscosity(pb.scene)
     capped = comm.allreduce(float(w[means >= rigid].sum()), op=MPI.SUM) / total
     mu_max = comm.allreduce(float(np.max(means, initial=0.0)), op=MPI.MAX)
     values = pb.law.indicator()
@@ -127,7 +127,7 @@ def diagnose(pb: MixedProblem, r_y: np.ndarray, means: np.ndarray) -> str:
     )
     if capped >= 0.5:
         text += ": the rigid zones dominate, a smaller --mu-max (e.g. 1000) is easier"
-    if ill > 0 and any(m.reg.law == "paper" for m in materials):
+    if ill > 0 and uses_paper_law(pb.scene):
         text += ": --law wellposed keeps them elliptic"
     return text
 
@@ -361,7 +361,7 @@ def solve_newton(
             rnorm = norm(r)
             stale = False
         # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
-        pb.linearise()
+        pb.linearise(means)  # M(w) at w = S(exp y), from evaluate
         op.shift, op.mu, op.means = shift, np.exp(y), means
         used = mode
         if mode == "direct":

@@ -37,6 +37,15 @@ def replaceable(out: Path) -> bool:
         return False
 
 
+def check_outputs(outputs: tuple[str, ...]) -> None:
+    """Raise ValueError (naming --outputs) unless ``outputs`` is a non-empty subset of OUTPUTS."""
+    if not outputs or any(o not in OUTPUTS for o in outputs):
+        raise ValueError(
+            f"--outputs {','.join(outputs)!r} is out of range: allowed a comma-separated "
+            f"non-empty subset of {','.join(OUTPUTS)}"
+        )
+
+
 def check_out(out: str | Path, outputs: tuple[str, ...], mesh: str | Path | None = None) -> None:
     """Raise ValueError (naming the flag) if a run could not or must not write ``out``.
 
@@ -45,12 +54,7 @@ def check_out(out: str | Path, outputs: tuple[str, ...], mesh: str | Path | None
         outputs: what to write (``--outputs``), a subset of :data:`OUTPUTS`.
         mesh: the input mesh, if any: it must not lie inside ``out``.
     """
-    unknown = [o for o in outputs if o not in OUTPUTS]
-    if unknown or not outputs:
-        raise ValueError(
-            f"--outputs {','.join(outputs)!r} is out of range: allowed a comma-separated "
-            f"non-empty subset of {','.join(OUTPUTS)}"
-        )
+    check_outputs(outputs)
     out = Path(out).resolve()
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out {str(out)!r} is an existing file, not a folder: give a folder")

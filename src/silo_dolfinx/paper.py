@@ -17,12 +17,10 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-import numpy as np
-
 from . import figures, quantities
 from .cases import paper_scene
 from .errors import SolverError
-from .simulation import RIGID_SHARE, run
+from .simulation import RIGID_SHARE, run, run_row
 from .standards import reference_curves
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
@@ -117,25 +115,10 @@ def _solve(scene, comm):
             "reason": f"{type(exc).__name__}: {exc}",
             "seconds": time.perf_counter() - tic,
         }
-    q = quantities.with_discharge(r.qoi)
-    mu = r.problem.mu.x.array[: r.problem.tagged.mesh.topology.index_map(2).size_local]
-    rigid = max(m.reg.rigid_viscosity for m in (scene.bulk, scene.wall))
-    at_cap = comm.allreduce(int(np.sum(mu >= rigid)), op=MPI.SUM)
-    ncells = r.problem.tagged.mesh.topology.index_map(2).size_global
-    info = {
-        "converged": r.solve.converged,
-        "reason": r.solve.reason,
-        "cells_at_mu_max_percent": 100.0 * at_cap / ncells,
-        **{
-            f"ill_posed_{k}_percent": 100.0 * v
-            for k, v in r.wellposedness["ill_posed_share"].items()
-        },
-        "iterations": r.solve.iterations,
-        "linear_solves": r.solve.linear_solves,
-        "residual": r.solve.residual,
-        "seconds": time.perf_counter() - tic,
-        **q,
-    }
+    info = run_row(r)
+    info["cells_at_mu_max_percent"] = info.pop("cells_at_cap_percent")
+    del info["law"], info["cell_mean"]  # fixed per protocol (PROTOCOLS)
+    info["seconds"] = time.perf_counter() - tic
     return r, info
 
 

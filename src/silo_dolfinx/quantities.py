@@ -131,6 +131,13 @@ def with_discharge(qoi: dict) -> dict:
     return q
 
 
+def _owned_quadrilaterals(mesh) -> np.ndarray:
+    """Corner coordinates (n_owned, 4, 2) of the owned cells, counter-clockwise, m."""
+    n = mesh.topology.index_map(2).size_local
+    nodes = mesh.geometry.dofmap[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
+    return mesh.geometry.x[nodes][..., :2]
+
+
 def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
     """Quadrilateral outlines and element viscosity of all cells, gathered on every rank.
 
@@ -139,8 +146,7 @@ def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
     """
     mesh = problem.tagged.mesh
     n = mesh.topology.index_map(2).size_local
-    nodes = mesh.geometry.dofmap[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
-    local = mesh.geometry.x[nodes][..., :2]
+    local = _owned_quadrilaterals(mesh)
     mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[:n, 0]]
     comm = problem.comm
     return np.concatenate(comm.allgather(local)), np.concatenate(comm.allgather(mu))
@@ -156,11 +162,10 @@ def cell_fields(problem, ellipticity) -> dict[str, np.ndarray] | None:
     mesh = problem.tagged.mesh
     n = mesh.topology.index_map(2).size_local
     cells = np.arange(n, dtype=np.int32)
-    nodes = mesh.geometry.dofmap[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
     centre = fem.Expression(problem.u, np.array([[0.5, 0.5]]), comm=problem.comm)
     dof = problem.mu.function_space.dofmap.list[:n, 0]
     local = {
-        "polygons": mesh.geometry.x[nodes][..., :2],
+        "polygons": _owned_quadrilaterals(mesh),
         "u": centre.eval(mesh, cells).reshape(n, 2),
         "p": problem.p.x.array[dof],
         "mu": problem.mu.x.array[dof],

@@ -7,6 +7,7 @@ indicator (< 0: elliptic). ``silo-dolfinx show RESULTS`` renders them to PNG off
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -59,8 +60,6 @@ def render(folder: Path) -> list[Path]:
     label = ""
     summary = Path(folder) / "summary.json"
     if summary.is_file():
-        import json
-
         info = json.loads(summary.read_text())
         state = "converged" if info.get("converged") else "NOT converged"
         label = (

@@ -177,16 +177,35 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     )
 
 
+def run_row(result: RunResult) -> dict:
+    """The solve record, cap and ill-posed shares (%) and qoi of a run, as one table row."""
+    s = result.solve
+    return {
+        "converged": s.converged,
+        "reason": s.reason,
+        "iterations": s.iterations,
+        "linear_solves": s.linear_solves,
+        "residual": s.residual,
+        "cells_at_cap_percent": 100.0 * result.rigidity["cells_at_cap_share"],
+        "law": result.wellposedness["law"],
+        "cell_mean": result.wellposedness["cell_mean"],
+        **{
+            f"ill_posed_{k}_percent": 100.0 * v
+            for k, v in result.wellposedness["ill_posed_share"].items()
+        },
+        **quantities.with_discharge(result.qoi),
+    }
+
+
 def rigidity(scene: Scene, problem) -> dict:
     """Share of the cells whose viscosity is at the cap (collective).
 
     A cell counts as at the cap when mu >= the rigid viscosity of its regularisation (mu_max / 2
     with the series cap). Above :data:`RIGID_SHARE` the run is flagged ``mostly_rigid``.
     """
-    regs = [m.reg for m in (scene.bulk, scene.wall) if getattr(m, "reg", None)]
-    if not regs:
+    threshold = cell_law.rigid_viscosity(scene)
+    if threshold is None:
         return {"cells_at_cap_share": 0.0, "mostly_rigid": False, "rigid_viscosity_kPa_s": None}
-    threshold = min(r.rigid_viscosity for r in regs)
     comm = problem.comm
     n = problem.tagged.mesh.topology.index_map(2).size_local
     at_cap = comm.allreduce(int(np.count_nonzero(problem.mu.x.array[:n] >= threshold)), MPI.SUM)

@@ -18,6 +18,11 @@ def parse_value(text: str):
     return text
 
 
+def parse_params(items: list[str]) -> dict:
+    """KEY=VALUE options (e.g. ``--param law=paper``) as a dict of typed values."""
+    return {k: parse_value(v) for k, v in (item.split("=", 1) for item in items)}
+
+
 def read_rows(path: Path) -> list[dict]:
     """Rows of a CSV written by :func:`write_rows`, numbers and booleans restored."""
     with open(path, newline="") as f:

@@ -23,8 +23,7 @@ from dolfinx import fem
 
 from ..cases import paper_scene
 from ..errors import SolverError
-from ..quantities import with_discharge
-from ..simulation import run
+from ..simulation import run, run_row
 
 
 def _interpolate(target: fem.FunctionSpace, source: fem.Function) -> fem.Function:
@@ -93,27 +92,13 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
             continue
         seconds = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
         pb, solve = result.problem, result.solve
-        ncells = pb.tagged.mesh.topology.index_map(2).size_local
-        rigid = max(m.reg.rigid_viscosity for m in (scene.bulk, scene.wall))
-        at_cap = comm.allreduce(int(np.sum(pb.mu.x.array[:ncells] >= rigid)), op=MPI.SUM)
-        total = pb.tagged.mesh.topology.index_map(2).size_global
+        rigid = result.rigidity["rigid_viscosity_kPa_s"]
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
         row.update(
             ndofs=pb.ndofs_total,
-            converged=solve.converged,
-            iterations=solve.iterations,
-            linear_solves=solve.linear_solves,
-            residual=solve.residual,
             seconds=seconds,
             peak_mb=comm.allreduce(peak, op=MPI.MAX),
-            cells_at_cap_percent=100.0 * at_cap / total,
-            law=result.wellposedness["law"],
-            cell_mean=result.wellposedness["cell_mean"],
-            **{
-                f"ill_posed_{k}_percent": 100.0 * v
-                for k, v in result.wellposedness["ill_posed_share"].items()
-            },
-            **with_discharge(result.qoi),
+            **run_row(result),
         )
         current = {"u": pb.u, "mu": pb.mu}
         base = level // 2 if level % 2 == 0 and level // 2 in solved else max(solved, default=None)
