@@ -40,7 +40,7 @@ def bilinear_form(kin: Kinematics, u, v, mu, alpha) -> ufl.Form:
         mu: apparent viscosity, kPa s (DG0 field or constant).
         alpha: penalty parameter alpha_e = zeta mu_e, kPa s (DG0 field or constant).
     """
-    mesh = u.ufl_function_space().mesh
+    mesh = ufl.domain.extract_unique_domain(u)
     w = kin.weight(mesh)
     deviatoric = 2 * mu * ufl.inner(kin.strain_rate(u), kin.strain_rate(v)) * w
     volumetric = alpha * kin.divergence(u) * kin.divergence(v) * w
@@ -49,7 +49,7 @@ def bilinear_form(kin: Kinematics, u, v, mu, alpha) -> ufl.Form:
 
 def linear_form(kin: Kinematics, v, body_force) -> ufl.Form:
     """Right-hand side of eq. 47: the body force b = (0, -rho g), kPa/m."""
-    mesh = v.ufl_function_space().mesh
+    mesh = ufl.domain.extract_unique_domain(v)
     return ufl.inner(body_force, v) * kin.weight(mesh) * full_measure(mesh)
 
 

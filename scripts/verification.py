@@ -1,9 +1,11 @@
-"""Manufactured-solution rates and the penalty consistency / round-off study.
+"""Manufactured-solution rates of the scheme users run, and the penalty round-off study.
 
 ``mpiexec -n 2 python scripts/verification.py --out DIR [--levels 8,16,32,64]``
 
-Writes ``verification.md`` (errors and observed rates, plane and axisymmetric, for the full
-nonlinear operator; error against zeta for the penalty and the mixed form).
+Writes ``verification.md``: errors and observed rates, plane and axisymmetric, for the solver
+itself (its mixed residual, boundary conditions, eq. 52 cell means and Newton solver) with the
+arithmetic (eq. 52) and geometric cell means, and for the law at the quadrature points as a
+separate row; then the error against zeta for the penalty and the mixed form.
 """
 
 import argparse
@@ -13,7 +15,14 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx.material import Newtonian
-from silo_dolfinx.verification import MMS_MATERIAL, observed_rates, solve_mms
+from silo_dolfinx.tables import markdown_table
+from silo_dolfinx.verification import MMS_MATERIAL, VISCOSITIES, observed_rates, solve_mms
+
+LABELS = {
+    "arithmetic": "solver, eq. 52 arithmetic cell mean (`--cell-mean arithmetic`)",
+    "geometric": "solver, geometric cell mean (the default with the well-posed law)",
+    "pointwise": "law at the quadrature points (no cell mean; not the solver's scheme)",
+}
 
 
 def main(argv=None) -> int:
@@ -28,35 +37,41 @@ def main(argv=None) -> int:
     lines = [
         "# Code verification (manufactured solutions)",
         "",
-        f"Full nonlinear operator: eq. 19 with phi = {m.phi_deg} deg, m = {m.m}, gamma = "
-        f"{m.gamma}, c = {m.c} kPa, pointwise mu; Q2 velocity, reduced 2x2 volumetric rule, "
-        f"DQ1 pressure at the reduced points (mixed form of the penalty method), zeta = 1e12; "
-        f"{comm.size} MPI rank(s). Expected: u L2 ~ h^3, u H1 ~ h^2, p L2 ~ h^2.",
+        f"Law of the default material model with phi = {m.phi_deg} deg, m = {m.m}, gamma = "
+        f"{m.gamma}, c = {m.c} kPa, on a smooth state (shear flow plus vortex, p from 3 to 4 "
+        f"kPa); Q2 velocity, reduced 2x2 volumetric rule, DQ1 pressure at the reduced points, "
+        f"zeta = 1e12; {comm.size} MPI rank(s). The solver rows run `MixedProblem` and the "
+        "Newton solver themselves, with the manufactured load in place of gravity. A DG0 "
+        "viscosity is an O(h) approximation of mu, so the solver's scheme is expected at u L2 "
+        "~ h^2, u H1 ~ h, p L2 ~ h; with the law at the quadrature points Q2 gives h^3, h^2, "
+        "h^2.",
         "",
-    ]
-    for kin in ("plane", "axisymmetric"):
-        res = [solve_mms(n, kin, comm) for n in levels]
-        rates = {k: observed_rates(res, k) for k in ("u_l2", "u_h1", "p_l2")}
-        lines += [
-            f"## {kin}",
-            "",
-            "| cells per side | dofs | u L2 | rate | u H1 | rate | p L2 | rate | Newton its | s |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-        ]
-        for i, r in enumerate(res):
-            rt = {k: (f"{v[i - 1]:.2f}" if i else "-") for k, v in rates.items()}
-            lines.append(
-                f"| {r.n} | {r.ndofs} | {r.u_l2:.3e} | {rt['u_l2']} | {r.u_h1:.3e} | "
-                f"{rt['u_h1']} | {r.p_l2:.3e} | {rt['p_l2']} | {r.newton_iterations} | "
-                f"{r.seconds:.2f} |"
-            )
-        lines.append("")
-    lines += [
-        "## Penalty consistency and round-off (Newtonian, plane, 32 x 32)",
-        "",
-        "| zeta | penalty form: u L2 | p L2 (reduced points) | mixed form: u L2 | p L2 |",
+        "| kinematics | viscosity | u L2 order | u H1 order | p L2 order |",
         "| --- | --- | --- | --- | --- |",
     ]
+    body = []
+    for kin in ("plane", "axisymmetric"):
+        for visc in VISCOSITIES:
+            res = [solve_mms(n, kin, comm, viscosity=visc) for n in levels]
+            rates = {k: observed_rates(res, k) for k in ("u_l2", "u_h1", "p_l2")}
+            lines.append(
+                f"| {kin} | {visc} | "
+                + " | ".join(f"{rates[k][-1]:.2f}" for k in ("u_l2", "u_h1", "p_l2"))
+                + " |"
+            )
+            rows = []
+            for i, r in enumerate(res):
+                rt = {k: (f"{v[i - 1]:.2f}" if i else "-") for k, v in rates.items()}
+                rows.append(
+                    [r.n, r.ndofs, f"{r.u_l2:.3e}", rt["u_l2"], f"{r.u_h1:.3e}", rt["u_h1"]]
+                    + [f"{r.p_l2:.3e}", rt["p_l2"], r.newton_iterations, f"{r.seconds:.2f}"]
+                )
+            head = ["cells per side", "dofs", "u L2", "order", "u H1", "order", "p L2"]
+            head += ["order", "nonlinear its", "s"]
+            body += [f"## {kin}: {LABELS[visc]}", "", *markdown_table(head, rows), ""]
+    lines += ["", "Orders are those of the finest pair.", "", *body]
+    lines += ["## Penalty consistency and round-off (Newtonian, plane, 32 x 32)", ""]
+    rows = []
     for zeta in (1e0, 1e2, 1e4, 1e6, 1e8, 1e10, 1e12, 1e13, 1e14, 1e16):
         cells = []
         for form in ("penalty", "mixed"):
@@ -67,7 +82,9 @@ def main(argv=None) -> int:
                 cells += [f"{r.u_l2:.3e}", f"{r.p_l2:.3e}"]
             except RuntimeError:
                 cells += ["solve failed (round-off)", "-"]
-        lines.append(f"| {zeta:.0e} | " + " | ".join(cells) + " |")
+        rows.append([f"{zeta:.0e}", *cells])
+    head = ["zeta", "penalty form: u L2", "p L2 (reduced points)", "mixed form: u L2", "p L2"]
+    lines += markdown_table(head, rows)
     if comm.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "verification.md").write_text("\n".join(lines) + "\n")

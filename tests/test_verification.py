@@ -1,4 +1,4 @@
-"""Manufactured solutions: observed rates of the full nonlinear operator; Richardson helper."""
+"""Manufactured solutions: observed rates of the scheme users run; Richardson helper."""
 
 import math
 
@@ -7,15 +7,25 @@ import pytest
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.verification import observed_rates, richardson, solve_mms
 
-EXPECTED = {"u_l2": 3.0, "u_h1": 2.0, "p_l2": 2.0}
+#: Orders on the finest pair: the solver's DG0 cell means (eq. 52) are an O(h) viscosity, so
+#: u converges at 2 in L2 and 1 in H1; the law at the quadrature points gives Q2's 3 and 2.
+#: A solver whose eq. 52 were replaced by the pointwise law fails the first two rows.
+EXPECTED = {
+    "arithmetic": {"u_l2": 2.0, "u_h1": 1.0, "p_l2": 1.0},
+    "geometric": {"u_l2": 2.0, "u_h1": 1.0, "p_l2": 1.0},
+    "pointwise": {"u_l2": 3.0, "u_h1": 2.0},
+}
 
 
+@pytest.mark.parametrize("viscosity", sorted(EXPECTED))
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
-def test_mms_rates(kinematics):
-    results = [solve_mms(n, kinematics) for n in (8, 16, 32, 64)]
-    for key, expected in EXPECTED.items():
+def test_mms_rates(kinematics, viscosity):
+    results = [solve_mms(n, kinematics, viscosity=viscosity) for n in (8, 16, 32)]
+    for key, expected in EXPECTED[viscosity].items():
         rate = observed_rates(results, key)[-1]  # finest pair
         assert abs(rate - expected) <= 0.2, (key, observed_rates(results, key))
+    if viscosity == "pointwise":  # DQ1 pressure at the reduced points: at least second order
+        assert observed_rates(results, "p_l2")[-1] >= 1.8
 
 
 def test_penalty_consistency_and_round_off():

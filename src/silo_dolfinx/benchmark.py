@@ -175,8 +175,8 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
     ex_scene = paper_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT_EXACT_U)
     converged = run(lu_scene, comm).problem
     fields = {
-        "constant mu0": np.full(converged._cells.size, lu_scene.numerics.mu0),
-        "converged": converged.mu.x.array[converged._dof_of_cell].copy(),
+        "constant mu0": np.full(converged.law.num_cells, lu_scene.numerics.mu0),
+        "converged": converged.cell_viscosities(),
     }
     rows = []
     for name, mu in fields.items():

@@ -1,25 +1,19 @@
-"""Mixed velocity-pressure form of the penalty method: the same solution, no round-off in zeta.
+"""The solver's discrete problem: Q2 velocity x DQ1 pressure, DG0 viscosity, exact linearisation.
 
-The reduced-integration penalty of eq. 47 is algebraically a mixed method whose pressure is a
-discontinuous bilinear field (DQ1) tested at the 4 reduced Gauss points (Malkus and Hughes 1978):
-
-    int 2 mu D(u):D(v) - int_red p div v = int b.v
-    -mu_s int_red q (div u + p / (zeta mu_e)) = 0
-
-Eliminating p point by point gives back p = -zeta mu_e div u (eq. 46) and eq. 47 exactly, so both
-forms have the same discrete solution; but here zeta enters only through 1/zeta, so zeta = 1e10
-costs no accuracy (the penalty matrix has entries zeta mu_e / (2 mu) ~ 1e13 times the viscous
-ones). mu_s = mu0 gives the continuity row the units of the momentum row (kPa m^2).
+The weak form is the mixed form of the penalty method (:mod:`silo_dolfinx.forms.mixed`): the
+same discrete solution as eq. 47, with zeta entering only through 1/zeta, so zeta = 1e10 costs
+no accuracy (the penalty matrix has entries zeta mu_e / (2 mu) ~ 1e13 times the viscous ones).
 
 The viscosity is the DG0 element mean of eq. 19 at the reduced points (eq. 52), with the mixed
 pressure. For a nonlinear solver the problem also provides the two sparse matrices of the exact
 linearisation of the fixed point mu = M(S(mu)), S the (u, p) solution at frozen mu:
-C = dF/dmu (one column per cell) and H = dM/dw (one row per cell).
+C = dF/dmu (one column per cell) and H = dM/dw (one row per cell). Units: m, kPa, s.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -30,8 +24,9 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from .boundary import velocity_bcs
 from .cell_law import REDUCED_POINTS, CellLaw
-from .forms import penalty
+from .forms import mixed, penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
@@ -42,9 +37,7 @@ from .timing import PhaseTimes
 class MixedProblem:
     """Q2 velocity x DQ1 pressure problem with a DG0 viscosity and its exact linearisation.
 
-    Exposes the fields used by the quantities and outputs like
-    :class:`~silo_dolfinx.problem.ViscoplasticProblem`: ``u`` (Q2 velocity), ``p`` (DG0 element
-    pressure), ``mu`` (DG0 viscosity), ``V``, ``kin``, ``tagged``, ``comm``.
+    A :class:`~silo_dolfinx.solved.SolvedProblem` once :meth:`finalise_fields` has run.
 
     Args:
         tagged: the mesh with its named groups.
@@ -52,9 +45,17 @@ class MixedProblem:
         reuse: keep one matrix and one factorisation object for the whole solve (the symbolic
             factorisation is done once). ``False`` is the plain path, kept to check the fast
             one: a new matrix and linear solver for every linear solve.
+        load: v -> L(v), the load form (kPa m^2); None: the body force (0, -rho g) of the
+            scene. The manufactured-solution study passes the weak form of its exact stress.
     """
 
-    def __init__(self, tagged: TaggedMesh, scene: Scene, reuse: bool = True):
+    def __init__(
+        self,
+        tagged: TaggedMesh,
+        scene: Scene,
+        reuse: bool = True,
+        load: Callable[[ufl.Argument], ufl.Form] | None = None,
+    ):
         tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
         self.tagged, self.scene, self.reuse = tagged, scene, reuse
         self.times = PhaseTimes()
@@ -77,42 +78,22 @@ class MixedProblem:
         self.mu = fem.Function(Q, name="viscosity")
         self.p = fem.Function(Q, name="pressure")
 
-        # Boundary conditions on the velocity block (the pressure is discontinuous and free):
-        # zero normal velocity on the axis, prescribed data, no slip on the wall last.
-        Wu, bcs = W.sub(0), []
-        Vx, _ = Wu.sub(0).collapse()
-        axis = fem.locate_dofs_topological((Wu.sub(0), Vx), tdim - 1, tagged.facets("axis"))
-        bcs.append(fem.dirichletbc(fem.Function(Vx), axis, Wu.sub(0)))
-        for name, data in scene.prescribed.items():
-            g = fem.Function(self.V)
-            g.interpolate(data)
-            dofs = fem.locate_dofs_topological((Wu, self.V), tdim - 1, tagged.facets(name))
-            bcs.append(fem.dirichletbc(g, dofs, Wu))
-        wall = fem.locate_dofs_topological((Wu, self.V), tdim - 1, tagged.facets("wall"))
-        bcs.append(fem.dirichletbc(fem.Function(self.V), wall, Wu))
-        self.bcs = bcs
+        # Boundary conditions on the velocity block (the pressure is discontinuous and free).
+        self.bcs = velocity_bcs(tagged, scene, W.sub(0))
 
         # Forms: residual at frozen mu (linear in w) and its matrix, the Picard operator.
         u, p = ufl.split(self.w)
         v, q = ufl.TestFunctions(W)
-        wt = kin.weight(mesh)
-        dxf, dxr = penalty.full_measure(mesh), penalty.reduced_measure(mesh)
         gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
         mu = self.mu
-        zeta, mu_s = fem.Constant(mesh, float(num.zeta)), fem.Constant(mesh, float(num.mu0))
-        continuity = kin.divergence(u)
-        if math.isfinite(num.zeta):
-            continuity = continuity + p / (zeta * mu)  # eq. 46 with alpha_e = zeta mu_e
-        F = (
-            2 * mu * ufl.inner(kin.strain_rate(u), kin.strain_rate(v)) * wt * dxf
-            - ufl.inner(gravity, v) * wt * dxf
-            - p * kin.divergence(v) * wt * dxr
-            - mu_s * q * continuity * wt * dxr
-        )
+        zeta = fem.Constant(mesh, float(num.zeta)) if math.isfinite(num.zeta) else math.inf
+        mu_s = fem.Constant(mesh, float(num.mu0))
+        load = mixed.body_force_load(kin, v, gravity) if load is None else load(v)
+        F = mixed.residual(kin, u, p, v, q, mu, zeta, mu_s, load)
         dw = ufl.TrialFunction(W)
         self.F = fem.form(F)
         self.J = fem.form(ufl.derivative(F, self.w, dw))
-        self._load = fem.form(ufl.inner(gravity, v) * wt * dxf)
+        self._load = fem.form(load)
 
         # Eq. 52 at the reduced points: the law's kernels for the update (CellLaw), and a
         # DG0-tested form whose derivative is H = dM/dw. Dividing by |det J| turns dx into the
@@ -123,7 +104,6 @@ class MixedProblem:
         self._p_expr = fem.Expression(p, REDUCED_POINTS, comm=self.comm)
         self.law = CellLaw(tagged, scene, kin.strain_rate(u), p)
         psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
-        detj = abs(ufl.JacobianDeterminant(mesh))
         dx_tags = ufl.Measure(
             "dx",
             domain=mesh,
@@ -131,7 +111,7 @@ class MixedProblem:
             metadata={"quadrature_degree": penalty.REDUCED_DEGREE},
         )
         terms = [
-            psi * self.law.mean_integrand(g) / detj * dx_tags(g.tag)
+            mixed.cell_mean(psi, self.law.mean_integrand(g), dx_tags(g.tag))
             for g in self.law.groups
             if g.mu is not None
         ]
@@ -152,11 +132,7 @@ class MixedProblem:
             # "nearnullspace" composed on the split's index set to the sub-matrix.
             self._fields["u"].compose("nearnullspace", self._rigid_body_modes())
             du, dp = ufl.TrialFunctions(W)
-            fluidity = 1 / mu + (1 / (zeta * mu) if math.isfinite(num.zeta) else 0)
-            self._P_form = fem.form(
-                2 * mu * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * wt * dxf
-                - mu_s * q * dp * fluidity * wt * dxr
-            )
+            self._P_form = fem.form(mixed.schur_preconditioner(kin, du, dp, v, q, mu, zeta, mu_s))
         self.A = self.P = self.linear = None
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
@@ -264,6 +240,10 @@ class MixedProblem:
         self.mu.x.array[self._dof_of_cell] = values
         self.mu.x.scatter_forward()
 
+    def cell_viscosities(self) -> np.ndarray:
+        """The current DG0 viscosity of the owned cells, kPa s (a copy)."""
+        return self.mu.x.array[self._dof_of_cell].copy()
+
     def viscosity_means(self) -> np.ndarray:
         """M(w): eq. 52, the mean of the law at the reduced points of each owned cell, kPa s."""
         with self.times("viscosity"):
@@ -287,13 +267,16 @@ class MixedProblem:
             with F.localForm() as loc:
                 loc.set(0.0)
             dolfinx.fem.petsc.assemble_vector(F, self.F)
-            dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[x], alpha=-1.0)
+            # x0 must hold current ghost values: the state w has them (set_state scatters),
+            # a solver vector after an update does not.
+            state = self.w.x.petsc_vec
+            dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[state], alpha=-1.0)
             F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-            dolfinx.fem.petsc.set_bc(F, self.bcs, x, -1.0)
+            dolfinx.fem.petsc.set_bc(F, self.bcs, state, -1.0)
 
     def true_residual(self, x: PETSc.Vec) -> float:
         """||F(x; M(x))|| / ||f||: the residual with the consistent viscosity (mu restored)."""
-        mu = self.mu.x.array[self._dof_of_cell].copy()
+        mu = self.cell_viscosities()
         self.set_state(x)
         self.set_viscosity(self.viscosity_means())
         self.residual(x, self.R)

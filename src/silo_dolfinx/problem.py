@@ -17,6 +17,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from .boundary import velocity_bcs
 from .cell_law import REDUCED_POINTS, CellLaw
 from .forms import penalty
 from .forms.kinematics import Kinematics
@@ -60,20 +61,9 @@ class ViscoplasticProblem:
         self.alpha = fem.Function(Q, name="penalty")
         self.p = fem.Function(Q, name="pressure")
 
-        # Boundary conditions: zero normal velocity on the axis, prescribed data, no slip on the
-        # wall last so that it wins at shared corners.
-        V, bcs = self.V, []
-        axis_dofs = fem.locate_dofs_topological(V.sub(0), tdim - 1, tagged.facets("axis"))
-        bcs.append(fem.dirichletbc(0.0, axis_dofs, V.sub(0)))
-        for name, data in scene.prescribed.items():
-            g = fem.Function(V)
-            g.interpolate(data)
-            bcs.append(
-                fem.dirichletbc(g, fem.locate_dofs_topological(V, tdim - 1, tagged.facets(name)))
-            )
-        wall_dofs = fem.locate_dofs_topological(V, tdim - 1, tagged.facets("wall"))
-        bcs.append(fem.dirichletbc(np.zeros(tdim), wall_dofs, V))
-        self.bcs = bcs
+        # Boundary conditions: zero normal velocity on the axis, prescribed data, no slip.
+        V = self.V
+        self.bcs = velocity_bcs(tagged, scene, V)
 
         # Forms: eq. 47 with mu and alpha_e as DG0 coefficients.
         w, v = ufl.TrialFunction(V), ufl.TestFunction(V)

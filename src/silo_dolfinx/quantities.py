@@ -16,7 +16,7 @@ import ufl
 from dolfinx import fem
 
 from .forms import penalty
-from .problem import ViscoplasticProblem
+from .solved import SolvedProblem
 
 
 def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
@@ -25,7 +25,7 @@ def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
     return rows[np.argsort(rows[:, 0], kind="stable")]
 
 
-def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
+def wall_stress(problem: SolvedProblem) -> np.ndarray:
     """Wall normal stress sigma_n = p - n.S.n on every wall facet, compression positive.
 
     p (eq. 46) and S = 2 mu D(u) are the averages over the 4 reduced Gauss points of the cell
@@ -73,7 +73,7 @@ def wall_stress(problem: ViscoplasticProblem) -> np.ndarray:
     return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p, tau])
 
 
-def axis_velocity(problem: ViscoplasticProblem) -> np.ndarray:
+def axis_velocity(problem: SolvedProblem) -> np.ndarray:
     """Vertical velocity at the velocity nodes on the symmetry axis.
 
     Returns:
@@ -88,7 +88,7 @@ def axis_velocity(problem: ViscoplasticProblem) -> np.ndarray:
     return _gather_sorted(problem.comm, [y, problem.u.x.array[dofs]])
 
 
-def boundary_flux(problem: ViscoplasticProblem, group: str) -> float:
+def boundary_flux(problem: SolvedProblem, group: str) -> float:
     """Outward volume flux through a facet group of the full body.
 
     Plane: 2 * int u.n ds (both halves, per unit depth), m^2/s. Axisymmetric: 2 pi int u.n r ds,
@@ -138,7 +138,7 @@ def _owned_quadrilaterals(mesh) -> np.ndarray:
     return mesh.geometry.x[nodes][..., :2]
 
 
-def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
+def cell_polygons(problem: SolvedProblem) -> tuple[np.ndarray, np.ndarray]:
     """Quadrilateral outlines and element viscosity of all cells, gathered on every rank.
 
     Returns:
@@ -152,7 +152,7 @@ def cell_polygons(problem) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(comm.allgather(local)), np.concatenate(comm.allgather(mu))
 
 
-def cell_fields(problem, ellipticity) -> dict[str, np.ndarray] | None:
+def cell_fields(problem: SolvedProblem, ellipticity) -> dict[str, np.ndarray] | None:
     """Per-cell fields gathered on rank 0 (None on the other ranks), for a VTU file.
 
     Returns:

@@ -32,6 +32,7 @@ from .newton import solve_newton
 from .picard import solve_picard
 from .problem import ViscoplasticProblem
 from .scene import Scene
+from .solved import SolvedProblem
 
 logger = logging.getLogger(__name__)
 
@@ -57,7 +58,7 @@ class RunResult:
     """
 
     scene: Scene
-    problem: ViscoplasticProblem | MixedProblem
+    problem: SolvedProblem
     solve: SolveResult
     wall: np.ndarray
     axis: np.ndarray
@@ -197,7 +198,7 @@ def run_row(result: RunResult) -> dict:
     }
 
 
-def rigidity(scene: Scene, problem) -> dict:
+def rigidity(scene: Scene, problem: SolvedProblem) -> dict:
     """Share of the cells whose viscosity is at the cap (collective).
 
     A cell counts as at the cap when mu >= the rigid viscosity of its regularisation (mu_max / 2
@@ -217,7 +218,7 @@ def rigidity(scene: Scene, problem) -> dict:
     }
 
 
-def wellposedness(scene: Scene, problem) -> tuple[fem.Function, dict]:
+def wellposedness(scene: Scene, problem: SolvedProblem) -> tuple[fem.Function, dict]:
     """The per-cell ellipticity indicator of a solved problem and its summary (collective).
 
     Returns:

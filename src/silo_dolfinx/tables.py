@@ -39,3 +39,9 @@ def write_rows(rows: list[dict], path: Path, columns: list[str] | None = None) -
         writer = csv.DictWriter(f, keys)
         writer.writeheader()
         writer.writerows(rows)
+
+
+def markdown_table(head: list[str], rows: list[list]) -> list[str]:
+    """A markdown table as lines: a header, its rule and one line per row (cells as str)."""
+    lines = ["| " + " | ".join(str(h) for h in head) + " |", "|" + " --- |" * len(head)]
+    return lines + ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]

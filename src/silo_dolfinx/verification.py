@@ -1,15 +1,20 @@
-"""Code verification by manufactured solutions: the full nonlinear operator of eqs. 19 and 47.
+"""Code verification by manufactured solutions: the solver's own forms, law and eq. 52.
 
 The manufactured velocity is divergence-free with a strain rate bounded away from zero (a shear
-flow plus a smooth vortex), the pressure stays above the cohesion, so eq. 19 is smooth and no
+flow plus a smooth vortex), the pressure stays above the cohesion, so the law is smooth and no
 guard of :class:`~silo_dolfinx.material.Regularisation` is active. The load is the weak form of
 the exact stress, L(v) = int sigma_ex : D(v) w dx, so that the exact traction acts on the free
 top side (which fixes the pressure level that eq. 19 depends on) and no body force has to be
-differentiated by hand. The discretisation is the solver's (Q2 velocity, reduced 2x2 volumetric
-rule, DQ1 pressure tested at the reduced points: the mixed form of the penalty method), with mu
-evaluated pointwise (the documented variant: the element-mean mu of eq. 52 is
-a further approximation of the viscosity whose effect on the rates is not measured here).
-Units: m, kPa, s.
+differentiated by hand.
+
+The scheme users run is solved by the solver itself: :class:`~silo_dolfinx.mixed.MixedProblem`
+(the residual of :mod:`silo_dolfinx.forms.mixed`, the boundary conditions of
+:mod:`silo_dolfinx.boundary`, the DG0 viscosity of eq. 52 from
+:class:`~silo_dolfinx.cell_law.CellLaw`) and :func:`~silo_dolfinx.newton.solve_newton`, with
+the manufactured load in place of gravity. The DG0 viscosity is an O(h) approximation of mu, so
+the expected orders are u L2 2, u H1 1. The ``pointwise`` variant evaluates the law at the
+quadrature points instead (same residual form, solved by PETSc SNES from the exact solution):
+expected u L2 3, u H1 2. Units: m, kPa, s.
 """
 
 from __future__ import annotations
@@ -22,12 +27,19 @@ from mpi4py import MPI
 
 import basix.ufl
 import dolfinx.fem.petsc
+import numpy as np
 import ufl
 from dolfinx import fem, mesh
 
-from .forms import penalty
+from .boundary import velocity_bcs
+from .forms import mixed, penalty
 from .forms.kinematics import Kinematics
 from .material import GrayStiles, Newtonian, Regularisation
+from .meshes import ChannelGeometry
+from .meshes.groups import TaggedMesh
+from .mixed import MixedProblem
+from .newton import solve_newton
+from .scene import Numerics, Scene
 
 #: Material of the manufactured solutions: friction, cohesion and m != 1 all active.
 MMS_MATERIAL = GrayStiles(
@@ -37,6 +49,9 @@ MMS_MATERIAL = GrayStiles(
     c=1.0,
     reg=Regularisation(dii_floor=1e-14, mu_min=1e-8, mu_max=1e8),
 )
+#: The viscosity of a cell: the solver's cell means (eq. 52 arithmetic, or geometric), or the
+#: law at the quadrature points.
+VISCOSITIES = ("arithmetic", "geometric", "pointwise")
 
 
 @dataclass
@@ -50,7 +65,7 @@ class MMSResult:
         u_l2: ||u - u_ex||_L2.
         u_h1: |u - u_ex|_H1.
         p_l2: ||p - p_ex||_L2 (penalty form: the discrete L2 norm at the reduced points).
-        newton_iterations: SNES iterations.
+        newton_iterations: nonlinear iterations.
         seconds: solve time, s.
     """
 
@@ -82,6 +97,25 @@ def exact(kin: Kinematics, x, amplitude: float = 0.15):
     return u, p
 
 
+def mms_mesh(n: int, kinematics: str, comm: MPI.Comm) -> TaggedMesh:
+    """The n x n square with the solver's groups: ``outlet`` = bottom and sides (exact data).
+
+    ``top`` is free (the exact traction is in the load); ``axis`` and ``wall`` are empty.
+    """
+    x0, x1, y0, y1 = domain(kinematics)
+    msh = mesh.create_rectangle(comm, [[x0, y0], [x1, y1]], [n, n], mesh.CellType.quadrilateral)
+    tdim = msh.topology.dim
+    msh.topology.create_connectivity(tdim - 1, tdim)
+    cells = np.arange(msh.topology.index_map(tdim).size_local, dtype=np.int32)
+    facets = mesh.exterior_facet_indices(msh.topology)
+    mid = mesh.compute_midpoints(msh, tdim - 1, facets)
+    tags = np.where(mid[:, 1] > y1 - 1e-12, 2, 1).astype(np.int32)
+    cell_tags = mesh.meshtags(msh, tdim, cells, np.ones_like(cells))
+    facet_tags = mesh.meshtags(msh, tdim - 1, facets, tags)
+    groups = {"bulk": (2, 1), "outlet": (1, 1), "top": (1, 2), "axis": (1, 3), "wall": (1, 4)}
+    return TaggedMesh(msh, cell_tags, facet_tags, groups)
+
+
 def solve_mms(
     n: int,
     kinematics: str,
@@ -89,6 +123,7 @@ def solve_mms(
     zeta: float = 1e12,
     material=MMS_MATERIAL,
     formulation: str = "mixed",
+    viscosity: str = "arithmetic",
 ) -> MMSResult:
     """Solve the manufactured problem on an n x n quadrilateral mesh and measure the errors.
 
@@ -97,94 +132,100 @@ def solve_mms(
         kinematics: ``"plane"`` or ``"axisymmetric"``.
         comm: communicator.
         zeta: penalty factor (alpha = zeta mu).
-        material: :class:`GrayStiles` (pointwise eq. 19) or :class:`Newtonian`.
+        material: :class:`GrayStiles` or :class:`Newtonian`.
         formulation: ``"mixed"`` (u, p) or ``"penalty"`` (u only, eq. 47; Newtonian only,
-            since pointwise eq. 19 with p = -zeta mu div u would be implicit in mu).
+            since the law with p = -zeta mu div u would be implicit in mu).
+        viscosity: one of :data:`VISCOSITIES` (mixed form): ``arithmetic`` and ``geometric``
+            run the solver itself with that cell mean; ``pointwise`` the law at the points.
     """
-    x0, x1, y0, y1 = domain(kinematics)
-    msh = mesh.create_rectangle(comm, [[x0, y0], [x1, y1]], [n, n], mesh.CellType.quadrilateral)
+    if viscosity not in VISCOSITIES:
+        raise ValueError(f"viscosity = {viscosity!r} is out of range: allowed {VISCOSITIES}")
+    if formulation not in ("mixed", "penalty") or (
+        formulation == "penalty" and not isinstance(material, Newtonian)
+    ):
+        raise ValueError(
+            f"formulation = {formulation!r} is out of range: allowed 'mixed', or "
+            f"'penalty' with a Newtonian material"
+        )
+    tagged = mms_mesh(n, kinematics, comm)
+    msh = tagged.mesh
     kin = Kinematics(kinematics)
     x = ufl.SpatialCoordinate(msh)
     u_ex, p_ex = exact(kin, x)
     wt = kin.weight(msh)
-    dxf, dxr = penalty.full_measure(msh), penalty.reduced_measure(msh)
     dx_hi = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 10})
 
-    def strain(u):
-        return kin.strain_rate(u)
+    def law(u, p):
+        return material.viscosity(kin.second_invariant(u), p, kinematics=kinematics)
 
-    def viscosity(u, p):
-        return material.viscosity(0.5 * ufl.inner(strain(u), strain(u)), p)
+    def load(v):  # the exact stress tested with v
+        stress = 2 * law(u_ex, p_ex) * ufl.inner(kin.strain_rate(u_ex), kin.strain_rate(v))
+        return (stress - p_ex * kin.divergence(v)) * wt * dx_hi
 
-    def sigma_ex(v):  # the exact stress tested with v: the load of the weak form
-        return 2 * viscosity(u_ex, p_ex) * ufl.inner(
-            strain(u_ex), strain(v)
-        ) - p_ex * kin.divergence(v)
+    V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
+    exact_u = fem.Expression(u_ex, V.element.interpolation_points)
+    if formulation == "mixed" and viscosity != "pointwise":
+        scene = Scene(
+            "mms",
+            kinematics,
+            ChannelGeometry(width=1.0, height=1.0),
+            material,
+            numerics=Numerics(zeta=zeta, mu0=1.0, cell_mean=viscosity, rtol=1e-11),
+            prescribed={"outlet": exact_u},
+        )
+        pb = MixedProblem(tagged, scene, load=load)
+        tic = time.perf_counter()
+        record = solve_newton(pb, 1.0, rtol=1e-11)
+        seconds = time.perf_counter() - tic
+        if not record.converged:
+            raise RuntimeError(f"manufactured solution n = {n}: {record.reason}")
+        uh, ph = ufl.split(pb.w)
+        return _errors(
+            n, tagged, kin, uh, ph, u_ex, p_ex, pb.ndofs_total, record.iterations, seconds, dx_hi
+        )
+    return _solve_with_snes(
+        n, tagged, kin, V, exact_u, u_ex, p_ex, law, load, zeta, material, formulation, dx_hi
+    )
 
-    cell = msh.basix_cell()
-    el_u = basix.ufl.element("Lagrange", cell, 2, shape=(2,))
+
+def _solve_with_snes(
+    n, tagged, kin, V, exact_u, u_ex, p_ex, law, load, zeta, material, formulation, dx_hi
+) -> MMSResult:
+    """The pointwise-viscosity mixed form or the Newtonian penalty form, by PETSc SNES."""
+    msh = tagged.mesh
+    scene = Scene("mms", kin.kind, ChannelGeometry(), material, prescribed={"outlet": exact_u})
     if formulation == "mixed":
+        cell = msh.basix_cell()
+        el_u = basix.ufl.element("Lagrange", cell, 2, shape=(2,))
         W = fem.functionspace(
             msh, basix.ufl.mixed_element([el_u, basix.ufl.element("DG", cell, 1)])
         )
         w = fem.Function(W)
         u, p = ufl.split(w)
         v, q = ufl.TestFunctions(W)
-        mu = viscosity(u, p)
-        F = (
-            2 * mu * ufl.inner(strain(u), strain(v)) * wt * dxf
-            - p * kin.divergence(v) * wt * dxr
-            - q * (kin.divergence(u) + p / (zeta * mu)) * wt * dxr
-            - sigma_ex(v) * wt * dx_hi
-        )
-        Wu = W.sub(0)
-        V, _ = Wu.collapse()
-    elif formulation == "penalty" and isinstance(material, Newtonian):
-        V = fem.functionspace(msh, el_u)
-        W, Wu = V, V
-        w = fem.Function(V)
-        u, v = w, ufl.TestFunction(V)
-        mu = material.mu
-        F = (
-            2 * mu * ufl.inner(strain(u), strain(v)) * wt * dxf
-            + zeta * mu * kin.divergence(u) * kin.divergence(v) * wt * dxr
-            - sigma_ex(v) * wt * dx_hi
-        )
-    else:
-        raise ValueError(
-            f"formulation = {formulation!r} is out of range: allowed 'mixed', or "
-            f"'penalty' with a Newtonian material"
-        )
-
-    # Exact velocity on the bottom and the sides; the top is free (exact traction in L).
-    g = fem.Function(V)
-    g.interpolate(fem.Expression(u_ex, V.element.interpolation_points))
-    tdim = msh.topology.dim
-    msh.topology.create_connectivity(tdim - 1, tdim)
-    facets = mesh.locate_entities_boundary(msh, tdim - 1, lambda X: X[1] < y1 - 1e-12)
-    dofs = (
-        fem.locate_dofs_topological((Wu, V), tdim - 1, facets)
-        if W is not V
-        else fem.locate_dofs_topological(V, tdim - 1, facets)
-    )
-    bc = fem.dirichletbc(g, dofs, Wu) if W is not V else fem.dirichletbc(g, dofs)
-
-    # Start from the interpolated exact solution: this verifies the discretisation, not the
-    # globalisation (the solvers are tested elsewhere).
-    if W is V:
-        w.x.array[:] = g.x.array
-    else:
-        _, vmap = Wu.collapse()
-        w.x.array[vmap] = g.x.array
+        F = mixed.residual(kin, u, p, v, q, law(u, p), zeta, fem.Constant(msh, 1.0), load(v))
+        bcs = velocity_bcs(tagged, scene, W.sub(0))
+        _, vmap = W.sub(0).collapse()
         Q, qmap = W.sub(1).collapse()
-        pi = fem.Function(Q)
-        pi.interpolate(fem.Expression(p_ex, Q.element.interpolation_points))
-        w.x.array[qmap] = pi.x.array
+        start_u, start_p = fem.Function(V), fem.Function(Q)
+        start_u.interpolate(exact_u)
+        start_p.interpolate(fem.Expression(p_ex, Q.element.interpolation_points))
+        w.x.array[vmap], w.x.array[qmap] = start_u.x.array, start_p.x.array
+    else:
+        W = V
+        w = fem.Function(V)
+        v = ufl.TestFunction(V)
+        mu = material.mu
+        F = penalty.bilinear_form(kin, w, v, mu, zeta * mu) - load(v)
+        bcs = velocity_bcs(tagged, scene, V)
+        w.interpolate(exact_u)
+    # Start from the interpolated exact solution: this verifies the discretisation, not the
+    # globalisation (the solver's own globalisation runs the eq. 52 rows).
     problem = dolfinx.fem.petsc.NonlinearProblem(
         F,
         w,
-        bcs=[bc],
-        petsc_options_prefix=f"mms_{kinematics}_{formulation}_",
+        bcs=bcs,
+        petsc_options_prefix=f"mms_{kin.kind}_{formulation}_",
         petsc_options={
             "snes_type": "newtonls",
             "snes_linesearch_type": "bt",
@@ -205,27 +246,47 @@ def solve_mms(
             f"manufactured solution n = {n}: SNES did not converge "
             f"(reason {snes.getConvergedReason()})"
         )
+    if W is V:  # eq. 46 is meaningful at the reduced points only: measure p there
+        uh, ph, p_measure = w, -zeta * mu * kin.divergence(w), penalty.reduced_measure(msh)
+    else:
+        (uh, ph), p_measure = ufl.split(w), dx_hi
+    ndofs = W.dofmap.index_map.size_global * W.dofmap.index_map_bs
+    return _errors(
+        n,
+        tagged,
+        kin,
+        uh,
+        ph,
+        u_ex,
+        p_ex,
+        ndofs,
+        snes.getIterationNumber(),
+        seconds,
+        dx_hi,
+        p_measure,
+    )
+
+
+def _errors(
+    n, tagged, kin, uh, ph, u_ex, p_ex, ndofs, iterations, seconds, dx_hi, p_measure=None
+) -> MMSResult:
+    msh = tagged.mesh
+    wt = kin.weight(msh)
 
     def norm(expr, measure=dx_hi):
         local = fem.assemble_scalar(fem.form(expr * wt * measure))
-        return math.sqrt(comm.allreduce(local, op=MPI.SUM))
+        return math.sqrt(msh.comm.allreduce(local, op=MPI.SUM))
 
-    if W is V:
-        # eq. 46 is meaningful at the reduced points only: measure p there
-        uh, ph, p_measure = w, -zeta * mu * kin.divergence(w), dxr
-    else:
-        uh, ph = ufl.split(w)
-        p_measure = dx_hi
+    x0, x1, _, _ = domain(kin.kind)
     e = uh - u_ex
-    im = W.dofmap.index_map
     return MMSResult(
         n=n,
         h=(x1 - x0) / n,
-        ndofs=im.size_global * W.dofmap.index_map_bs,
+        ndofs=ndofs,
         u_l2=norm(ufl.inner(e, e)),
         u_h1=norm(ufl.inner(ufl.grad(e), ufl.grad(e))),
-        p_l2=norm((ph - p_ex) ** 2, p_measure),
-        newton_iterations=snes.getIterationNumber(),
+        p_l2=norm((ph - p_ex) ** 2, p_measure or dx_hi),
+        newton_iterations=iterations,
         seconds=seconds,
     )
 
@@ -266,4 +327,4 @@ def richardson(values, ratio: float = 2.0) -> tuple[float, float]:
     return f3 + d2 / (ratio**order - 1.0), order
 
 
-__all__ = ["MMSResult", "MMS_MATERIAL", "observed_rates", "richardson", "solve_mms"]
+__all__ = ["MMSResult", "MMS_MATERIAL", "VISCOSITIES", "observed_rates", "richardson", "solve_mms"]

@@ -1,0 +1,41 @@
+"""Velocity boundary conditions of a scene, for the penalty and the mixed problem alike.
+
+Zero normal velocity on the axis, the scene's prescribed data on their facet groups, and no
+slip on the wall last, so that the wall wins at shared corners. Velocities in m/s.
+"""
+
+from __future__ import annotations
+
+from dolfinx import fem
+
+from .meshes.groups import TaggedMesh
+from .scene import Scene
+
+
+def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> list:
+    """Dirichlet conditions on the velocity.
+
+    Args:
+        tagged: the mesh with its facet groups.
+        scene: the scene (its ``prescribed`` data: callables or Expressions).
+        space: the velocity space, or the velocity subspace ``W.sub(0)`` of a mixed space.
+    """
+    fdim = tagged.mesh.topology.dim - 1
+
+    def condition(sub: fem.FunctionSpace, name: str, data=None):
+        """Values on the facets ``name`` of a subspace (or of the whole velocity space)."""
+        whole = not sub.component()  # the whole velocity space of the penalty problem
+        collapsed = sub if whole else sub.collapse()[0]
+        values = fem.Function(collapsed)
+        if data is not None:
+            values.interpolate(data)
+        facets = tagged.facets(name)
+        if whole:
+            return fem.dirichletbc(values, fem.locate_dofs_topological(sub, fdim, facets))
+        dofs = fem.locate_dofs_topological((sub, collapsed), fdim, facets)
+        return fem.dirichletbc(values, dofs, sub)
+
+    bcs = [condition(space.sub(0), "axis")]
+    bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
+    bcs.append(condition(space, "wall"))
+    return bcs
