@@ -4,28 +4,28 @@ from __future__ import annotations
 
 import math
 
+from ..errors import RangeError
+
 
 def positive(name: str, value: float, unit: str = "m") -> None:
     """Require a finite value > 0."""
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} = {value!r} is out of range: allowed {name} > 0 ({unit})")
+        raise RangeError(name, value, f"{name} > 0 ({unit})")
 
 
 def count(name: str, value: int, low: int = 1) -> None:
     """Require an integer >= low."""
     if not (isinstance(value, int) and value >= low):
-        raise ValueError(f"{name} = {value!r} is out of range: allowed an integer >= {low}")
+        raise RangeError(name, value, f"an integer >= {low}")
 
 
 def order(value: int) -> None:
     """Require geometric order 1 or 2."""
     if value not in (1, 2):
-        raise ValueError(f"order = {value!r} is out of range: allowed 1 (4-node) or 2 (9-node)")
+        raise RangeError("order", value, "1 (4-node) or 2 (9-node)")
 
 
 def below(name: str, value: float, limit: float, what: str) -> None:
     """Require 0 < value < limit."""
     if not (math.isfinite(value) and 0 < value < limit):
-        raise ValueError(
-            f"{name} = {value!r} is out of range: allowed 0 < {name} < {limit:.6g} m ({what})"
-        )
+        raise RangeError(name, value, f"0 < {name} < {limit:.6g} m ({what})")

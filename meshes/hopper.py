@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from mpi4py import MPI
 
+from ..errors import RangeError
 from . import checks
 from .groups import TaggedMesh
 from .profile import Profile, mesh_profile
@@ -50,15 +51,11 @@ class HopperGeometry:
     def __post_init__(self):
         a = self.half_angle_deg
         if not (math.isfinite(a) and 0 < a < 80):
-            raise ValueError(
-                f"half_angle_deg = {a!r} is out of range: allowed 0 < half_angle_deg < 80 (deg)"
-            )
+            raise RangeError("half_angle_deg", a, "0 < half_angle_deg < 80 (deg)")
         checks.positive("outlet_radius", self.outlet_radius)
         checks.positive("cone_height", self.cone_height)
         if not (math.isfinite(self.bin_height) and self.bin_height >= 0):
-            raise ValueError(
-                f"bin_height = {self.bin_height!r} is out of range: allowed bin_height >= 0 (m)"
-            )
+            raise RangeError("bin_height", self.bin_height, "bin_height >= 0 (m)")
         for name in ("layer_rows", "n_across", "n_hopper", "n_bin", "refinement"):
             checks.count(name, getattr(self, name))
         checks.order(self.order)

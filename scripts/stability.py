@@ -18,6 +18,7 @@ from mpi4py import MPI
 
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.errors import SolverError
+from silo_dolfinx.history import Stop
 from silo_dolfinx.simulation import run
 from silo_dolfinx.tables import parse_params, write_rows
 
@@ -51,14 +52,9 @@ COLUMNS = [
 ]
 
 
-def outcome_of(converged: bool, reason: str) -> str:
-    """Short name of how a run ended."""
-    if converged:
-        return "round-off floor" if "floor" in reason else "converged"
-    for stop in ("iteration limit", "stalled", "diverged"):
-        if reason.startswith(stop):
-            return stop
-    return "not converged"
+def outcome_of(stop: Stop) -> str:
+    """Short name of how a run ended (a linear problem's exact solve counts as converged)."""
+    return "converged" if stop is Stop.LINEAR else stop.value
 
 
 def cell(case, parameter, value, solver, **params):
@@ -69,7 +65,7 @@ def cell(case, parameter, value, solver, **params):
         scene = paper_scene(case, solver=solver, **params)
         r = run(scene, MPI.COMM_WORLD)
         row.update(
-            outcome=outcome_of(r.solve.converged, r.solve.reason),
+            outcome=outcome_of(r.solve.stop),
             iterations=r.solve.iterations,
             linear_solves=r.solve.linear_solves,
             residual=r.solve.residual,

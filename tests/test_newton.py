@@ -13,7 +13,8 @@ from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
 from silo_dolfinx.mixed import MixedProblem
 from silo_dolfinx.newton import diagnose, solve_newton
-from silo_dolfinx.scene import Scene
+from silo_dolfinx.history import Stop
+from silo_dolfinx.scene import NewtonOptions, Scene
 from silo_dolfinx.simulation import build_mesh, run
 
 SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
@@ -81,7 +82,8 @@ def mixed_problem(small=True, **params):
 
 def test_named_stop_iteration_limit():
     result = solve_newton(mixed_problem(), mu0=150.0, max_iterations=4)
-    assert not result.converged and result.reason.startswith("iteration limit 4")
+    assert result.stop is Stop.ITERATION_LIMIT and not result.converged
+    assert result.reason.startswith("iteration limit 4")
     assert "largest viscosity" in result.reason and "ill-posed" in result.reason
 
 
@@ -109,8 +111,10 @@ def test_stop_diagnosis_states_what_was_measured():
 
 
 def test_named_stop_stalled():
-    result = solve_newton(mixed_problem(), mu0=150.0, stall_window=1, shift0=1e3)
-    assert not result.converged and result.reason.startswith("stalled at residual")
+    options = NewtonOptions(stall_window=1, shift0=1e3)
+    result = solve_newton(mixed_problem(), mu0=150.0, options=options)
+    assert result.stop is Stop.STALLED and not result.converged
+    assert result.reason.startswith("stalled at residual")
 
 
 def test_named_stop_diverged():
@@ -119,11 +123,10 @@ def test_named_stop_diverged():
     result = solve_newton(
         mixed_problem(small=False, law="paper"),
         mu0=150.0,
-        shift0=1e-12,
-        max_rejections=0,
-        max_log_step=math.inf,
+        options=NewtonOptions(shift0=1e-12, max_rejections=0, max_log_step=math.inf),
     )
-    assert not result.converged and result.reason.startswith("diverged")
+    assert result.stop is Stop.DIVERGED and not result.converged
+    assert result.reason.startswith("diverged")
 
 
 def test_named_stop_nan():
@@ -143,7 +146,7 @@ def test_direct_steps_equal_krylov_steps():
     states, histories = [], []
     for step in ("krylov", "direct"):
         problem = mixed_problem()
-        result = solve_newton(problem, mu0=150.0, rtol=1e-10, step=step)
+        result = solve_newton(problem, 150.0, rtol=1e-10, options=NewtonOptions(step=step))
         assert result.converged, result.reason
         states.append(problem.w.x.petsc_vec.array_r.copy())  # owned values, same partition
         histories.append(result.history)
@@ -164,7 +167,8 @@ def test_halved_step_saves_the_rejection():
     runs = {}
     for backtracks in (0, 1):
         problem = mixed_problem(small=False, law="paper")
-        result = solve_newton(problem, mu0=150.0, rtol=1e-10, backtracks=backtracks)
+        options = NewtonOptions(backtracks=backtracks)
+        result = solve_newton(problem, mu0=150.0, rtol=1e-10, options=options)
         assert result.converged, result.reason
         runs[backtracks] = (result, problem.w.x.petsc_vec.array_r.copy())
     assert runs[1][0].linear_solves < runs[0][0].linear_solves

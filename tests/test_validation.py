@@ -125,6 +125,9 @@ def test_nan_is_caught_on_every_rank():
         (["--margin", "1.2"], "--margin"),
         (["--solver", "picard", "--epsilon", "1.5"], "--epsilon"),
         (["--epsilon", "0.1"], "--epsilon"),  # the newton solver has no epsilon
+        (["--newton-shift0", "0"], "--newton-shift0"),
+        (["--newton-krylov-rtol-min", "0.5"], "--newton-krylov-rtol-min"),
+        (["--newton-krylov-max", "0"], "--newton-krylov-max"),
     ],
 )
 def test_cli_errors_name_the_flag(mpi_tmp_path, capsys, args, flag):
@@ -134,6 +137,32 @@ def test_cli_errors_name_the_flag(mpi_tmp_path, capsys, args, flag):
     if MPI.COMM_WORLD.rank == 0:
         err = capsys.readouterr().err
         assert f"error: {flag} " in err, err
+
+
+def test_every_numerics_field_is_a_flag():
+    # Each field of Numerics, Regularisation and NewtonOptions is reachable from the command
+    # line and lands in the scene (a field without a flag, or a flag lost on the way, fails).
+    import dataclasses
+
+    from silo_dolfinx.cli import parser, scene_from_args
+    from silo_dolfinx.scene import NewtonOptions
+
+    args = parser().parse_args(
+        ["run", "silo", "--out", "x", "--newton-step", "direct", "--newton-exact-halvings", "5"]
+        + ["--mu-max", "2000", "--cell-mean", "arithmetic", "--newton-shift0", "0.5"]
+    )
+    scene = scene_from_args(args)
+    assert scene.numerics.newton == NewtonOptions(step="direct", exact_halvings=5, shift0=0.5)
+    assert scene.bulk.reg.mu_max == 2000 and scene.numerics.cell_mean == "arithmetic"
+    dests = set(vars(args))
+    for prefix, cls, skip in (
+        ("num_", Numerics, {"petsc_options", "newton"}),
+        ("newton_", NewtonOptions, set()),
+    ):
+        missing = {f.name for f in dataclasses.fields(cls)} - skip - {
+            d[len(prefix) :] for d in dests if d.startswith(prefix)
+        }
+        assert not missing, (cls.__name__, missing)
 
 
 def test_interrupt_exits_130(monkeypatch, mpi_tmp_path):

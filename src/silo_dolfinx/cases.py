@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import dataclasses
 
+from .errors import RangeError
 from .material import GrayStiles, Regularisation
 from .meshes import HopperGeometry, SiloGeometry
-from .scene import Numerics, Scene
+from .scene import NewtonOptions, Numerics, Scene
 
 #: Paper Sec. 5 material defaults of each case (hopper density as printed in the paper).
 CASE_DEFAULTS = {
@@ -22,6 +23,8 @@ GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
 MATERIAL_KEYS = ("phi", "phi_wall", "m", "gamma", "c", "c_wall", "rho", "kinematics", "g")
 REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
 NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))
+#: Newton options as flat keys: ``newton_<field>`` (e.g. ``newton_step="direct"``).
+NEWTON_KEYS = tuple(f"newton_{f.name}" for f in dataclasses.fields(NewtonOptions))
 
 
 def paper_scene(case: str, geometry=None, **overrides) -> Scene:
@@ -32,11 +35,11 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
         geometry: a geometry (or .msh path) instead of the case's default geometry.
         **overrides: material keys (phi, phi_wall, m, gamma, c, c_wall, rho, g, kinematics),
             regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys
-            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, petsc_options)
-            and geometry keys.
+            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, newton,
+            petsc_options), Newton options as ``newton_<field>`` and geometry keys.
     """
     if case not in CASE_DEFAULTS:
-        raise ValueError(f"case = {case!r} is out of range: allowed {sorted(CASE_DEFAULTS)}")
+        raise RangeError("case", case, f"one of {sorted(CASE_DEFAULTS)}")
     d = dict(CASE_DEFAULTS[case])
     geo_keys = {f.name for f in dataclasses.fields(GEOMETRY[case])}
     unknown = (
@@ -44,6 +47,7 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
         - set(MATERIAL_KEYS)
         - set(REGULARISATION_KEYS)
         - set(NUMERICS_KEYS)
+        - set(NEWTON_KEYS)
         - geo_keys
     )
     if unknown:
@@ -55,13 +59,14 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
     bulk = GrayStiles(d["phi"], d["m"], d["gamma"], d["c"], reg)
     try:
         wall = GrayStiles(d["phi_wall"], d["m"], d["gamma"], d.get("c_wall", d["c"]), reg)
-    except ValueError as exc:  # name the wall's own parameters, not the bulk's
-        text = str(exc)
-        for bulk_name, wall_name in (("phi =", "phi_wall ="), ("c =", "c_wall =")):
-            if text.startswith(bulk_name):
-                text = wall_name + text[len(bulk_name) :].replace(
-                    f"< {bulk_name[:-2]} <", f"< {wall_name[:-2]} <"
-                )
-        raise ValueError(text) from None
-    numerics = Numerics(**{k: v for k, v in overrides.items() if k in NUMERICS_KEYS})
+    except RangeError as exc:  # name the wall's own parameters, not the bulk's
+        own = {"phi": "phi_wall", "c": "c_wall"}.get(exc.name)
+        if own is None:
+            raise
+        raise exc.renamed(own) from None
+    num = {k: v for k, v in overrides.items() if k in NUMERICS_KEYS}
+    newton = {k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}
+    if newton:
+        num["newton"] = dataclasses.replace(num.get("newton", NewtonOptions()), **newton)
+    numerics = Numerics(**num)
     return Scene(case, d["kinematics"], geometry, bulk, wall, d["rho"], d.get("g", 9.81), numerics)

@@ -16,17 +16,11 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .cases import (
-    CASE_DEFAULTS,
-    GEOMETRY,
-    MATERIAL_KEYS,
-    NUMERICS_KEYS,
-    REGULARISATION_KEYS,
-    paper_scene,
-)
-from .material import LAWS, Regularisation
+from .cases import CASE_DEFAULTS, GEOMETRY, paper_scene
+from .errors import RangeError
+from .material import CAPS, LAWS, Regularisation
 from .outdir import check_out
-from .scene import CELL_MEANS, Numerics, Scene
+from .scene import CELL_MEANS, SOLVERS, STEPS, NewtonOptions, Numerics, Scene, newton_flag
 
 logger = logging.getLogger(__name__)
 
@@ -51,20 +45,48 @@ def _attribute_help(cls) -> dict[str, str]:
     """The ``Attributes:`` descriptions of a dataclass's Google docstring, by name."""
     text = (cls.__doc__ or "").split("Attributes:", 1)[-1]
     found = re.findall(r"^\s{8}(\w+): (.+?)(?=^\s{8}\w+: |\Z)", text, re.M | re.S)
-    return {name: " ".join(desc.split()) for name, desc in found}
+    out = {}
+    for name, desc in found:  # plain text: no reST roles or literals
+        desc = re.sub(r":\w+:`~?(?:[\w.]+\.)?(\w+)`", r"\1", " ".join(desc.split()))
+        out[name] = desc.replace("``", "").replace('"', "")
+    return out
 
 
-def _add_geometry_options(parser: argparse.ArgumentParser, cls) -> None:
-    group = parser.add_argument_group(f"geometry ({cls.__name__}, lengths in m)")
-    described = _attribute_help(cls)
-    for name, fld in cls.__dataclass_fields__.items():
+#: Choices of the str-valued dataclass fields that have a fixed set.
+CHOICES = {"cap": CAPS, "law": LAWS, "solver": SOLVERS, "cell_mean": CELL_MEANS, "step": STEPS}
+
+
+def _add_dataclass_options(
+    group, cls, dest: str, flag=None, skip: tuple[str, ...] = (), defaults: dict | None = None
+) -> None:
+    """One option per field of a dataclass, typed, defaulted and described from its docstring.
+
+    Args:
+        group: the argument group.
+        cls: the dataclass.
+        dest: prefix of the parsed names (``geo_``, ``reg_``, ...).
+        flag: field name -> flag (default ``--`` and the name with dashes).
+        skip: fields without an option.
+        defaults: defaults other than the dataclass's.
+    """
+    described, defaults = _attribute_help(cls), defaults or {}
+    for fld in dataclasses.fields(cls):
+        name = fld.name
+        if name in skip:
+            continue
+        default = defaults.get(name, fld.default)
+        kind = type(fld.default)
+        text = described.get(name, "m" if kind is float else "integer")
+        if default is None and fld.default is not None:
+            text += f" (default {fld.default})"
         group.add_argument(
-            f"--{name.replace('_', '-')}",
-            dest=f"geo_{name}",
-            metavar=name.upper(),
-            type=type(fld.default),
-            default=fld.default,
-            help=described.get(name, "m" if isinstance(fld.default, float) else "integer"),
+            flag(name) if flag else "--" + name.replace("_", "-"),
+            dest=dest + name,
+            metavar=None if name in CHOICES else name.upper(),
+            type=kind,
+            choices=CHOICES.get(name),
+            default=default,
+            help=text,
         )
 
 
@@ -76,8 +98,6 @@ def parser() -> argparse.ArgumentParser:
     show.add_argument("results", type=Path, help="a results folder written by 'run'")
     run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
     cases = run.add_subparsers(dest="case", required=True)
-    reg = Regularisation()
-    num = Numerics()
     for case, d in CASE_DEFAULTS.items():
         p = cases.add_parser(
             case,
@@ -98,96 +118,54 @@ def parser() -> argparse.ArgumentParser:
         )
         p.add_argument(
             "--kinematics",
+            dest="mat_kinematics",
             choices=("plane", "axisymmetric"),
             default=d["kinematics"],
             help="plane (per unit depth) or axisymmetric (about x = 0)",
         )
         m = p.add_argument_group("material")
-        m.add_argument("--phi", type=float, default=d["phi"], help="friction angle, deg")
+        m.add_argument(
+            "--phi", dest="mat_phi", type=float, default=d["phi"], help="friction angle, deg"
+        )
         m.add_argument(
             "--phi-wall",
+            dest="mat_phi_wall",
             type=float,
             default=d["phi_wall"],
             help="wall friction angle of the wall layer, deg",
         )
-        m.add_argument("--c", type=float, default=0.0, help="cohesion, kPa")
+        m.add_argument("--c", dest="mat_c", type=float, default=0.0, help="cohesion, kPa")
         m.add_argument(
             "--c-wall",
+            dest="mat_c_wall",
             type=float,
             default=None,
             help="wall cohesion, kPa (if not given: the bulk's)",
         )
-        m.add_argument("--m", type=float, default=d["m"], help="yield exponent, 0 < m <= 2")
-        m.add_argument("--gamma", type=float, default=d["gamma"], help="fluidity, 1/(kPa s)")
-        m.add_argument("--rho", type=float, default=d["rho"], help="density, kg/m^3")
-        m.add_argument("--g", type=float, default=9.81, help="gravity, m/s^2")
         m.add_argument(
-            "--dii-floor", type=float, default=reg.dii_floor, help="floor on D_II, 1/s^2"
-        )
-        m.add_argument("--mu-min", type=float, default=reg.mu_min, help="lower bound on mu, kPa s")
-        m.add_argument(
-            "--mu-max", type=float, default=reg.mu_max, help="viscosity cap of rigid zones, kPa s"
+            "--m", dest="mat_m", type=float, default=d["m"], help="yield exponent, 0 < m <= 2"
         )
         m.add_argument(
-            "--cap",
-            choices=("smooth", "hard"),
-            default=reg.cap,
-            help="mu_max in series (smooth) or clipped (hard)",
+            "--gamma", dest="mat_gamma", type=float, default=d["gamma"], help="fluidity, 1/(kPa s)"
         )
         m.add_argument(
-            "--law",
-            choices=LAWS,
-            default=reg.law,
-            help="wellposed: eq. 19 where it is elliptic with the margin, a creep law "
-            "continuing it where not (docs/wellposedness.md); paper: eq. 19 as printed",
+            "--rho", dest="mat_rho", type=float, default=d["rho"], help="density, kg/m^3"
         )
-        m.add_argument(
-            "--margin",
-            type=float,
-            default=reg.margin,
-            help="ellipticity margin of the wellposed law, 0 <= margin < 1",
+        m.add_argument("--g", dest="mat_g", type=float, default=9.81, help="gravity, m/s^2")
+        _add_dataclass_options(
+            p.add_argument_group("regularisation of the law (Regularisation)"),
+            Regularisation,
+            "reg_",
         )
         n = p.add_argument_group("numerics")
-        n.add_argument(
-            "--solver",
-            choices=("newton", "picard"),
-            default=num.solver,
-            help="newton: pseudo-transient Newton to the true residual rtol; "
-            "picard: the paper's direct iteration to the velocity change epsilon",
+        _add_dataclass_options(
+            n, Numerics, "num_", skip=("petsc_options", "newton"), defaults={"epsilon": None}
         )
-        n.add_argument(
-            "--rtol",
-            type=float,
-            default=num.rtol,
-            help="tolerance on the true relative residual (picard: extra stop)",
-        )
-        n.add_argument(
-            "--atol",
-            type=float,
-            default=num.atol,
-            help="absolute floor on the true residual, kPa m^2",
-        )
-        n.add_argument("--zeta", type=float, default=num.zeta, help="alpha_e = zeta mu_e (eq. 53)")
-        n.add_argument(
-            "--epsilon",
-            type=float,
-            default=None,
-            help=f"--solver picard only: tolerance on the relative velocity change, "
-            f"0 < epsilon < 1 (default {num.epsilon})",
-        )
-        n.add_argument("--mu0", type=float, default=num.mu0, help="initial viscosity, kPa s")
-        n.add_argument(
-            "--cell-mean",
-            choices=CELL_MEANS,
-            default=num.cell_mean,
-            help="mean of mu over a cell's 4 reduced points: arithmetic (eq. 52), geometric, "
-            "or auto (arithmetic with --law paper, geometric otherwise)",
-        )
-        n.add_argument(
-            "--max-iterations",
-            type=int,
-            default=num.max_iterations,
-            help="iteration limit (reaching it: not converged, exit 1)",
+        _add_dataclass_options(
+            p.add_argument_group("Newton solver (NewtonOptions)"),
+            NewtonOptions,
+            "newton_",
+            flag=newton_flag,
         )
         n.add_argument(
             "--petsc",
@@ -207,29 +185,33 @@ def parser() -> argparse.ArgumentParser:
             default="csv,summary,fields,plots",
             help="comma-separated subset of csv,summary,fields,plots",
         )
-        _add_geometry_options(p, GEOMETRY[case])
+        cls = GEOMETRY[case]
+        _add_dataclass_options(
+            p.add_argument_group(f"geometry ({cls.__name__}, lengths in m)"), cls, "geo_"
+        )
     return top
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
     """Build and validate the scene of parsed options (raises ValueError on bad input)."""
-    geo = {k[4:]: v for k, v in vars(args).items() if k.startswith("geo_")}
-    keys = (
-        MATERIAL_KEYS
-        + REGULARISATION_KEYS
-        + tuple(k for k in NUMERICS_KEYS if k != "petsc_options")
-    )
-    if args.epsilon is not None and args.solver != "picard":
+
+    def given(prefix: str) -> dict:
+        n = len(prefix)
+        return {k[n:]: v for k, v in vars(args).items() if k.startswith(prefix) and v is not None}
+
+    geo = given("geo_")
+    if args.num_epsilon is not None and args.num_solver != "picard":
         raise ValueError(
             "--epsilon applies to --solver picard only (the newton solver stops on --rtol)"
         )
-    params = {k: getattr(args, k) for k in keys if getattr(args, k) is not None}
+    params = {**given("mat_"), **given("reg_"), **given("num_")}
+    params["newton"] = NewtonOptions(**given("newton_"))
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
         defaults = {f.name: f.default for f in dataclasses.fields(GEOMETRY[args.case])}
-        given = sorted(k for k, v in geo.items() if v != defaults[k])
-        if given:
-            flags = ", ".join("--" + k.replace("_", "-") for k in given)
+        changed = sorted(k for k, v in geo.items() if v != defaults[k])
+        if changed:
+            flags = ", ".join("--" + k.replace("_", "-") for k in changed)
             raise ValueError(f"{flags} cannot be combined with --mesh (the mesh is the geometry)")
         return paper_scene(args.case, geometry=args.mesh, **params)
     return paper_scene(args.case, **params, **geo)
@@ -259,20 +241,6 @@ def check_size(geometry, allow_large: bool = False) -> None:
             f"{unknowns:.3g} unknowns, an estimated {need / 1e9:.3g} GB of memory; this machine "
             f"has {have / 1e9:.3g} GB. Use a smaller --refinement, or --allow-large to try anyway"
         )
-
-
-#: Parameters whose command-line flag is not their name with dashes.
-_FLAGS = {"density": "--rho", "gravity": "--g", "phi_deg": "--phi"}
-
-
-def _with_flag(message: str) -> str:
-    """A range error 'name = value is out of range: ...' with the flag the user typed."""
-    match = re.match(r"^(\w+) = ", message)
-    if not match:
-        return message
-    name = match.group(1)
-    flag = _FLAGS.get(name, "--" + name.replace("_", "-"))
-    return flag + message[len(name) :]
 
 
 def _show(results: Path, comm) -> int:
@@ -324,8 +292,10 @@ def _main(argv: list[str] | None = None) -> int:
     outputs = tuple(s for s in args.outputs.split(",") if s)
     try:
         scene = scene_from_args(args)
+    except RangeError as exc:
+        return _error(comm, exc.for_command_line())
     except (ValueError, FileNotFoundError) as exc:
-        return _error(comm, _with_flag(str(exc)))
+        return _error(comm, str(exc))
     try:
         check_size(scene.geometry, args.allow_large)
     except ValueError as exc:

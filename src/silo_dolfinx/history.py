@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import enum
 import math
 from dataclasses import dataclass, field
 
@@ -21,8 +22,10 @@ class Iteration:
         iteration: 1-based iteration number.
         change: relative change of the velocity vector.
         residual: true relative nonlinear residual ||K(mu(a)) a - f|| / ||f||.
-        mu_min: smallest element viscosity, kPa s.
-        mu_max: largest element viscosity, kPa s.
+        viscosity_low: smallest element viscosity of the iterate, kPa s (observed; the bound
+            is the regularisation's mu_min).
+        viscosity_high: largest element viscosity of the iterate, kPa s (observed; the cap is
+            mu_max).
         seconds: wall time of the iteration, s.
         method: ``picard`` or ``newton`` (the kind of step taken).
         step: pseudo-time step of a Newton step (inf: a full Newton step), 1 for Picard.
@@ -33,13 +36,32 @@ class Iteration:
     iteration: int
     change: float
     residual: float
-    mu_min: float
-    mu_max: float
+    viscosity_low: float
+    viscosity_high: float
     seconds: float
     method: str = "picard"
     step: float = 1.0
     linear_solves: int = 0
     krylov: int = 0
+
+
+class Stop(enum.Enum):
+    """Why a nonlinear solve stopped."""
+
+    #: The tolerance was met (residual, or Picard's velocity change).
+    CONVERGED = "converged"
+    #: Constant viscosity: one linear solve is exact.
+    LINEAR = "linear"
+    #: The residual stopped decreasing below 1e-6: the round-off floor (counts as converged).
+    ROUND_OFF = "round-off floor"
+    ITERATION_LIMIT = "iteration limit"
+    STALLED = "stalled"
+    DIVERGED = "diverged"
+
+    @property
+    def converged(self) -> bool:
+        """True for the stops that deliver a converged solution."""
+        return self in (Stop.CONVERGED, Stop.LINEAR, Stop.ROUND_OFF)
 
 
 @dataclass
@@ -48,19 +70,28 @@ class SolveResult:
 
     Attributes:
         solver: name of the method.
-        converged: True if the stopping criterion was met.
-        reason: why the iteration stopped, in words.
+        stop: why the iteration stopped (None while it runs).
+        reason: the same in words, with the measured values.
         history: one :class:`Iteration` per iteration.
         wall_time_s: wall time of the solve, s.
         linear_solves: number of factorised linear solves.
     """
 
     solver: str
-    converged: bool
-    reason: str
+    stop: Stop | None = None
+    reason: str = ""
     history: list[Iteration] = field(default_factory=list)
     wall_time_s: float = 0.0
     linear_solves: int = 0
+
+    @property
+    def converged(self) -> bool:
+        """True if the solve delivered a converged solution."""
+        return self.stop is not None and self.stop.converged
+
+    def finish(self, stop: Stop, reason: str) -> None:
+        """Record the stop and its reason."""
+        self.stop, self.reason = stop, reason
 
     @property
     def iterations(self) -> int:

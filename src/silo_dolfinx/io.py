@@ -51,6 +51,7 @@ def summary(result: RunResult) -> dict:
         "iterations": sv.iterations,
         "linear_solves": sv.linear_solves,
         "converged": sv.converged,
+        "stop": sv.stop.value,
         "reason": sv.reason,
         "residual": sv.residual,
         "wall_time_s": result.wall_time_s,
@@ -168,9 +169,16 @@ def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> N
         _write_csv(folder / "axis.csv", ["height_m", "u_y_m_s"], result.axis)
         _write_csv(
             folder / "history.csv",
-            ["iteration", "relative_change", "residual", "mu_min_kPa_s", "mu_max_kPa_s", "seconds"],
             [
-                [h.iteration, h.change, h.residual, h.mu_min, h.mu_max, h.seconds]
+                "iteration",
+                "relative_change",
+                "residual",
+                "viscosity_low_kPa_s",
+                "viscosity_high_kPa_s",
+                "seconds",
+            ],
+            [
+                [h.iteration, h.change, h.residual, h.viscosity_low, h.viscosity_high, h.seconds]
                 for h in result.solve.history
             ],
         )

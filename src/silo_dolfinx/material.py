@@ -15,9 +15,12 @@ import numpy as np
 import ufl
 
 from .ellipticity import KAPPA
+from .errors import RangeError
 
 #: The constitutive laws: eq. 19 partially regularised to stay elliptic, or eq. 19 as printed.
 LAWS = ("wellposed", "paper")
+#: How mu_max is applied: in series (smooth) or clipped (hard).
+CAPS = ("smooth", "hard")
 #: Largest measured rise of beta'^2 / beta_crit^2 below the pivot over its value at the pivot
 #: (1.75 with cohesion near p = c, 1.19 at m = 0.2; docs/wellposedness.md).
 PIVOT_AMPLIFICATION = 1.8
@@ -48,7 +51,7 @@ _NUMPY = SimpleNamespace(
 
 def _require(name: str, value: float, ok: bool, allowed: str) -> None:
     if not (ok and math.isfinite(value)):
-        raise ValueError(f"{name} = {value!r} is out of range: allowed {allowed}")
+        raise RangeError(name, value, allowed)
 
 
 @dataclass(frozen=True)
@@ -96,10 +99,10 @@ class Regularisation:
         _require("dii_floor", self.dii_floor, self.dii_floor > 0, "dii_floor > 0 (1/s^2)")
         _require("mu_min", self.mu_min, self.mu_min > 0, "mu_min > 0 (kPa s)")
         _require("mu_max", self.mu_max, self.mu_max > self.mu_min, "mu_max > mu_min (kPa s)")
-        if self.cap not in ("smooth", "hard"):
-            raise ValueError(f"cap = {self.cap!r} is out of range: allowed 'smooth' or 'hard'")
+        if self.cap not in CAPS:
+            raise RangeError("cap", self.cap, " or ".join(repr(c) for c in CAPS))
         if self.law not in LAWS:
-            raise ValueError(f"law = {self.law!r} is out of range: allowed {' or '.join(LAWS)}")
+            raise RangeError("law", self.law, " or ".join(LAWS))
         _require("margin", self.margin, 0 <= self.margin < 1, "0 <= margin < 1")
 
     @property

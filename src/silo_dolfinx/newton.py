@@ -41,9 +41,10 @@ import numpy as np
 
 from .cell_law import rigid_viscosity, uses_paper_law
 from .errors import SolverError
-from .history import PROGRESS_HEADER, Iteration, SolveResult
+from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
 from .mixed import MixedProblem
 from .problem import all_finite
+from .scene import NewtonOptions
 
 logger = logging.getLogger(__name__)
 
@@ -132,24 +133,321 @@ def diagnose(pb: MixedProblem, r_y: np.ndarray, means: np.ndarray) -> str:
     return text
 
 
+class PseudoTransientNewton:
+    """Newton on R(y) = y - G(y) with pseudo-transient continuation, then exact (u, p) steps.
+
+    A solve is: :meth:`start` (the paper's first Picard step and one evaluation of G), then
+    until a stop, :meth:`end_game` (exact Newton in (u, p), below ``options.switch``) or
+    :meth:`pseudo_time_step`; every accepted step is recorded by :meth:`record`. The options
+    are those of :class:`~silo_dolfinx.scene.NewtonOptions`.
+
+    Args:
+        problem: the mixed problem; its fields hold the result after :meth:`solve`.
+        options: the solver's knobs.
+        rtol: tolerance on ||F(w; M(w))|| / ||f||.
+        atol: absolute floor on ||F(w; M(w))||, kPa m^2.
+        max_iterations: limit on the steps.
+    """
+
+    def __init__(
+        self,
+        problem: MixedProblem,
+        options: NewtonOptions | None = None,
+        rtol: float = 1e-8,
+        atol: float = 0.0,
+        max_iterations: int = 100,
+    ):
+        self.pb, self.comm = problem, problem.comm
+        self.opt = options or NewtonOptions()
+        self.rtol, self.atol, self.max_iterations = rtol, atol, max_iterations
+        self.result = SolveResult(solver="newton")
+        self.lo, self.hi = (math.log(b) for b in problem.mu_bounds)
+        self.solves = 0
+        self.x = problem.w.x.petsc_vec.duplicate()
+        self.x.set(0.0)
+        self._x_old, self._x_try, self._x_step = (self.x.duplicate() for _ in range(3))
+        self._x_old.set(0.0)
+        self.switch = self.opt.switch
+        self.mode = "direct" if self.opt.step == "direct" else "krylov"
+        self.shift, self.rejections, self.eta = self.opt.shift0, 0, self.opt.krylov_rtol
+        self.stale = False
+        self.best: list[float] = []
+        # y: log cell viscosities; g = G(y); r = y - g; res: true residual; means: M(w).
+        self.y = self.g = self.r = self.means = None
+        self.rnorm = self.res = math.nan
+
+    # -- pieces ----------------------------------------------------------------------------
+
+    def _norm(self, a: np.ndarray) -> float:
+        return math.sqrt(self.comm.allreduce(float(a @ a), op=MPI.SUM))
+
+    def evaluate(self, y_local: np.ndarray):
+        """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
+        pb = self.pb
+        pb.set_viscosity(np.exp(y_local))
+        pb.solve_frozen(self.x)
+        self.solves += 1
+        means = pb.viscosity_means()
+        if not all_finite(self.comm, self.x.array_r, means):
+            raise SolverError(
+                f"NaN caught: velocity or viscosity not finite after solve {self.solves}"
+            )
+        return np.log(means), pb.true_residual(self.x), means
+
+    def _set_point(self, y, g, res, means) -> None:
+        self.y, self.g, self.res, self.means = y, g, res, means
+        self.r = y - g
+        self.rnorm = self._norm(self.r)
+
+    def _rel_change(self) -> float:
+        x, old = self.x, self._x_old
+        old.axpy(-1.0, x)
+        unorm = x.norm()
+        change = old.norm() / unorm if unorm > 0 else 0.0
+        x.copy(old)
+        return change
+
+    def record(self, method: str, step: float, krylov: int, tic: float, note: str = "") -> None:
+        """Append the accepted step to the history and log it (rank 0)."""
+        comm, mu = self.comm, self.pb.mu.x.array
+        it = Iteration(
+            self.result.iterations + 1,
+            self._rel_change(),
+            self.res,
+            comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN),
+            comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX),
+            time.perf_counter() - tic,
+            method,
+            step,
+            self.solves,
+            krylov,
+        )
+        self.result.history.append(it)
+        if comm.rank == 0:
+            logger.info(
+                "%-6s %3d  residual %.3e  change %.3e  dt %.3g  krylov %3d  mu [%.3g, %.3g]  "
+                "%.3f s%s",
+                method,
+                it.iteration,
+                it.residual,
+                it.change,
+                step,
+                krylov,
+                it.viscosity_low,
+                it.viscosity_high,
+                it.seconds,
+                note,
+            )
+
+    # -- the phases of a solve -------------------------------------------------------------
+
+    def start(self, mu0: float) -> None:
+        """The paper's first iteration (one solve at mu0, y = log M(w)), then G(y)."""
+        pb = self.pb
+        tic = time.perf_counter()
+        pb.set_viscosity(mu0)
+        pb.solve_frozen(self.x)
+        self.solves += 1
+        y = np.clip(np.log(pb.viscosity_means()), self.lo, self.hi)
+        self.res = pb.true_residual(self.x)
+        self.record("picard", 1.0, 0, tic)
+        tic = time.perf_counter()
+        self._set_point(y, *self.evaluate(y))
+        self.record("picard", 1.0, 0, tic)
+        self.best = [self.res]
+        self._setup_krylov()
+
+    def _setup_krylov(self) -> None:
+        n = self.y.size
+        self.op = _FixedPointJacobian(self.pb)
+        self.jac = PETSc.Mat().createPython(((n, None), (n, None)), self.op, comm=self.comm)
+        self.jac.setUp()
+        self.gmres = gmres = PETSc.KSP().create(self.comm)
+        gmres.setType("gmres")
+        gmres.getPC().setType("none")
+        gmres.setOperators(self.jac)
+        gmres.setTolerances(rtol=self.opt.krylov_rtol, max_it=self.opt.krylov_max)
+        gmres.setGMRESRestart(self.opt.krylov_max)
+        self.rhs, self.dy = self.jac.createVecRight(), self.jac.createVecRight()
+
+    def check(self) -> tuple[Stop, str] | None:
+        """The stop reached at the current point, with its reason; None to go on."""
+        pb, res, opt = self.pb, self.res, self.opt
+        if not pb.nonlinear:  # constant viscosity: the second solve was already exact
+            return Stop.LINEAR, f"linear problem (constant viscosity): true residual {res:.3e}"
+        if res <= self.rtol or res <= self.atol / pb.load_norm:
+            return Stop.CONVERGED, f"true residual {res:.3e} <= rtol {self.rtol:g}"
+        if self.result.iterations + 1 > self.max_iterations:
+            return Stop.ITERATION_LIMIT, (
+                f"iteration limit {self.max_iterations} reached at residual {res:.3e}"
+                f"{diagnose(pb, self.r, self.means)}"
+            )
+        best, window = self.best, opt.stall_window
+        if len(best) > window and best[-1] > 0.5 * best[-1 - window]:
+            if res <= 1e-6:
+                return Stop.ROUND_OFF, (
+                    f"converged to the round-off floor: residual {res:.3e} stopped decreasing"
+                )
+            return Stop.STALLED, f"stalled at residual {res:.3e}{diagnose(pb, self.r, self.means)}"
+        return None
+
+    def end_game(self) -> bool:
+        """One exact Newton step in (u, p) with a backtracking line search on the residual.
+
+        Trials cost a residual assembly each, no factorisation. Returns True if accepted;
+        otherwise the pseudo-time steps resume (and the switch is lowered).
+        """
+        pb, x, corr, trial = self.pb, self.x, self._x_try, self._x_step
+        tic = time.perf_counter()
+        x.copy(corr)
+        pb.newton_step(corr)
+        self.solves += 1
+        corr.aypx(-1.0, x)  # corr <- x - corr = the Newton correction dx
+        for t in 0.5 ** np.arange(1 + self.opt.exact_halvings):
+            x.copy(trial)
+            trial.axpy(-t, corr)
+            ok = all_finite(self.comm, trial.array_r)
+            res_try = pb.true_residual(trial) if ok else math.inf
+            if res_try < (1.0 - 1e-4 * t) * self.res:
+                trial.copy(x)
+                self.means, self.res = pb.viscosity_means(), res_try
+                self.y = np.clip(np.log(self.means), self.lo, self.hi)
+                self.stale = True  # the factorisation is no longer the Picard one at exp(y)
+                self.best.append(min(self.best[-1], self.res))
+                self.record("newton-w", math.inf, 0, tic, f"  step {float(t):g}")
+                return True
+        if self.comm.rank == 0:
+            k = self.result.iterations + 1
+            logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
+        self.switch = 0.5 * self.res  # retry once pseudo-time steps have halved the residual
+        pb.set_state(x)
+        self.stale = True
+        return False
+
+    def _solve_step(self, k: int) -> tuple[np.ndarray, int, str]:
+        """The Newton step dy of R at (y, w = S(exp y)): (dy, Krylov iterations, mode)."""
+        pb, op, opt = self.pb, self.op, self.opt
+        pb.linearise(self.means)  # M(w) at w = S(exp y), from evaluate
+        op.shift, op.mu, op.means = self.shift, np.exp(self.y), self.means
+        used = self.mode
+        if self.mode == "direct":
+            op.solve_direct(self.r, self.dy)
+            self.solves += 1
+            krylov_its = 0
+        else:
+            self.rhs.array[:] = -self.r
+            self.dy.set(0.0)
+            self.gmres.setTolerances(rtol=self.eta)
+            with pb.times("solve"):
+                self.gmres.solve(self.rhs, self.dy)
+            if self.gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
+                raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
+            krylov_its = self.gmres.getIterationNumber()
+            if opt.step == "auto" and krylov_its > opt.direct_above:
+                self.mode = "direct"  # from now on a factorisation is cheaper than iterations
+        if not all_finite(self.comm, self.dy.array_r):
+            raise SolverError(f"NaN caught in the linearisation at step {k}")
+        return self.dy.array_r, krylov_its, used
+
+    def pseudo_time_step(self) -> Stop | None:
+        """One pseudo-time step on y, with its backtracking and rejection.
+
+        Returns ``Stop.DIVERGED`` after too many rejections in a row, else None.
+        """
+        opt, k = self.opt, self.result.iterations + 1
+        tic = time.perf_counter()
+        if self.stale:
+            self._set_point(self.y, *self.evaluate(self.y))
+            self.stale = False
+        step_y, krylov_its, used = self._solve_step(k)
+        big = self.comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
+        if big > opt.max_log_step:
+            step_y = step_y * (opt.max_log_step / big)
+        for t in 0.5 ** np.arange(1 + opt.backtracks):
+            y_new = np.clip(self.y + t * step_y, self.lo, self.hi)
+            g_new, res_new, means_new = self.evaluate(y_new)
+            r_new = y_new - g_new
+            rnorm_new = self._norm(r_new)
+            if rnorm_new <= 2.0 * self.rnorm:
+                self.shift /= t
+                break
+        if not rnorm_new <= 2.0 * self.rnorm:
+            # Reject: more damping, and restore the state and factorisation at y.
+            self.rejections += 1
+            self.shift *= 4.0
+            if self.rejections > opt.max_rejections:
+                return Stop.DIVERGED
+            _, self.res, self.means = self.evaluate(self.y)
+            return None
+        self.rejections = 0
+        # Eisenstat-Walker (choice 2) forcing term: tighter Krylov solves as Newton converges.
+        eta_ew = 0.9 * (rnorm_new / self.rnorm) ** 2
+        if 0.9 * self.eta**2 > 0.1:
+            eta_ew = max(eta_ew, 0.9 * self.eta**2)
+        self.eta = min(opt.krylov_rtol, max(eta_ew, opt.krylov_rtol_min))
+        # Switched evolution relaxation; an accepted step that raised ||R|| keeps the step size.
+        self.shift *= min(rnorm_new / self.rnorm, 1.0)
+        self.y, self.g, self.r, self.rnorm = y_new, g_new, r_new, rnorm_new
+        self.res, self.means = res_new, means_new
+        self.best.append(min(self.best[-1], self.res))
+        capped = " (capped)" if big > opt.max_log_step else ""
+        self.record(
+            "newton-d" if used == "direct" else "newton",
+            1.0 / self.shift if self.shift > 0 else math.inf,
+            krylov_its,
+            tic,
+            f"  |R_y| {self.rnorm:.3g}  max|dy| {big:.3g}{capped}"
+            f"{f'  step {float(t):g}' if t < 1 else ''}",
+        )
+        return None
+
+    def solve(self, mu0: float) -> SolveResult:
+        """Run from a uniform viscosity mu0 (kPa s) to a stop; the record of the solve.
+
+        Raises:
+            SolverError: NaN or Inf in the velocity, pressure or viscosity (on every rank).
+        """
+        begin = time.perf_counter()
+        if self.comm.rank == 0:
+            logger.info(PROGRESS_HEADER)
+        self.start(mu0)
+        try:
+            while (stop := self.check()) is None:
+                if self.res <= self.switch and self.end_game():
+                    continue
+                if self.pseudo_time_step() is Stop.DIVERGED:
+                    stop = (
+                        Stop.DIVERGED,
+                        f"diverged: {self.rejections} rejected pseudo-time steps in a row "
+                        f"(shift {self.shift:.3g}) at residual {self.res:.3e}"
+                        f"{diagnose(self.pb, self.r, self.means)}",
+                    )
+                    break
+            self.result.finish(*stop)
+            self.pb.set_state(self.x)
+            self.pb.finalise_fields()
+        finally:
+            self.free()
+        self.result.wall_time_s = time.perf_counter() - begin
+        self.result.linear_solves = self.solves
+        return self.result
+
+    def free(self) -> None:
+        """Destroy the PETSc objects of the solve."""
+        self.op.free()
+        for obj in (self.x, self._x_old, self._x_try, self._x_step, self.rhs, self.dy):
+            obj.destroy()
+        self.jac.destroy()
+        self.gmres.destroy()
+
+
 def solve_newton(
     problem: MixedProblem,
     mu0: float,
     rtol: float = 1e-8,
     atol: float = 0.0,
     max_iterations: int = 100,
-    shift0: float = 0.7,
-    krylov_rtol: float = 1e-2,
-    krylov_rtol_min: float = 1e-4,
-    krylov_max: int = 100,
-    stall_window: int = 100,
-    switch: float = 1e-2,
-    max_rejections: int = 6,
-    max_log_step: float = 2.0,
-    step: str = "auto",
-    direct_above: int = 25,
-    backtracks: int = 1,
-    newton_halvings: int = 2,
+    options: NewtonOptions | None = None,
 ) -> SolveResult:
     """Solve to a true relative residual ``rtol`` (or absolute ``atol``, kPa m^2).
 
@@ -158,280 +456,13 @@ def solve_newton(
         mu0: initial viscosity, kPa s (the first solve is the paper's first Picard step).
         rtol: tolerance on ||F(w; M(w))|| / ||f||.
         atol: absolute floor on ||F(w; M(w))||.
-        max_iterations: limit on the pseudo-time steps.
-        shift0: initial pseudo-time shift s_0 = 1 / dt_0. Of 0.5, 0.6, 0.7, 0.8, 1 and 2, 0.7
-            gave the fewest solves over the silo and hopper at r = 1, 2, 4, 8 (0.5 and 0.6
-            win on some and lose up to 50 % on others).
-        krylov_rtol: largest relative tolerance of the GMRES solve of a step (Eisenstat-Walker
-            forcing terms below it).
-        krylov_rtol_min: smallest forcing term: tighter Krylov solves cost back-substitutions
-            (the dominant cost on large meshes) and gain nothing at rtol >= 1e-10.
-        krylov_max: GMRES iteration limit per step.
-        switch: below this true residual, take exact Newton steps in (u, p) instead (one
-            factorisation each, no Krylov iterations); a step that does not lower the residual
-            returns to the pseudo-time steps.
-        stall_window: stop as stalled when the best residual has not halved in this many steps.
-        max_rejections: stop as diverged after this many rejected steps in a row.
-        max_log_step: largest change of a log-viscosity in one step (2: a factor e^2 = 7.4);
-            a longer step is scaled down as a whole. Without it, refined silos (r = 16) send
-            the outlet-corner viscosities to mu_min and the residual up 20x within 4 steps.
-        step: how a pseudo-time step is solved. ``"krylov"``: GMRES on the shell operator,
-            one back-substitution of J per iteration; ``"direct"``: exactly, through the
-            Woodbury identity, with one factorisation of J + C diag(mu / (M (1 + s))) H (see
-            the module docstring); ``"auto"`` (default): Krylov until a step needs more than
-            ``direct_above`` iterations, then direct.
-        direct_above: Krylov iterations per step above which the direct steps take over. A
-            MUMPS factorisation costs 14-16 back-substitutions from 17k to 100k velocity dofs,
-            but a direct step also needs its own factorisation; of 15, 25 and 40, 25 gave
-            the fewest solves on the silo and hopper at r = 1-4. A count, not a timing, so
-            that the run does not depend on the machine (the same steps on 1 and 2 ranks).
-        backtracks: halvings of a step that more than doubles ||R|| before it is rejected.
-            A halved step costs one solve; a rejection costs two (the trial and restoring
-            the factorisation at y). One halving: silo r = 1 needs 17 solves instead of 25.
-        newton_halvings: halvings of the exact (u, p) Newton step in its line search. A
-            step accepted only at 1/16 or less says the quadratic basin is not reached; with
-            6 halvings the silo at r = 13 crept through 17 such steps (1-3 % progress each)
-            before returning to pseudo-time steps. With 2 (t >= 1/4) a mu_max continuation at
-            r = 13 converges at 5000 (it stalled before), and nothing else measured changes.
+        max_iterations: limit on the steps.
+        options: the solver's knobs (default :class:`~silo_dolfinx.scene.NewtonOptions`).
 
     Returns:
-        The convergence record. Named stops (converged = False): ``iteration limit``,
-        ``stalled at residual X``, ``diverged``.
+        The convergence record; ``stop`` says why it ended.
 
     Raises:
         SolverError: NaN or Inf in the velocity, pressure or viscosity (on every rank).
     """
-    comm, pb = problem.comm, problem
-    start = time.perf_counter()
-    if comm.rank == 0:
-        logger.info(PROGRESS_HEADER)
-    result = SolveResult(solver="newton", converged=False, reason="")
-    x = pb.w.x.petsc_vec.duplicate()
-    x.set(0.0)
-    x_old = x.duplicate()
-    lo, hi = (math.log(b) for b in pb.mu_bounds)
-    solves = 0
-
-    def evaluate(y_local: np.ndarray):
-        """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
-        nonlocal solves
-        pb.set_viscosity(np.exp(y_local))
-        pb.solve_frozen(x)
-        solves += 1
-        means = pb.viscosity_means()
-        if not all_finite(comm, x.array_r, means):
-            raise SolverError(f"NaN caught: velocity or viscosity not finite after solve {solves}")
-        res = pb.true_residual(x)
-        return np.log(means), res, means
-
-    def norm(a: np.ndarray) -> float:
-        return math.sqrt(comm.allreduce(float(a @ a), op=MPI.SUM))
-
-    def record(k, change, res, method, step, krylov, tic, note=""):
-        mu = pb.mu.x.array
-        it = Iteration(
-            k,
-            change,
-            res,
-            comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN),
-            comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX),
-            time.perf_counter() - tic,
-            method,
-            step,
-            solves,
-            krylov,
-        )
-        result.history.append(it)
-        if comm.rank == 0:
-            logger.info(
-                "%-6s %3d  residual %.3e  change %.3e  dt %.3g  krylov %3d  mu [%.3g, %.3g]  "
-                "%.3f s%s",
-                method,
-                k,
-                res,
-                change,
-                step,
-                krylov,
-                it.mu_min,
-                it.mu_max,
-                it.seconds,
-                note,
-            )
-
-    def rel_change() -> float:
-        x_old.axpy(-1.0, x)
-        unorm = x.norm()
-        change = x_old.norm() / unorm if unorm > 0 else 0.0
-        x.copy(x_old)
-        return change
-
-    # The paper's first iteration: one solve at mu0, then y = log M(w).
-    tic = time.perf_counter()
-    pb.set_viscosity(mu0)
-    pb.solve_frozen(x)
-    solves += 1
-    y = np.clip(np.log(pb.viscosity_means()), lo, hi)
-    record(1, rel_change(), pb.true_residual(x), "picard", 1.0, 0, tic)
-
-    tic = time.perf_counter()
-    g, res, means = evaluate(y)
-    r = y - g
-    rnorm = norm(r)
-    record(2, rel_change(), res, "picard", 1.0, 0, tic)
-    floor_f = atol / pb.load_norm
-
-    op = _FixedPointJacobian(pb)
-    n = y.size
-    jac = PETSc.Mat().createPython(((n, None), (n, None)), op, comm=comm)
-    jac.setUp()
-    gmres = PETSc.KSP().create(comm)
-    gmres.setType("gmres")
-    gmres.getPC().setType("none")
-    gmres.setOperators(jac)
-    gmres.setTolerances(rtol=krylov_rtol, max_it=krylov_max)
-    gmres.setGMRESRestart(krylov_max)
-    rhs, dy = jac.createVecRight(), jac.createVecRight()
-
-    if step not in ("auto", "krylov", "direct"):
-        raise ValueError(f"step = {step!r} is out of range: allowed 'auto', 'krylov', 'direct'")
-    mode = "direct" if step == "direct" else "krylov"
-    shift, rejections, best = shift0, 0, [res]
-    stale = False
-    x_try, x_step = x.duplicate(), x.duplicate()
-    eta = krylov_rtol
-    while True:
-        k = result.iterations + 1
-        if not pb.nonlinear:  # constant viscosity: the second solve was already exact
-            result.converged = True
-            result.reason = f"linear problem (constant viscosity): true residual {res:.3e}"
-            break
-        if res <= rtol or res <= floor_f:
-            result.converged = True
-            result.reason = f"true residual {res:.3e} <= rtol {rtol:g}"
-            break
-        if k > max_iterations:
-            result.reason = (
-                f"iteration limit {max_iterations} reached at residual {res:.3e}"
-                f"{diagnose(pb, r, means)}"
-            )
-            break
-        if len(best) > stall_window and best[-1] > 0.5 * best[-1 - stall_window]:
-            floor = res <= 1e-6
-            result.converged = floor
-            result.reason = (
-                f"converged to the round-off floor: residual {res:.3e} stopped decreasing"
-                if floor
-                else f"stalled at residual {res:.3e}{diagnose(pb, r, means)}"
-            )
-            break
-        tic = time.perf_counter()
-        if res <= switch:
-            # Close to the solution: exact Newton in (u, p), quadratic, no Krylov iterations,
-            # with a backtracking line search on the true residual (trials cost a residual
-            # assembly each, no factorisation).
-            x.copy(x_try)
-            pb.newton_step(x_try)
-            solves += 1
-            x_try.aypx(-1.0, x)  # x_try <- x - x_try = the Newton correction dx
-            accepted = False
-            for t in 0.5 ** np.arange(1 + newton_halvings):
-                x.copy(x_step)
-                x_step.axpy(-t, x_try)
-                ok = all_finite(comm, x_step.array_r)
-                res_try = pb.true_residual(x_step) if ok else math.inf
-                if res_try < (1.0 - 1e-4 * t) * res:
-                    accepted = True
-                    break
-            if accepted:
-                x_step.copy(x)
-                means, res = pb.viscosity_means(), res_try
-                y = np.clip(np.log(means), lo, hi)
-                stale = True  # the factorisation is no longer the Picard one at exp(y)
-                best.append(min(best[-1], res))
-                record(k, rel_change(), res, "newton-w", math.inf, 0, tic, f"  step {float(t):g}")
-                continue
-            if comm.rank == 0:
-                logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
-            switch = 0.5 * res  # retry once pseudo-time steps have halved the residual
-            pb.set_state(x)
-            stale = True
-        if stale:
-            g, res, means = evaluate(y)
-            r = y - g
-            rnorm = norm(r)
-            stale = False
-        # Newton step at (y, w = S(exp y)); J(exp y) is assembled (and factorised).
-        pb.linearise(means)  # M(w) at w = S(exp y), from evaluate
-        op.shift, op.mu, op.means = shift, np.exp(y), means
-        used = mode
-        if mode == "direct":
-            op.solve_direct(r, dy)
-            solves += 1
-            krylov_its = 0
-        else:
-            rhs.array[:] = -r
-            dy.set(0.0)
-            gmres.setTolerances(rtol=eta)
-            with pb.times("solve"):
-                gmres.solve(rhs, dy)
-            if gmres.getConvergedReason() == PETSc.KSP.ConvergedReason.DIVERGED_NANORINF:
-                raise SolverError(f"NaN caught in the linearisation at step {k} (GMRES)")
-            krylov_its = gmres.getIterationNumber()
-            if step == "auto" and krylov_its > direct_above:
-                mode = "direct"  # from now on a factorisation is cheaper than the iterations
-        if not all_finite(comm, dy.array_r):
-            raise SolverError(f"NaN caught in the linearisation at step {k}")
-        step_y = dy.array_r
-        big = comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
-        if big > max_log_step:
-            step_y = step_y * (max_log_step / big)
-        for t in 0.5 ** np.arange(1 + backtracks):
-            y_new = np.clip(y + t * step_y, lo, hi)
-            g_new, res_new, means_new = evaluate(y_new)
-            r_new = y_new - g_new
-            rnorm_new = norm(r_new)
-            if rnorm_new <= 2.0 * rnorm:
-                shift /= t
-                break
-        if not rnorm_new <= 2.0 * rnorm:
-            # Reject: more damping, and restore the state and factorisation at y.
-            rejections += 1
-            shift *= 4.0
-            if rejections > max_rejections:
-                result.reason = (
-                    f"diverged: {rejections} rejected pseudo-time steps in a row "
-                    f"(shift {shift:.3g}) at residual {res:.3e}{diagnose(pb, r, means)}"
-                )
-                break
-            g, res, means = evaluate(y)
-            continue
-        rejections = 0
-        # Eisenstat-Walker (choice 2) forcing term: tighter Krylov solves as Newton converges.
-        eta_ew = 0.9 * (rnorm_new / rnorm) ** 2
-        if 0.9 * eta**2 > 0.1:
-            eta_ew = max(eta_ew, 0.9 * eta**2)
-        eta = min(krylov_rtol, max(eta_ew, krylov_rtol_min))
-        # Switched evolution relaxation; an accepted step that raised ||R|| keeps the step size.
-        shift *= min(rnorm_new / rnorm, 1.0)
-        y, g, r, rnorm, res, means = y_new, g_new, r_new, rnorm_new, res_new, means_new
-        best.append(min(best[-1], res))
-        record(
-            k,
-            rel_change(),
-            res,
-            "newton-d" if used == "direct" else "newton",
-            1.0 / shift if shift > 0 else math.inf,
-            krylov_its,
-            tic,
-            f"  |R_y| {rnorm:.3g}  max|dy| {big:.3g}{' (capped)' if big > max_log_step else ''}"
-            f"{f'  step {float(t):g}' if t < 1 else ''}",
-        )
-
-    pb.set_state(x)
-    pb.finalise_fields()
-    result.wall_time_s = time.perf_counter() - start
-    result.linear_solves = solves
-    op.free()
-    for obj in (x, x_old, x_try, x_step, rhs, dy, jac, gmres):
-        obj.destroy()
-    return result
+    return PseudoTransientNewton(problem, options, rtol, atol, max_iterations).solve(mu0)

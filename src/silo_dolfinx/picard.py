@@ -15,7 +15,7 @@ from mpi4py import MPI
 import numpy as np
 
 from .errors import SolverError
-from .history import PROGRESS_HEADER, Iteration, SolveResult
+from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
 from .problem import ViscoplasticProblem, all_finite
 
 logger = logging.getLogger(__name__)
@@ -53,7 +53,7 @@ def solve_picard(
     previous.set(0.0)
     problem.set_viscosity(mu0)
     problem.assemble()
-    result = SolveResult(solver="picard", converged=False, reason="")
+    result = SolveResult(solver="picard")
     best = [math.inf]
     for k in range(1, max_iterations + 1):
         tic = time.perf_counter()
@@ -88,24 +88,26 @@ def solve_picard(
                 it.seconds,
             )
         if change <= epsilon:
-            result.converged = True
-            result.reason = f"relative velocity change {change:.3e} <= epsilon {epsilon:g}"
+            result.finish(
+                Stop.CONVERGED, f"relative velocity change {change:.3e} <= epsilon {epsilon:g}"
+            )
             break
         if residual <= rtol:
-            result.converged = True
-            result.reason = f"true residual {residual:.3e} <= rtol {rtol:g}"
+            result.finish(Stop.CONVERGED, f"true residual {residual:.3e} <= rtol {rtol:g}")
             break
         best.append(min(best[-1], residual))
         if len(best) > STALL_WINDOW and best[-1] > 0.5 * best[-1 - STALL_WINDOW]:
-            result.reason = (
+            result.finish(
+                Stop.STALLED,
                 f"stalled at residual {best[-1]:.3e}: no halving in the last "
-                f"{STALL_WINDOW} iterations"
+                f"{STALL_WINDOW} iterations",
             )
             break
-    if not result.converged and not result.reason:
-        result.reason = (
+    if result.stop is None:
+        result.finish(
+            Stop.ITERATION_LIMIT,
             f"iteration limit {max_iterations} reached with relative velocity change "
-            f"{result.history[-1].change:.3e} > epsilon {epsilon:g}"
+            f"{result.history[-1].change:.3e} > epsilon {epsilon:g}",
         )
     result.wall_time_s = time.perf_counter() - start
     result.linear_solves = result.iterations

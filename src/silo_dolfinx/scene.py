@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import RangeError
 from .forms.kinematics import KINEMATICS
 from .material import GrayStiles, Material, Newtonian
 from .meshes import ChannelGeometry, HopperGeometry, SiloGeometry
@@ -24,8 +25,92 @@ CELL_MEANS = ("auto", "arithmetic", "geometric")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
-def _range_error(name: str, value, allowed: str) -> ValueError:
-    return ValueError(f"{name} = {value!r} is out of range: allowed {allowed}")
+#: How a pseudo-time step of the Newton solver is solved.
+STEPS = ("auto", "krylov", "direct")
+
+
+@dataclass(frozen=True)
+class NewtonOptions:
+    """Knobs of the pseudo-transient Newton solver (:mod:`silo_dolfinx.newton`).
+
+    Attributes:
+        shift0: initial pseudo-time shift s_0 = 1 / dt_0, > 0 (0.7 gave the fewest solves over
+            the silo and hopper at r = 1 to 8).
+        krylov_rtol: largest relative tolerance of the GMRES solve of a step, 0 < x < 1
+            (Eisenstat-Walker forcing terms below it).
+        krylov_rtol_min: smallest forcing term, 0 < x <= krylov_rtol.
+        krylov_max: GMRES iteration limit per step, >= 1.
+        stall_window: stop as stalled when the best residual has not halved in this many
+            steps, >= 1.
+        switch: true residual below which exact Newton steps in (u, p) are taken, >= 0.
+        max_rejections: stop as diverged after this many rejected steps in a row, >= 0.
+        max_log_step: largest change of a log-viscosity in one step, > 0 (2: a factor 7.4); a
+            longer step is scaled down as a whole.
+        step: how a pseudo-time step is solved: ``krylov`` (GMRES, one back-substitution per
+            iteration), ``direct`` (Woodbury, one factorisation) or ``auto`` (Krylov until a
+            step needs more than ``direct_above`` iterations, then direct).
+        direct_above: Krylov iterations per step above which direct steps take over, >= 1.
+        backtracks: halvings of a step that more than doubles ||R|| before it is rejected,
+            >= 0.
+        exact_halvings: halvings of the exact (u, p) Newton step in its line search, >= 0.
+    """
+
+    shift0: float = 0.7
+    krylov_rtol: float = 1e-2
+    krylov_rtol_min: float = 1e-4
+    krylov_max: int = 100
+    stall_window: int = 100
+    switch: float = 1e-2
+    max_rejections: int = 6
+    max_log_step: float = 2.0
+    step: str = "auto"
+    direct_above: int = 25
+    backtracks: int = 1
+    exact_halvings: int = 2
+
+    def __post_init__(self):
+        def check(name: str, ok: bool, allowed: str) -> None:
+            if not ok:
+                raise RangeError(name, getattr(self, name), allowed, flag=newton_flag(name))
+
+        def real(name):
+            value = getattr(self, name)
+            return (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and (math.isfinite(value) or name == "max_log_step")
+            )
+
+        def integer(name, low):
+            value = getattr(self, name)
+            return isinstance(value, int) and not isinstance(value, bool) and value >= low
+
+        check("shift0", real("shift0") and self.shift0 > 0, "shift0 > 0")
+        check(
+            "krylov_rtol", real("krylov_rtol") and 0 < self.krylov_rtol < 1, "0 < krylov_rtol < 1"
+        )
+        check(
+            "krylov_rtol_min",
+            real("krylov_rtol_min") and 0 < self.krylov_rtol_min <= self.krylov_rtol,
+            "0 < krylov_rtol_min <= krylov_rtol",
+        )
+        check("switch", real("switch") and self.switch >= 0, "switch >= 0")
+        check("max_log_step", real("max_log_step") and self.max_log_step > 0, "max_log_step > 0")
+        check("step", self.step in STEPS, f"one of {STEPS}")
+        for name, low in (
+            ("krylov_max", 1),
+            ("stall_window", 1),
+            ("direct_above", 1),
+            ("max_rejections", 0),
+            ("backtracks", 0),
+            ("exact_halvings", 0),
+        ):
+            check(name, integer(name, low), f"an integer >= {low}")
+
+
+def newton_flag(name: str) -> str:
+    """The command-line flag of a :class:`NewtonOptions` field."""
+    return "--newton-" + name.replace("_", "-")
 
 
 @dataclass(frozen=True)
@@ -48,6 +133,7 @@ class Numerics:
             ``"geometric"`` (exp of the mean of log mu), or ``"auto"`` (default: arithmetic with
             the paper's law, geometric with the well-posed one; see
             :func:`silo_dolfinx.cell_law.resolve_cell_mean`).
+        newton: knobs of the Newton solver.
         petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
             "pc_factor_mat_solver_type": "mumps"}``; see :mod:`silo_dolfinx.linear_solver`).
@@ -62,24 +148,27 @@ class Numerics:
     rtol: float = 1e-8
     atol: float = 0.0
     cell_mean: str = "auto"
+    newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
         if self.cell_mean not in CELL_MEANS:
-            raise _range_error("cell_mean", self.cell_mean, f"one of {CELL_MEANS}")
+            raise RangeError("cell_mean", self.cell_mean, f"one of {CELL_MEANS}")
         if self.solver not in SOLVERS:
-            raise _range_error("solver", self.solver, f"one of {SOLVERS}")
+            raise RangeError("solver", self.solver, f"one of {SOLVERS}")
         for name in ("rtol", "atol"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise _range_error(name, value, f"{name} >= 0")
+                raise RangeError(name, value, f"{name} >= 0")
         if not (isinstance(self.epsilon, int | float) and 0 < self.epsilon < 1):
-            raise _range_error("epsilon", self.epsilon, "0 < epsilon < 1")
+            raise RangeError("epsilon", self.epsilon, "0 < epsilon < 1")
         for name in ("zeta", "mu0"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise _range_error(name, value, f"{name} > 0")
+                raise RangeError(name, value, f"{name} > 0")
+        if not isinstance(self.newton, NewtonOptions):
+            raise TypeError(f"newton must be NewtonOptions, got {self.newton!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise _range_error("max_iterations", self.max_iterations, "an integer >= 1")
+            raise RangeError("max_iterations", self.max_iterations, "an integer >= 1")
 
 
 @dataclass(frozen=True)
@@ -113,12 +202,12 @@ class Scene:
 
     def __post_init__(self):
         if self.kinematics not in KINEMATICS:
-            raise _range_error("kinematics", self.kinematics, f"one of {KINEMATICS}")
+            raise RangeError("kinematics", self.kinematics, f"one of {KINEMATICS}")
         for name in ("density", "gravity"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 unit = "kg/m^3" if name == "density" else "m/s^2"
-                raise _range_error(name, value, f"{name} > 0 ({unit})")
+                raise RangeError(name, value, f"{name} > 0 ({unit})")
         if not isinstance(self.bulk, GrayStiles | Newtonian):
             raise TypeError(f"bulk must be a GrayStiles or Newtonian material, got {self.bulk!r}")
         if self.wall is not None and not isinstance(self.wall, GrayStiles | Newtonian):

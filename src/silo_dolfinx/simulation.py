@@ -129,7 +129,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0, num.rtol)
     else:
         problem = MixedProblem(tagged, scene)
-        solve = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations)
+        solve = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
     wall = quantities.wall_stress(problem)
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")
@@ -183,6 +183,7 @@ def run_row(result: RunResult) -> dict:
     s = result.solve
     return {
         "converged": s.converged,
+        "stop": s.stop.value,
         "reason": s.reason,
         "iterations": s.iterations,
         "linear_solves": s.linear_solves,
