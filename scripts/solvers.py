@@ -14,7 +14,6 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx import quantities
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.simulation import run
 from silo_dolfinx.tables import write_rows
@@ -51,7 +50,7 @@ def measure(case, refinement, solver, rtol, max_iterations, **params):
     )
     r = run(scene, MPI.COMM_WORLD)
     q = r.qoi
-    discharge = quantities.with_discharge(q)["discharge"]
+    discharge = q["discharge"]
     return dict(
         case=case,
         refinement=refinement,

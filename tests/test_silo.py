@@ -51,7 +51,7 @@ def test_peak_wall_stress_at_junction(default_run):
 
 def test_mass_conservation(default_run):
     # incompressible steady flow: what enters at the top leaves at the outlet
-    q = default_run.qoi["outlet_discharge_m2_s"]
+    q = default_run.qoi["discharge"]
     assert q > 0
     assert default_run.top_flux == pytest.approx(q, rel=1e-5)
 
@@ -130,9 +130,10 @@ def test_demo_outputs(mpi_tmp_path, capsys):
     assert set(summary["qoi"]) == {
         "max_wall_stress_kPa",
         "max_wall_stress_height_m",
-        "outlet_discharge_m2_s",
+        "discharge",
         "axis_velocity_outlet_m_s",
     }
+    assert summary["discharge_unit"] == "m^2/s"
     wall = (out / "wall.csv").read_text().strip().splitlines()
     assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa"
     tau = [float(line.split(",")[4]) for line in wall[1:]]

@@ -95,7 +95,7 @@ def test_user_mesh_complete_runs(mpi_tmp_path):
     scene = Scene("user", "plane", path, Newtonian(1.0), numerics=Numerics(max_iterations=3))
     result = run(scene, MPI.COMM_WORLD)
     assert result.solve.converged
-    assert result.qoi["outlet_discharge_m2_s"] == pytest.approx(result.top_flux, rel=1e-5)
+    assert result.qoi["discharge"] == pytest.approx(result.top_flux, rel=1e-5)
 
 
 def test_missing_mesh_file():

@@ -17,7 +17,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from . import quantities  # noqa: E402
 from .cases import paper_scene  # noqa: E402
 from .errors import SolverError  # noqa: E402
 from .simulation import run  # noqa: E402
@@ -43,7 +42,7 @@ def measure(
         r = run(scene, comm)
     except (SolverError, ValueError) as exc:
         return {**row, "converged": False, "reason": str(exc)}
-    q = quantities.with_discharge(r.qoi)
+    q = r.qoi
     row.update(
         ncells=r.problem.tagged.mesh.topology.index_map(2).size_global,
         ndofs=r.problem.ndofs,

@@ -305,6 +305,7 @@ def _main(argv: list[str] | None = None) -> int:
     if problem is not None:
         return _error(comm, problem)
     from .io import write_results  # dolfinx is imported only once the input is valid
+    from .quantities import discharge_unit
     from .simulation import run
 
     try:
@@ -322,7 +323,8 @@ def _main(argv: list[str] | None = None) -> int:
             f"{s.iterations} iterations ({s.reason}), residual {s.residual:.3e}, "
             f"{result.wall_time_s:.2f} s -> {out}"
         )
+        unit = {"discharge": " " + discharge_unit(result.problem.kin.axisymmetric)}
         for key, value in result.qoi.items():
-            print(f"  {key:<28s} {value:.6g}")
+            print(f"  {key:<28s} {value:.6g}{unit.get(key, '')}")
         sys.stdout.flush()
     return 0 if result.solve.converged else 1

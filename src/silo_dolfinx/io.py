@@ -59,6 +59,7 @@ def summary(result: RunResult) -> dict:
         "phase_times_s": dict(pb.times),
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
+        "discharge_unit": quantities.discharge_unit(result.problem.kin.axisymmetric),
         "wellposedness": result.wellposedness,
         "rigidity": result.rigidity,
         "residual_history": [h.residual for h in sv.history],

@@ -110,25 +110,22 @@ def quantities_of_interest(
     """The qoi block of summary.json from the wall and axis profiles and the discharge.
 
     Returns:
-        ``max_wall_stress_kPa``, ``max_wall_stress_height_m``, ``outlet_discharge_m2_s`` (plane)
-        or ``outlet_discharge_m3_s`` (axisymmetric), ``axis_velocity_outlet_m_s`` (downward
-        speed on the axis at the outlet, positive for outflow).
+        ``max_wall_stress_kPa``, ``max_wall_stress_height_m``, ``discharge`` (outlet volume
+        flux, unit :func:`discharge_unit`), ``axis_velocity_outlet_m_s`` (downward speed on
+        the axis at the outlet, positive for outflow).
     """
     i = int(np.argmax(wall[:, 2]))
-    key = "outlet_discharge_m3_s" if axisymmetric else "outlet_discharge_m2_s"
     return {
         "max_wall_stress_kPa": float(wall[i, 2]),
         "max_wall_stress_height_m": float(wall[i, 0]),
-        key: float(discharge),
+        "discharge": float(discharge),
         "axis_velocity_outlet_m_s": float(-axis[0, 1]),
     }
 
 
-def with_discharge(qoi: dict) -> dict:
-    """The qoi with the plane or axisymmetric discharge under the one key ``discharge``."""
-    q = dict(qoi)
-    q["discharge"] = q.pop("outlet_discharge_m2_s", q.pop("outlet_discharge_m3_s", math.nan))
-    return q
+def discharge_unit(axisymmetric: bool) -> str:
+    """Unit of the discharge: m^3/s (axisymmetric) or m^2/s per unit depth, full width."""
+    return "m^3/s" if axisymmetric else "m^2/s"
 
 
 def _owned_quadrilaterals(mesh) -> np.ndarray:

@@ -195,7 +195,7 @@ def run_row(result: RunResult) -> dict:
             f"ill_posed_{k}_percent": 100.0 * v
             for k, v in result.wellposedness["ill_posed_share"].items()
         },
-        **quantities.with_discharge(result.qoi),
+        **result.qoi,
     }
 
 
