@@ -159,9 +159,11 @@ def test_every_numerics_field_is_a_flag():
         ("num_", Numerics, {"petsc_options", "newton"}),
         ("newton_", NewtonOptions, set()),
     ):
-        missing = {f.name for f in dataclasses.fields(cls)} - skip - {
-            d[len(prefix) :] for d in dests if d.startswith(prefix)
-        }
+        missing = (
+            {f.name for f in dataclasses.fields(cls)}
+            - skip
+            - {d[len(prefix) :] for d in dests if d.startswith(prefix)}
+        )
         assert not missing, (cls.__name__, missing)
 
 
