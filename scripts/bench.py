@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx import benchmark
+from silo_dolfinx.studies import bench_jobs, bench_report
 from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 
@@ -57,16 +57,16 @@ def main(argv=None) -> int:
         limits = dict(item.split("=") for item in args.step_limits.split(",") if item)
         limits = {int(k): int(v) for k, v in limits.items()}
         variant = parse_params(args.variant)
-        rows = benchmark.run_series(levels, ranks, args.timeout, limits, variant)
+        rows = bench_jobs.run_series(levels, ranks, args.timeout, limits, variant)
         linear = [
             row
             for level in (int(v) for v in args.linear_levels.split(",") if v)
-            for row in benchmark.run_linear(level, args.timeout)
+            for row in bench_jobs.run_linear(level, args.timeout)
         ]
         ceiling = []
         if args.ceiling_level is not None:
             level = args.ceiling_level
-            ceiling = benchmark.run_ceiling(level, args.timeout, limits.get(level), **variant)
+            ceiling = bench_jobs.run_ceiling(level, args.timeout, limits.get(level), **variant)
         args.out.mkdir(parents=True, exist_ok=True)
         if ceiling:
             write_rows(ceiling, ceiling_csv)
@@ -78,7 +78,7 @@ def main(argv=None) -> int:
                 linear = read_rows(args.out / "linear.csv") + linear
         write_rows(rows, args.out / "bench.csv")
         write_rows(linear, args.out / "linear.csv")
-    text = benchmark.report(rows, linear, ceiling)
+    text = bench_report.report(rows, linear, ceiling)
     (args.out / "bench.md").write_text(text)
     print(text)
     failed = [r for r in rows + ceiling if not (r.get("converged") or r.get("step_limit"))]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx import accuracy
+from silo_dolfinx.studies import accuracy, accuracy_report
 from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 SENSITIVITY = {
@@ -89,10 +89,10 @@ def write(args, rows, sens, size) -> None:
     """References, errors, plot and report from the measured rows (rank 0)."""
     refs = accuracy.references([r for r in rows if r["solver"] == "newton"])
     accuracy.add_errors(rows, refs)
-    accuracy.plot(rows, args.out / "convergence.png", args.scene)
+    accuracy_report.plot(rows, args.out / "convergence.png", args.scene)
     changed = ", ".join(f"{k} = {v}" for k, v in _params(args).items())
     note = f"Changed from the paper's defaults for the whole series: {changed}." if changed else ""
-    text = accuracy.report(args.scene, rows, refs, sens, size, note)
+    text = accuracy_report.report(args.scene, rows, refs, sens, size, note)
     (args.out / "convergence.md").write_text(text)
     print(text)
 

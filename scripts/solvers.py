@@ -1,4 +1,4 @@
-"""Side-by-side solver measurements for the [solver] targets.
+"""Side-by-side solver measurements (:mod:`silo_dolfinx.studies.solvers`).
 
 ``mpiexec -n 2 python scripts/solvers.py --out DIR [--refinements 1,2,4] [--picard-max 3000]``
 
@@ -14,60 +14,8 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.cases import paper_scene
-from silo_dolfinx.simulation import run
+from silo_dolfinx.studies.solvers import COLUMNS, report, run_solvers
 from silo_dolfinx.tables import write_rows
-
-COLUMNS = [
-    "case",
-    "refinement",
-    "m",
-    "solver",
-    "rtol",
-    "ndofs",
-    "iterations",
-    "linear_solves",
-    "converged",
-    "reason",
-    "residual",
-    "solve_time_s",
-    "max_wall_stress_kPa",
-    "discharge",
-    "axis_velocity_outlet_m_s",
-]
-
-
-def measure(case, refinement, solver, rtol, max_iterations, **params):
-    """Run one scene and return its CSV row."""
-    scene = paper_scene(
-        case,
-        refinement=refinement,
-        solver=solver,
-        rtol=rtol,
-        epsilon=1e-300 if solver == "picard" else 0.01,
-        max_iterations=max_iterations,
-        **params,
-    )
-    r = run(scene, MPI.COMM_WORLD)
-    q = r.qoi
-    discharge = q["discharge"]
-    return dict(
-        case=case,
-        refinement=refinement,
-        m=scene.bulk.m,
-        solver=solver,
-        rtol=rtol,
-        ndofs=r.problem.ndofs,
-        iterations=r.solve.iterations,
-        linear_solves=r.solve.linear_solves,
-        converged=r.solve.converged,
-        reason=r.solve.reason,
-        residual=r.solve.residual,
-        solve_time_s=r.solve.wall_time_s,
-        max_wall_stress_kPa=q["max_wall_stress_kPa"],
-        discharge=discharge,
-        axis_velocity_outlet_m_s=q["axis_velocity_outlet_m_s"],
-    )
 
 
 def main(argv=None) -> int:
@@ -77,63 +25,13 @@ def main(argv=None) -> int:
     ap.add_argument("--refinements", default="1,2,4")
     ap.add_argument("--picard-max", type=int, default=3000)
     args = ap.parse_args(argv)
-    comm = MPI.COMM_WORLD
-    rows = []
-    for case in ("silo", "hopper"):
-        for ref in (int(r) for r in args.refinements.split(",")):
-            rows.append(measure(case, ref, "newton", 1e-8, 200))
-            rows.append(measure(case, ref, "newton", 1e-6, 200))
-            rows.append(measure(case, ref, "picard", 1e-6, args.picard_max))
-    for case, m in (("silo", 0.7), ("silo", 1.3), ("hopper", 1.7), ("hopper", 1.75)):
-        rows.append(measure(case, 1, "newton", 1e-8, 200, m=m))
-    if comm.rank == 0:
+    rows = run_solvers([int(r) for r in args.refinements.split(",")], args.picard_max)
+    if MPI.COMM_WORLD.rank == 0:
         args.out.mkdir(parents=True, exist_ok=True)
         write_rows(rows, args.out / "solvers.csv", COLUMNS)
-        (args.out / "solvers.md").write_text(report(rows, comm.size))
+        (args.out / "solvers.md").write_text(report(rows, MPI.COMM_WORLD.size))
         print((args.out / "solvers.md").read_text())
     return 0
-
-
-def report(rows, size) -> str:
-    """Markdown table of the measured targets."""
-    lines = [
-        f"# Solver targets (measured, {size} MPI rank(s))",
-        "",
-        "| case | ref | ndofs | Newton to 1e-8: solves / s / residual | Newton to 1e-6: "
-        "solves / s | Picard to 1e-6: iterations / s / outcome | speed-up at 1e-6 |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    key = {(r["case"], r["refinement"], r["m"], r["solver"], r["rtol"]): r for r in rows}
-    for (case, ref, m, solver, rtol), r in key.items():
-        if solver != "newton" or rtol != 1e-8 or m not in (0.65, 1.5):
-            continue
-        n6, p6 = key[(case, ref, m, "newton", 1e-6)], key.get((case, ref, m, "picard", 1e-6))
-        if p6 is None:
-            continue
-        outcome = "converged" if p6["converged"] else p6["reason"]
-        speed = f"{p6['solve_time_s'] / n6['solve_time_s']:.1f}x" + (
-            "" if p6["converged"] else " (Picard did not get there)"
-        )
-        lines.append(
-            f"| {case} | {ref} | {r['ndofs']} | {r['linear_solves']} / {r['solve_time_s']:.2f} / "
-            f"{r['residual']:.1e} | {n6['linear_solves']} / {n6['solve_time_s']:.2f} | "
-            f"{p6['iterations']} / {p6['solve_time_s']:.2f} / {outcome} "
-            f"(residual {p6['residual']:.1e}) | {speed} |"
-        )
-    lines += [
-        "",
-        "Cases the paper could not converge (Newton to 1e-8, refinement 1):",
-        "",
-        "| case | m | converged | solves | residual | reason |",
-        "| --- | --- | --- | --- | --- | --- |",
-    ]
-    for r in rows:
-        if r["m"] not in (0.65, 1.5) and r["solver"] == "newton":
-            lines.append(
-                f"| {r['case']} | {r['m']} | {r['converged']} | {r['linear_solves']} | "
-                f"{r['residual']:.1e} | {r['reason']} |"
-            )
-    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

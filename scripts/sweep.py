@@ -13,8 +13,8 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx import paper
 from silo_dolfinx.parallel import map_runs
+from silo_dolfinx.studies import paper, paper_report
 from silo_dolfinx.tables import write_rows
 
 
@@ -47,9 +47,9 @@ def main(argv=None) -> int:
             {k for r in rows for k in r}, key=lambda k: (k not in paper.Task.__annotations__, k)
         )
         write_rows(rows, out / "sweep.csv", keys)
-        pngs = paper.make_figures(outcomes, out)
+        pngs = paper_report.make_figures(outcomes, out)
         (out / "report.md").write_text(
-            paper.report(outcomes, pngs, time.perf_counter() - tic, comm.size)
+            paper_report.report(outcomes, pngs, time.perf_counter() - tic, comm.size)
         )
         print(f"sweep: {len(rows)} runs in {time.perf_counter() - tic:.0f} s -> {out}")
     return 0

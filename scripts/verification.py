@@ -15,8 +15,9 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx.material import Newtonian
+from silo_dolfinx.studies.rates import observed_rates
+from silo_dolfinx.studies.verification import MMS_MATERIAL, VISCOSITIES, solve_mms
 from silo_dolfinx.tables import markdown_table
-from silo_dolfinx.verification import MMS_MATERIAL, VISCOSITIES, observed_rates, solve_mms
 
 LABELS = {
     "arithmetic": "solver, eq. 52 arithmetic cell mean (`--cell-mean arithmetic`)",

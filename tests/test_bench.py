@@ -8,11 +8,12 @@ from mpi4py import MPI
 import numpy as np
 import pytest
 
-from silo_dolfinx import benchmark, quantities
+from silo_dolfinx import quantities
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.mixed import MixedProblem
 from silo_dolfinx.newton import solve_newton
 from silo_dolfinx.simulation import build_mesh
+from silo_dolfinx.studies import bench, bench_jobs, rates
 from silo_dolfinx.tables import read_rows
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
@@ -20,19 +21,19 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
 
 def test_measure_counts_one_symbolic_factorisation():
     comm = MPI.COMM_WORLD
-    row = benchmark.measure(1, comm)
+    row = bench.measure(1, comm)
     assert row["converged"] and row["ranks"] == comm.size
     assert row["symbolic_count"] == 1  # the MUMPS analysis is reused by every solve
     assert row["numeric_count"] == row["linear_solves"] >= row["iterations"]
-    per_it = [row[f"{p}_s_per_it"] for p in benchmark.PHASES if p != "krylov"]
+    per_it = [row[f"{p}_s_per_it"] for p in bench.PHASES if p != "krylov"]
     assert all(v >= 0 for v in per_it) and row["numeric_s_per_it"] > 0
     assert 0 < row["overhead_ratio"] < 100 and row["peak_mb_max"] > 10
 
 
 def test_fit_exponent_recovers_a_power_law():
     n = np.array([1e3, 1e4, 1e5])
-    assert benchmark.fit_exponent(n, 3e-7 * n**1.5) == pytest.approx(1.5, abs=1e-12)
-    assert np.isnan(benchmark.fit_exponent([1e3], [1.0]))
+    assert rates.fit_exponent(n, 3e-7 * n**1.5) == pytest.approx(1.5, abs=1e-12)
+    assert np.isnan(rates.fit_exponent([1e3], [1.0]))
 
 
 def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
@@ -63,7 +64,7 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
     assert [r["mode"] for r in ceiling] == ["alone", "concurrent", "concurrent"]
     stress = [r["max_wall_stress_kPa"] for r in ceiling]
     assert max(stress) - min(stress) < 1e-10 * stress[0]
-    assert 0 < benchmark.ceiling_speedup(ceiling) < 4
+    assert 0 < bench_jobs.ceiling_speedup(ceiling) < 4
     assert "## The machine's ceiling for the 2-rank speed-up" in text
 
 

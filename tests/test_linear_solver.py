@@ -6,9 +6,9 @@ from petsc4py import PETSc
 import numpy as np
 import pytest
 
-from silo_dolfinx import benchmark
 from silo_dolfinx.cases import paper_scene
 from silo_dolfinx.errors import SolverError
+from silo_dolfinx.linear_solver import FIELD_SPLIT
 from silo_dolfinx.mixed import MixedProblem
 from silo_dolfinx.simulation import build_mesh
 
@@ -28,7 +28,7 @@ def _problem(options: dict):
 
 
 def test_field_split_reads_its_options_and_leaves_none():
-    pb, x = _problem(benchmark.FIELD_SPLIT)
+    pb, x = _problem(FIELD_SPLIT)
     prefix = pb.linear.prefix
     assert _left(prefix)  # waiting for the first solve
     pb.solve_frozen(x)
@@ -43,7 +43,7 @@ def test_field_split_reads_its_options_and_leaves_none():
 
 
 def test_a_failed_first_solve_leaves_no_options():
-    pb, x = _problem({**benchmark.FIELD_SPLIT, "ksp_max_it": 2})
+    pb, x = _problem({**FIELD_SPLIT, "ksp_max_it": 2})
     with pytest.raises(SolverError, match="converged reason"):
         pb.solve_frozen(x)
     assert _left(pb.linear.prefix) == []

@@ -28,6 +28,33 @@ DEFAULT_PETSC_OPTIONS = {
     "pc_factor_mat_solver_type": "mumps",
 }
 
+#: The iterative alternative to MUMPS, selectable with ``--petsc`` (no prefix): FGMRES on the
+#: mixed system, upper Schur factorisation, GAMG on the velocity block and the 1/mu-weighted
+#: pressure mass matrix (the Pmat's pressure block) for the Schur complement.
+FIELD_SPLIT = {
+    "ksp_type": "fgmres",
+    "ksp_rtol": 1e-8,
+    "ksp_max_it": 500,
+    "ksp_gmres_restart": 100,
+    "pc_type": "fieldsplit",
+    "pc_fieldsplit_type": "schur",
+    "pc_fieldsplit_schur_fact_type": "upper",
+    "pc_fieldsplit_schur_precondition": "a11",
+    "fieldsplit_u_ksp_type": "preonly",
+    "fieldsplit_u_pc_type": "gamg",
+    "fieldsplit_p_ksp_type": "preonly",
+    "fieldsplit_p_pc_type": "bjacobi",
+    "fieldsplit_p_sub_pc_type": "ilu",
+}
+
+
+#: The same with an exact (LU) velocity block: isolates the Schur-complement approximation.
+FIELD_SPLIT_EXACT_U = {
+    **FIELD_SPLIT,
+    "fieldsplit_u_pc_type": "lu",
+    "fieldsplit_u_pc_factor_mat_solver_type": "mumps",
+}
+
 
 class LinearSolver:
     """A KSP with operators ``A`` (and preconditioning matrix ``P``), options from a dict.

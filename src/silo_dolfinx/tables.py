@@ -30,11 +30,12 @@ def read_rows(path: Path) -> list[dict]:
 
 
 def write_rows(rows: list[dict], path: Path, columns: list[str] | None = None) -> None:
-    """All rows; columns in the given order, else the union of their keys sorted.
+    """All rows; the given columns first, then the other keys of the rows sorted.
 
     Missing values are left empty.
     """
-    keys = columns if columns is not None else sorted({k for r in rows for k in r})
+    first = list(columns or [])
+    keys = first + sorted({k for r in rows for k in r} - set(first))
     with open(path, "w", newline="") as f:
         writer = csv.DictWriter(f, keys)
         writer.writeheader()

@@ -15,7 +15,7 @@ from mpi4py import MPI
 from ..material import GrayStiles, Regularisation
 from ..meshes import ChannelGeometry
 from ..scene import Numerics, Scene
-from ..simulation import run
+from ..simulation import run, run_row
 
 MESHES = ((4, 6), (8, 12), (16, 24))
 
@@ -35,21 +35,8 @@ def run_channels(law: str, comm: MPI.Comm = MPI.COMM_SELF) -> list[dict]:
                 GrayStiles(33.0, m, 1.0, reg=Regularisation(law=law)),
                 numerics=Numerics(solver=solver, epsilon=1e-300, rtol=1e-10, max_iterations=limit),
             )
-            s = run(scene, comm).solve
-            rows.append(
-                dict(
-                    law=law,
-                    kinematics=kind,
-                    m=m,
-                    mesh=f"{nx}x{ny}",
-                    height_m=height,
-                    solver=solver,
-                    converged=s.converged,
-                    iterations=s.iterations,
-                    residual=s.residual,
-                    reason=s.reason,
-                )
-            )
+            row = dict(law=law, kinematics=kind, m=m, mesh=f"{nx}x{ny}", height_m=height)
+            rows.append({**row, "solver": solver, **run_row(run(scene, comm))})
     return rows
 
 

@@ -34,6 +34,7 @@ from ..meshes import ChannelGeometry
 from ..mixed import MixedProblem
 from ..scene import Numerics, Scene
 from ..simulation import build_mesh
+from ..tables import markdown_table
 
 #: Singular values below this (relative to the viscosity) are the pressure modes that the
 #: all-Dirichlet patch leaves undetermined up to 1/zeta (the constant and one spurious mode).
@@ -191,12 +192,9 @@ def series(cases: dict, sizes: tuple[int, ...] = (4, 8, 12, 16)) -> list[dict]:
 def report(rows: list[dict]) -> str:
     """Markdown table of :func:`series` rows: sigma_min (order) per size, one line per case."""
     sizes = sorted({r["n"] for r in rows})
-    lines = [
-        "| state | kinematics | indicator | mu kPa s | "
-        + " | ".join(f"n = {n}: sigma_min (order)" for n in sizes)
-        + " |",
-        "| " + " | ".join(["---"] * (4 + len(sizes))) + " |",
-    ]
+    head = ["state", "kinematics", "indicator", "mu kPa s"]
+    head += [f"n = {n}: sigma_min (order)" for n in sizes]
+    table = []
     for label in dict.fromkeys(r["case"] for r in rows):
         mine = [r for r in rows if r["case"] == label]
         cells = [
@@ -204,9 +202,7 @@ def report(rows: list[dict]) -> str:
             for r in mine
         ]
         first = mine[0]
-        lines.append(
-            f"| {label} | {first['kinematics']} | {first['indicator']:+.2f} | {first['mu']:.3g} | "
-            + " | ".join(cells)
-            + " |"
+        table.append(
+            [label, first["kinematics"], f"{first['indicator']:+.2f}", f"{first['mu']:.3g}", *cells]
         )
-    return "\n".join(lines) + "\n"
+    return "\n".join(markdown_table(head, table)) + "\n"

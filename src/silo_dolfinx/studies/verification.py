@@ -31,15 +31,15 @@ import numpy as np
 import ufl
 from dolfinx import fem, mesh
 
-from .boundary import velocity_bcs
-from .forms import mixed, penalty
-from .forms.kinematics import Kinematics
-from .material import GrayStiles, Newtonian, Regularisation
-from .meshes import ChannelGeometry
-from .meshes.groups import TaggedMesh
-from .mixed import MixedProblem
-from .newton import solve_newton
-from .scene import Numerics, Scene
+from ..boundary import velocity_bcs
+from ..forms import mixed, penalty
+from ..forms.kinematics import Kinematics
+from ..material import GrayStiles, Newtonian, Regularisation
+from ..meshes import ChannelGeometry
+from ..meshes.groups import TaggedMesh
+from ..mixed import MixedProblem
+from ..newton import solve_newton
+from ..scene import Numerics, Scene
 
 #: Material of the manufactured solutions: friction, cohesion and m != 1 all active.
 MMS_MATERIAL = GrayStiles(
@@ -291,40 +291,4 @@ def _errors(
     )
 
 
-def observed_rates(results: list[MMSResult], key: str) -> list[float]:
-    """log2 of the error ratio of successive levels (each halving h)."""
-    e = [getattr(r, key) for r in results]
-    h = [r.h for r in results]
-    return [math.log(e[i] / e[i + 1]) / math.log(h[i] / h[i + 1]) for i in range(len(e) - 1)]
-
-
-def richardson(values, ratio: float = 2.0) -> tuple[float, float]:
-    """Richardson extrapolation from the three finest of a sequence refined by ``ratio``.
-
-    Args:
-        values: a quantity on successively refined meshes (at least three).
-        ratio: refinement ratio between levels.
-
-    Returns:
-        (extrapolated value, observed order). The order is
-        log(|f1 - f2| / |f2 - f3|) / log(ratio) with f3 the finest.
-
-    Raises:
-        ValueError: if fewer than three values, or the differences do not decrease
-            monotonically (no asymptotic range: no order can be observed).
-    """
-    if len(values) < 3:
-        raise ValueError(f"richardson needs >= 3 levels, got {len(values)}")
-    f1, f2, f3 = (float(v) for v in values[-3:])
-    d1, d2 = f2 - f1, f3 - f2
-    if d2 == 0.0:
-        return f3, math.inf
-    if d1 == 0.0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
-        raise ValueError(
-            f"no asymptotic convergence in {values[-3:]}: differences {d1:.3g}, {d2:.3g}"
-        )
-    order = math.log(abs(d1 / d2)) / math.log(ratio)
-    return f3 + d2 / (ratio**order - 1.0), order
-
-
-__all__ = ["MMSResult", "MMS_MATERIAL", "VISCOSITIES", "observed_rates", "richardson", "solve_mms"]
+__all__ = ["MMSResult", "MMS_MATERIAL", "VISCOSITIES", "solve_mms"]

@@ -1,0 +1,55 @@
+"""Observed orders, Richardson extrapolation and cost exponents: plain numbers, no dolfinx."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def observed_rates(results: list, key: str) -> list[float]:
+    """Orders between successive levels: log(e_i / e_i+1) / log(h_i / h_i+1).
+
+    ``results`` have the attribute ``h`` (cell size) and the error attribute ``key``.
+    """
+    e = [getattr(r, key) for r in results]
+    h = [r.h for r in results]
+    return [math.log(e[i] / e[i + 1]) / math.log(h[i] / h[i + 1]) for i in range(len(e) - 1)]
+
+
+def richardson(values, ratio: float = 2.0) -> tuple[float, float]:
+    """Richardson extrapolation from the three finest of a sequence refined by ``ratio``.
+
+    Args:
+        values: a quantity on successively refined meshes (at least three).
+        ratio: refinement ratio between levels.
+
+    Returns:
+        (extrapolated value, observed order). The order is
+        log(|f1 - f2| / |f2 - f3|) / log(ratio) with f3 the finest.
+
+    Raises:
+        ValueError: if fewer than three values, or the differences do not decrease
+            monotonically (no asymptotic range: no order can be observed).
+    """
+    if len(values) < 3:
+        raise ValueError(f"richardson needs >= 3 levels, got {len(values)}")
+    f1, f2, f3 = (float(v) for v in values[-3:])
+    d1, d2 = f2 - f1, f3 - f2
+    if d2 == 0.0:
+        return f3, math.inf
+    if d1 == 0.0 or d1 * d2 < 0 or abs(d2) >= abs(d1):
+        raise ValueError(
+            f"no asymptotic convergence in {values[-3:]}: differences {d1:.3g}, {d2:.3g}"
+        )
+    order = math.log(abs(d1 / d2)) / math.log(ratio)
+    return f3 + d2 / (ratio**order - 1.0), order
+
+
+def fit_exponent(ndofs, seconds) -> float:
+    """Least-squares k in seconds ~ ndofs^k (NaN with fewer than two positive points)."""
+    pts = [(math.log(n), math.log(t)) for n, t in zip(ndofs, seconds) if n > 0 and t > 0]
+    if len(pts) < 2:
+        return math.nan
+    x, y = np.array(pts).T
+    return float(np.polyfit(x, y, 1)[0])
