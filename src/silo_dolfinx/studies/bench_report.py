@@ -29,7 +29,7 @@ def _step_cost(row: dict) -> float:
 
 
 def _targets(rows: list[dict]) -> list[str]:
-    """The [scale] targets evaluated on one group of rows (default or one variant)."""
+    """The speed and scale targets evaluated on one group of rows (default or one variant)."""
     out = []
     ok = [r for r in rows if r.get("converged")]
     timed = _timed(rows)
@@ -98,7 +98,7 @@ def _targets(rows: list[dict]) -> list[str]:
 
 
 def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = None) -> str:
-    """Bench.md: the per-phase table, fitted exponents, the targets of [scale], the linear study.
+    """Bench.md: the per-phase table, fitted exponents, the speed and scale targets, the linear study.
 
     ``ceiling``: rows of :func:`run_ceiling`, reported as the machine's limit on the speed-up.
     """
