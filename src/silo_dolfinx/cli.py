@@ -176,6 +176,14 @@ def parser() -> argparse.ArgumentParser:
             help="PETSc option of the linear solver (repeatable)",
         )
         n.add_argument(
+            "--error-bar",
+            choices=("auto", "on", "off"),
+            default="auto",
+            help="also solve a companion mesh with every element count halved and report each "
+            "qoi +- its estimated discretisation error (grid convergence index); auto: from "
+            "--refinement 4, where it costs 22-31 %% extra",
+        )
+        n.add_argument(
             "--allow-large",
             action="store_true",
             help="run even if the estimated memory exceeds 80 %% of this machine's",
@@ -304,12 +312,28 @@ def _main(argv: list[str] | None = None) -> int:
     problem = _on_rank0(comm, lambda: check_out(args.out, outputs, args.mesh))
     if problem is not None:
         return _error(comm, problem)
-    from .io import write_results  # dolfinx is imported only once the input is valid
-    from .quantities import discharge_unit
-    from .simulation import run
+    from .error_bar import AUTO_FROM_REFINEMENT, wanted
+    from .io import (
+        qoi_lines,
+        write_results,  # dolfinx is imported only once the input is valid
+    )
+    from .simulation import run, run_with_error_bar
 
     try:
-        result = run(scene, comm)
+        if wanted(scene.geometry, args.error_bar):
+            result = run_with_error_bar(scene, comm)
+        else:
+            result = run(scene, comm)
+            why = (
+                "--error-bar off"
+                if args.error_bar == "off"
+                else (
+                    f"--error-bar auto computes it from --refinement {AUTO_FROM_REFINEMENT} "
+                    "(below, the companion costs 38-102 % of a run of a few seconds); use "
+                    "--error-bar on"
+                )
+            )
+            result.error_bar = {"method": "none", "why": why}
     except ValueError as exc:  # e.g. a mesh without the needed groups
         return _error(comm, str(exc))
     try:
@@ -323,8 +347,8 @@ def _main(argv: list[str] | None = None) -> int:
             f"{s.iterations} iterations ({s.reason}), residual {s.residual:.3e}, "
             f"{result.wall_time_s:.2f} s -> {out}"
         )
-        unit = {"discharge": " " + discharge_unit(result.problem.kin.axisymmetric)}
-        for key, value in result.qoi.items():
-            print(f"  {key:<28s} {value:.6g}{unit.get(key, '')}")
+        print("\n".join(qoi_lines(result)))
+        if result.qoi_error is None:
+            print(f"  (no error bar: {result.error_bar.get('why', 'off')})")
         sys.stdout.flush()
     return 0 if result.solve.converged else 1

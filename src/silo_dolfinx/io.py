@@ -59,6 +59,8 @@ def summary(result: RunResult) -> dict:
         "phase_times_s": dict(pb.times),
         "top_inflow": result.top_flux,
         "qoi": result.qoi,
+        "qoi_error": result.qoi_error,
+        "error_bar": result.error_bar,
         "discharge_unit": quantities.discharge_unit(result.problem.kin.axisymmetric),
         "wellposedness": result.wellposedness,
         "rigidity": result.rigidity,
@@ -190,8 +192,17 @@ def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> N
         junction = getattr(result.scene.geometry, "junction_height", None)
         refs, _ = reference_curves(result.scene)
         label = run_label(result)
-        plots.wall_plot(result.wall, folder / "wall.png", label, junction, refs)
-        plots.axis_plot(result.axis, folder / "axis.png", label)
+        err = result.qoi_error or {}
+        peak = (
+            (result.qoi["max_wall_stress_kPa"], result.qoi["max_wall_stress_height_m"])
+            + tuple(err.get(k, 0.0) for k in ("max_wall_stress_kPa", "max_wall_stress_height_m"))
+            if err
+            else None
+        )
+        plots.wall_plot(
+            result.wall, folder / "wall.png", label + _error_caption(result), junction, refs, peak
+        )
+        plots.axis_plot(result.axis, folder / "axis.png", label + _error_caption(result))
 
 
 def run_label(result: RunResult) -> str:
@@ -202,6 +213,29 @@ def run_label(result: RunResult) -> str:
     return (
         f"{result.scene.name}, {ncells} cells, {s.solver}, law "
         f"{result.wellposedness['law']}: {state} (residual {s.residual:.1e})"
+    )
+
+
+def qoi_lines(result: RunResult) -> list[str]:
+    """The qoi as text lines, each with its error bar when there is one (console)."""
+    unit = {"discharge": " " + quantities.discharge_unit(result.problem.kin.axisymmetric)}
+    err = result.qoi_error or {}
+    return [
+        f"  {k:<28s} {v:.6g}" + (f" +- {err[k]:.2g}" if k in err else "") + unit.get(k, "")
+        for k, v in result.qoi.items()
+    ]
+
+
+def _error_caption(result: RunResult) -> str:
+    """Second caption line: the peak wall stress and the discharge with their error bars."""
+    err = result.qoi_error
+    if not err:
+        return "\nno error bar (summary.json: error_bar)"
+    q = result.qoi
+    unit = quantities.discharge_unit(result.problem.kin.axisymmetric)
+    return (
+        f"\npeak {q['max_wall_stress_kPa']:.4g} ± {err['max_wall_stress_kPa']:.2g} kPa, "
+        f"discharge {q['discharge']:.3g} ± {err['discharge']:.2g} {unit} (± est. error)"
     )
 
 

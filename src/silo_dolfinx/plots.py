@@ -17,6 +17,7 @@ def wall_plot(
     title: str = "",
     junction_height: float | None = None,
     references: list | None = None,
+    peak: tuple[float, float, float, float] | None = None,
 ) -> None:
     """Wall normal stress and shear traction (kPa) against height (m), with reference curves.
 
@@ -26,6 +27,8 @@ def wall_plot(
         title: the run's caption (scene, mesh, solver, converged or not).
         junction_height: height of the bin-hopper junction, m, if any.
         references: (label, heights m, kPa) curves, e.g. EN 1991-4's.
+        peak: (sigma_n kPa, height m, their estimated errors) of the peak, drawn as an error
+            bar, or None.
     """
     fig, ax = plt.subplots(figsize=(5.5, 6.0), layout="constrained")
     if junction_height is not None:
@@ -34,6 +37,17 @@ def wall_plot(
     ax.plot(wall[:, 3], wall[:, 0], "--", color="0.5", label="element pressure $p$")
     if wall.shape[1] > 4:
         ax.plot(wall[:, 4], wall[:, 0], "s-", ms=3, label=r"wall shear $\tau = t\cdot S\cdot n$")
+    if peak is not None:
+        ax.errorbar(
+            peak[0],
+            peak[1],
+            xerr=peak[2],
+            yerr=peak[3],
+            fmt="none",
+            ecolor="k",
+            capsize=4,
+            label="peak with its estimated error",
+        )
     for i, (label, y, value) in enumerate(references or []):
         ax.plot(value, y, ls=(0, (4, 2)), color=f"C{i + 2}", label=label)
     ax.set_xlabel("wall traction (kPa)")

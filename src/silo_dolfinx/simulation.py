@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from mpi4py import MPI
@@ -14,7 +15,7 @@ import dolfinx.mesh
 import numpy as np
 from dolfinx import fem
 
-from . import cell_law, quantities
+from . import cell_law, error_bar, quantities
 from .errors import SolverError
 from .history import SolveResult
 from .meshes import (
@@ -55,6 +56,10 @@ class RunResult:
             largest indicator (see :func:`wellposedness`).
         rigidity: the share of cells at the viscosity cap and whether it exceeds
             :data:`RIGID_SHARE` (see :func:`rigidity`).
+        qoi_error: estimated discretisation error of each qoi (same keys and units), or None
+            when no error bar was computed (see :func:`run_with_error_bar`).
+        error_bar: how the error bar was obtained (method, companion mesh, ratio, cost), or
+            why there is none.
     """
 
     scene: Scene
@@ -68,6 +73,8 @@ class RunResult:
     ellipticity: fem.Function
     wellposedness: dict
     rigidity: dict
+    qoi_error: dict | None = None
+    error_bar: dict = field(default_factory=lambda: {"method": "none"})
 
 
 #: Above this share of cells at the viscosity cap a run is flagged as nearly rigid.
@@ -176,6 +183,60 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         report,
         rigid,
     )
+
+
+def run_with_error_bar(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
+    """:func:`run`, plus a coarser companion mesh that gives every qoi an error bar.
+
+    The companion (:func:`silo_dolfinx.error_bar.companion_geometry`) is solved first, with
+    its progress log silenced; the estimate is :func:`silo_dolfinx.error_bar.estimate`. A user
+    mesh has no companion, and a companion that does not converge gives no error bar: both are
+    said in ``error_bar`` and on the console.
+    """
+    companion = error_bar.companion_geometry(scene.geometry)
+    if companion is None:
+        result = run(scene, comm)
+        result.error_bar = {"method": "none", "why": "no companion mesh for a user mesh"}
+        return result
+    tic = time.perf_counter()
+    quiet = [logging.getLogger(f"silo_dolfinx.{m}") for m in ("newton", "picard", "simulation")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:
+        lg.setLevel(logging.ERROR)
+    try:
+        coarse = run(dataclasses.replace(scene, geometry=companion), comm)
+        coarse_ok, why = coarse.solve.converged, coarse.solve.reason
+        coarse_cells = coarse.problem.tagged.mesh.topology.index_map(2).size_global
+        coarse_qoi = dict(coarse.qoi)
+    except SolverError as exc:
+        coarse_ok, why, coarse_cells, coarse_qoi = False, str(exc), 0, {}
+    finally:
+        for lg, level in zip(quiet, levels, strict=True):
+            lg.setLevel(level)
+    companion_s = time.perf_counter() - tic
+    result = run(scene, comm)
+    cells = result.problem.tagged.mesh.topology.index_map(2).size_global
+    info = {
+        "companion_cells": coarse_cells,
+        "companion_seconds": companion_s,
+        "companion_qoi": coarse_qoi,
+    }
+    if not coarse_ok or coarse_cells >= cells:
+        why = why if not coarse_ok else "the companion mesh is not coarser"
+        result.error_bar = {"method": "none", "why": f"companion not usable: {why}", **info}
+        if comm.rank == 0:
+            logger.warning("warning: no error bar: %s", result.error_bar["why"])
+        return result
+    ratio = error_bar.size_ratio(cells, coarse_cells)
+    result.qoi_error = error_bar.estimate(result.qoi, coarse_qoi, ratio)
+    result.error_bar = {
+        "method": "grid convergence index, two grids",
+        "safety_factor": error_bar.SAFETY,
+        "assumed_order": error_bar.ORDER,
+        "size_ratio": ratio,
+        **info,
+    }
+    return result
 
 
 def run_row(result: RunResult) -> dict:

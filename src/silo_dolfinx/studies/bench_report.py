@@ -98,7 +98,7 @@ def _targets(rows: list[dict]) -> list[str]:
 
 
 def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = None) -> str:
-    """Bench.md: the per-phase table, fitted exponents, the speed and scale targets, the linear study.
+    """Bench.md: per-phase table, fitted exponents, speed and scale targets, the linear study.
 
     ``ceiling``: rows of :func:`run_ceiling`, reported as the machine's limit on the speed-up.
     """

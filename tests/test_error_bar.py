@@ -1,0 +1,74 @@
+"""Error bars: the companion mesh, the grid convergence index, and what a run reports."""
+
+import json
+import math
+
+from mpi4py import MPI
+
+import pytest
+
+from silo_dolfinx import error_bar
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.meshes import HopperGeometry, SiloGeometry
+from silo_dolfinx.simulation import run_with_error_bar
+
+
+def test_companion_halves_every_count():
+    fine = SiloGeometry(refinement=4)
+    coarse = error_bar.companion_geometry(fine)
+    assert coarse.refinement == 1
+    assert (coarse.n_across, coarse.n_hopper, coarse.n_bin, coarse.layer_rows) == (18, 10, 16, 2)
+    # refinement 1 rounds up and keeps the wall layer
+    one = error_bar.companion_geometry(HopperGeometry())
+    assert (one.n_across, one.n_hopper, one.layer_rows) == (5, 7, 1)
+    assert error_bar.companion_geometry("my.msh") is None
+
+
+def test_grid_convergence_index_by_hand():
+    # Roache's two-grid GCI: 3 |f - c| / (rho - 1) with p = 1
+    assert error_bar.grid_convergence_index(10.0, 9.0, 2.0) == pytest.approx(3.0)
+    assert error_bar.grid_convergence_index(1.0, 1.2, 1.5) == pytest.approx(3 * 0.2 / 0.5)
+    assert error_bar.size_ratio(4 * 130, 130) == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="ratio"):
+        error_bar.grid_convergence_index(1.0, 2.0, 1.0)
+
+
+def test_auto_mode_from_refinement_4():
+    assert not error_bar.wanted(SiloGeometry(refinement=3), "auto")
+    assert error_bar.wanted(SiloGeometry(refinement=4), "auto")
+    assert error_bar.wanted(SiloGeometry(), "on") and not error_bar.wanted(SiloGeometry(), "off")
+    assert not error_bar.wanted("my.msh", "auto")
+
+
+def test_run_reports_the_estimate_of_its_companion():
+    # The estimate is the GCI of this run against the companion's own qoi (recorded), and the
+    # companion is the mesh with half the element counts (a quarter of the cells at r = 2).
+    result = run_with_error_bar(paper_scene("silo", refinement=2), MPI.COMM_WORLD)
+    bar = result.error_bar
+    cells = result.problem.tagged.mesh.topology.index_map(2).size_global
+    assert bar["companion_cells"] * 4 == cells
+    assert bar["size_ratio"] == pytest.approx(2.0)
+    for key, value in result.qoi.items():
+        expected = 3.0 * abs(value - bar["companion_qoi"][key])
+        assert result.qoi_error[key] == pytest.approx(expected, rel=1e-12)
+    # the 130-element companion's discharge is 30 % below: a 0.06 m^2/s error bar
+    assert 0.03 < result.qoi_error["discharge"] < 0.1
+
+
+def test_cli_prints_and_records_error_bars(mpi_tmp_path, capsys):
+    out = mpi_tmp_path / "eb"
+    assert cli_main(["run", "silo", "--out", str(out), "--error-bar", "on"]) == 0
+    comm = MPI.COMM_WORLD
+    if comm.rank == 0:
+        summary = json.loads((out / "summary.json").read_text())
+        assert set(summary["qoi_error"]) == set(summary["qoi"])
+        assert all(math.isfinite(v) and v > 0 for v in summary["qoi_error"].values())
+        printed = capsys.readouterr().out
+        assert "discharge" in printed and "+-" in printed
+    comm.Barrier()
+    off = mpi_tmp_path / "off"
+    assert cli_main(["run", "silo", "--out", str(off), "--outputs", "summary"]) == 0
+    if comm.rank == 0:
+        summary = json.loads((off / "summary.json").read_text())
+        assert summary["qoi_error"] is None and "--error-bar on" in summary["error_bar"]["why"]
