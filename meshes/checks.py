@@ -29,3 +29,9 @@ def below(name: str, value: float, limit: float, what: str) -> None:
     """Require 0 < value < limit."""
     if not (math.isfinite(value) and 0 < value < limit):
         raise RangeError(name, value, f"0 < {name} < {limit:.6g} m ({what})")
+
+
+def grading(name: str, value: float) -> None:
+    """Require a size ratio 0 < value <= 1 (1: uniform)."""
+    if not (math.isfinite(value) and 0 < value <= 1):
+        raise RangeError(name, value, f"0 < {name} <= 1 (a size ratio; 1 = uniform)")

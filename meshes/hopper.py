@@ -34,6 +34,11 @@ class HopperGeometry:
         n_bin: element rows in the bin (used only if bin_height > 0).
         refinement: integer factor multiplying every element count.
         order: geometric order of the gmsh cells, 1 (4-node) or 2 (complete 9-node).
+        column_grading: size of the bulk column at the wall over that at the axis, in (0, 1]
+            (1: uniform; smaller: finer towards the wall and the wall-outlet corner).
+        row_grading: size of the hopper rows at the outlet and at the top over that in the
+            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction).
+        bin_grading: size of the bin row at the junction over that at the top, in (0, 1].
     """
 
     half_angle_deg: float = 20.0
@@ -47,6 +52,9 @@ class HopperGeometry:
     n_bin: int = 4
     refinement: int = 1
     order: int = 1
+    column_grading: float = 1.0
+    row_grading: float = 1.0
+    bin_grading: float = 1.0
 
     def __post_init__(self):
         a = self.half_angle_deg
@@ -59,6 +67,8 @@ class HopperGeometry:
         for name in ("layer_rows", "n_across", "n_hopper", "n_bin", "refinement"):
             checks.count(name, getattr(self, name))
         checks.order(self.order)
+        for name in ("column_grading", "row_grading", "bin_grading"):
+            checks.grading(name, getattr(self, name))
         checks.below(
             "layer_thickness",
             self.layer_thickness,

@@ -37,6 +37,9 @@ class Profile:
     n_hopper: int
     n_bin: int
     order: int = 1
+    column_grading: float = 1.0
+    row_grading: float = 1.0
+    bin_grading: float = 1.0
 
     @classmethod
     def of(cls, geometry, outlet_half: float, hopper_height: float, bin_half: float) -> Profile:
@@ -53,6 +56,9 @@ class Profile:
             g.n_hopper * r,
             g.n_bin * r,
             g.order,
+            g.column_grading,
+            g.row_grading,
+            g.bin_grading,
         )
 
     @property
@@ -75,6 +81,11 @@ def _offset_point(p: Profile, y: float | None = None, x: float | None = None):
     ox, oy = p.outlet_half + p.layer_thickness * nx, p.layer_thickness * ny
     s = (y - oy) / dy if y is not None else (x - ox) / dx
     return ox + s * dx, oy + s * dy
+
+
+def _ratio(total: float, n: int) -> float:
+    """Per-element growth factor of a progression whose last / first size is ``total``."""
+    return total ** (1.0 / (n - 1)) if n > 1 else 1.0
 
 
 def mesh_profile(p: Profile, comm) -> TaggedMesh:
@@ -112,15 +123,23 @@ def build_profile(p: Profile) -> None:
 
     lines: dict[tuple[str, str], int] = {}
 
-    def line(a: str, b: str, n: int) -> int:
+    def line(a: str, b: str, n: int, grading: tuple[str, float] | None = None) -> int:
         tag = geo.addLine(pt[a], pt[b])
         lines[(a, b)] = tag
-        geo.mesh.setTransfiniteCurve(tag, n + 1)
+        kind, coef = grading if grading else ("Progression", 1.0)
+        geo.mesh.setTransfiniteCurve(tag, n + 1, kind, coef)
         return tag
 
     nh, na, nl, nb = p.n_hopper, p.n_across, p.layer_rows, p.n_bin
-    ab, bw, wj = line("A", "B", na), line("B", "W0", nl), line("W0", "J", nh)
-    bp, ad, dp, pj = line("B", "P", nh), line("A", "D", nh), line("D", "P", na), line("P", "J", nl)
+    # Grading: columns shrink from the axis to the wall (last / first size = column_grading);
+    # hopper rows are refined towards the outlet and the junction (gmsh "Bump": end / middle
+    # size ~ row_grading); bin rows grow from the junction up (first / last = bin_grading).
+    cols = ("Progression", _ratio(p.column_grading, na))
+    rows = ("Bump", p.row_grading) if p.row_grading < 1 else None
+    bins = ("Progression", _ratio(1 / p.bin_grading, nb))
+    ab, bw, wj = line("A", "B", na, cols), line("B", "W0", nl), line("W0", "J", nh, rows)
+    bp, ad = line("B", "P", nh, rows), line("A", "D", nh, rows)
+    dp, pj = line("D", "P", na, cols), line("P", "J", nl)
 
     def block(loop: list[int]) -> int:
         s = geo.addPlaneSurface([geo.addCurveLoop(loop)])
@@ -133,8 +152,12 @@ def build_profile(p: Profile) -> None:
     bulk, layer = [hopper_bulk], [hopper_layer]
     axis, wall, outlet = [ad], [wj], [ab, bw]
     if has_bin:
-        dta, ptl, jt = line("D", "Ta", nb), line("P", "Tl", nb), line("J", "T", nb)
-        tatl, tlt = line("Ta", "Tl", na), line("Tl", "T", nl)
+        dta, ptl, jt = (
+            line("D", "Ta", nb, bins),
+            line("P", "Tl", nb, bins),
+            line("J", "T", nb, bins),
+        )
+        tatl, tlt = line("Ta", "Tl", na, cols), line("Tl", "T", nl)
         bulk.append(block([dp, ptl, -tatl, -dta]))
         layer.append(block([pj, jt, -tlt, -ptl]))
         axis.append(dta)

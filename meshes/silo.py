@@ -33,6 +33,11 @@ class SiloGeometry:
         n_bin: element rows in the bin.
         refinement: integer factor multiplying every element count.
         order: geometric order of the gmsh cells, 1 (4-node) or 2 (complete 9-node).
+        column_grading: size of the bulk column at the wall over that at the axis, in (0, 1]
+            (1: uniform; smaller: finer towards the wall and the wall-outlet corner).
+        row_grading: size of the hopper rows at the outlet and at the top over that in the
+            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction).
+        bin_grading: size of the bin row at the junction over that at the top, in (0, 1].
     """
 
     bin_width: float = 1.0
@@ -46,6 +51,9 @@ class SiloGeometry:
     n_bin: int = 8
     refinement: int = 1
     order: int = 1
+    column_grading: float = 1.0
+    row_grading: float = 1.0
+    bin_grading: float = 1.0
 
     def __post_init__(self):
         for name in ("bin_width", "bin_height", "hopper_height", "outlet_width"):
@@ -54,6 +62,8 @@ class SiloGeometry:
         for name in ("layer_rows", "n_across", "n_hopper", "n_bin", "refinement"):
             checks.count(name, getattr(self, name))
         checks.order(self.order)
+        for name in ("column_grading", "row_grading", "bin_grading"):
+            checks.grading(name, getattr(self, name))
         checks.below(
             "layer_thickness",
             self.layer_thickness,

@@ -20,7 +20,16 @@ from .cases import CASE_DEFAULTS, GEOMETRY, paper_scene
 from .errors import RangeError
 from .material import CAPS, LAWS, Regularisation
 from .outdir import check_out
-from .scene import CELL_MEANS, SOLVERS, STEPS, NewtonOptions, Numerics, Scene, newton_flag
+from .scene import (
+    CELL_MEANS,
+    SOLVERS,
+    STEPS,
+    VISCOSITIES,
+    NewtonOptions,
+    Numerics,
+    Scene,
+    newton_flag,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -53,7 +62,14 @@ def _attribute_help(cls) -> dict[str, str]:
 
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
-CHOICES = {"cap": CAPS, "law": LAWS, "solver": SOLVERS, "cell_mean": CELL_MEANS, "step": STEPS}
+CHOICES = {
+    "cap": CAPS,
+    "law": LAWS,
+    "solver": SOLVERS,
+    "cell_mean": CELL_MEANS,
+    "step": STEPS,
+    "viscosity": VISCOSITIES,
+}
 
 
 def _add_dataclass_options(

@@ -90,6 +90,10 @@ class MixedProblem:
         mu_s = fem.Constant(mesh, float(num.mu0))
         load = mixed.body_force_load(kin, v, gravity) if load is None else load(v)
         F = mixed.residual(kin, u, p, v, q, mu, zeta, mu_s, load)
+        self.load_ufl, self.zeta, self.mu_s = load, zeta, mu_s
+        #: The viscosity in the stress, kPa s: the DG0 field here (the law at the points with
+        #: the pointwise option, :mod:`silo_dolfinx.pointwise`).
+        self.viscosity_ufl = self.mu
         dw = ufl.TrialFunction(W)
         self.F = fem.form(F)
         self.J = fem.form(ufl.derivative(F, self.w, dw))

@@ -60,6 +60,7 @@ class ViscoplasticProblem:
         self.mu = fem.Function(Q, name="viscosity")
         self.alpha = fem.Function(Q, name="penalty")
         self.p = fem.Function(Q, name="pressure")
+        self.viscosity_ufl = self.mu  # the viscosity in the stress, kPa s
 
         # Boundary conditions: zero normal velocity on the axis, prescribed data, no slip.
         V = self.V

@@ -57,7 +57,7 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     normal *= np.where(np.sum(normal * inward, axis=1) > 0, -1.0, 1.0)[:, None]
 
     d = problem.kin.strain_rate(problem.u)
-    s_inplane = 2 * problem.mu * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
+    s_inplane = 2 * problem.viscosity_ufl * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
     X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
     expr = fem.Expression(s_inplane, X, comm=problem.comm)
     s = (

@@ -22,6 +22,8 @@ Geometry = SiloGeometry | HopperGeometry | ChannelGeometry
 SOLVERS = ("newton", "picard")
 #: The per-cell mean of the viscosity at the 4 reduced points (eq. 52 is the arithmetic one).
 CELL_MEANS = ("auto", "arithmetic", "geometric")
+#: Where the viscosity lives: one value per cell (eq. 52), or the law at the quadrature points.
+VISCOSITIES = ("cell", "pointwise")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
@@ -133,6 +135,9 @@ class Numerics:
             ``"geometric"`` (exp of the mean of log mu), or ``"auto"`` (default: arithmetic with
             the paper's law, geometric with the well-posed one; see
             :func:`silo_dolfinx.cell_law.resolve_cell_mean`).
+        viscosity: ``"cell"`` (default: one viscosity per cell, the cell mean of eq. 52) or
+            ``"pointwise"`` (the law at the quadrature points, no mean: started from the cell
+            solution, then Newton by PETSc SNES; newton solver only).
         newton: knobs of the Newton solver.
         petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
@@ -148,11 +153,16 @@ class Numerics:
     rtol: float = 1e-8
     atol: float = 0.0
     cell_mean: str = "auto"
+    viscosity: str = "cell"
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
         if self.cell_mean not in CELL_MEANS:
             raise RangeError("cell_mean", self.cell_mean, f"one of {CELL_MEANS}")
+        if self.viscosity not in VISCOSITIES:
+            raise RangeError("viscosity", self.viscosity, f"one of {VISCOSITIES}")
+        if self.viscosity == "pointwise" and self.solver != "newton":
+            raise RangeError("viscosity", self.viscosity, "'cell' with --solver picard")
         if self.solver not in SOLVERS:
             raise RangeError("solver", self.solver, f"one of {SOLVERS}")
         for name in ("rtol", "atol"):

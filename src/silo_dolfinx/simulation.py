@@ -31,6 +31,7 @@ from .meshes import (
 from .mixed import MixedProblem
 from .newton import solve_newton
 from .picard import solve_picard
+from .pointwise import solve_pointwise
 from .problem import ViscoplasticProblem
 from .scene import Scene
 from .solved import SolvedProblem
@@ -136,7 +137,12 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         solve = solve_picard(problem, num.epsilon, num.max_iterations, num.mu0, num.rtol)
     else:
         problem = MixedProblem(tagged, scene)
-        solve = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+        if num.viscosity == "pointwise":
+            solve = solve_pointwise(problem, num)
+        else:
+            solve = solve_newton(
+                problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton
+            )
     wall = quantities.wall_stress(problem)
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")

@@ -31,6 +31,7 @@ class SolvedProblem(Protocol):
         u: velocity, m/s (Q2).
         p: element pressure, kPa (DG0, mean at the 4 reduced points).
         mu: element viscosity, kPa s (DG0, eq. 52).
+        viscosity_ufl: the viscosity in the stress, kPa s: ``mu``, or the law at the points.
         law: the materials at the reduced points (eq. 52 means, ellipticity indicator).
         times: seconds spent per phase.
     """
@@ -43,6 +44,7 @@ class SolvedProblem(Protocol):
     u: fem.Function
     p: fem.Function
     mu: fem.Function
+    viscosity_ufl: object
     law: CellLaw
     times: PhaseTimes
 

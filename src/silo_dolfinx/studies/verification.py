@@ -13,8 +13,9 @@ The scheme users run is solved by the solver itself: :class:`~silo_dolfinx.mixed
 :class:`~silo_dolfinx.cell_law.CellLaw`) and :func:`~silo_dolfinx.newton.solve_newton`, with
 the manufactured load in place of gravity. The DG0 viscosity is an O(h) approximation of mu, so
 the expected orders are u L2 2, u H1 1. The ``pointwise`` variant evaluates the law at the
-quadrature points instead (same residual form, solved by PETSc SNES from the exact solution):
-expected u L2 3, u H1 2. Units: m, kPa, s.
+quadrature points instead: the solver's ``--viscosity pointwise`` option
+(:mod:`silo_dolfinx.pointwise`, started from the cell-mean solution): expected u L2 3, u H1 2.
+Units: m, kPa, s.
 """
 
 from __future__ import annotations
@@ -25,20 +26,20 @@ from dataclasses import dataclass
 
 from mpi4py import MPI
 
-import basix.ufl
 import dolfinx.fem.petsc
 import numpy as np
 import ufl
 from dolfinx import fem, mesh
 
 from ..boundary import velocity_bcs
-from ..forms import mixed, penalty
+from ..forms import penalty
 from ..forms.kinematics import Kinematics
 from ..material import GrayStiles, Newtonian, Regularisation
 from ..meshes import ChannelGeometry
 from ..meshes.groups import TaggedMesh
 from ..mixed import MixedProblem
 from ..newton import solve_newton
+from ..pointwise import solve_pointwise
 from ..scene import Numerics, Scene
 
 #: Material of the manufactured solutions: friction, cohesion and m != 1 all active.
@@ -164,18 +165,29 @@ def solve_mms(
 
     V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
-    if formulation == "mixed" and viscosity != "pointwise":
+    if formulation == "mixed":
+        pointwise = viscosity == "pointwise"
+        numerics = Numerics(
+            zeta=zeta,
+            mu0=1.0,
+            cell_mean="geometric" if pointwise else viscosity,
+            viscosity="pointwise" if pointwise else "cell",
+            rtol=1e-11,
+        )
         scene = Scene(
             "mms",
             kinematics,
             ChannelGeometry(width=1.0, height=1.0),
             material,
-            numerics=Numerics(zeta=zeta, mu0=1.0, cell_mean=viscosity, rtol=1e-11),
+            numerics=numerics,
             prescribed={"outlet": exact_u},
         )
         pb = MixedProblem(tagged, scene, load=load)
         tic = time.perf_counter()
-        record = solve_newton(pb, 1.0, rtol=1e-11)
+        if pointwise:
+            record = solve_pointwise(pb, numerics)
+        else:
+            record = solve_newton(pb, 1.0, rtol=1e-11)
         seconds = time.perf_counter() - tic
         if not record.converged:
             raise RuntimeError(f"manufactured solution n = {n}: {record.reason}")
@@ -183,49 +195,25 @@ def solve_mms(
         return _errors(
             n, tagged, kin, uh, ph, u_ex, p_ex, pb.ndofs_total, record.iterations, seconds, dx_hi
         )
-    return _solve_with_snes(
-        n, tagged, kin, V, exact_u, u_ex, p_ex, law, load, zeta, material, formulation, dx_hi
-    )
+    return _solve_with_snes(n, tagged, kin, V, exact_u, u_ex, p_ex, zeta, material, load, dx_hi)
 
 
 def _solve_with_snes(
-    n, tagged, kin, V, exact_u, u_ex, p_ex, law, load, zeta, material, formulation, dx_hi
+    n, tagged, kin, V, exact_u, u_ex, p_ex, zeta, material, load, dx_hi
 ) -> MMSResult:
-    """The pointwise-viscosity mixed form or the Newtonian penalty form, by PETSc SNES."""
+    """The Newtonian penalty form (eq. 47, u only) by PETSc SNES, from the exact solution."""
     msh = tagged.mesh
     scene = Scene("mms", kin.kind, ChannelGeometry(), material, prescribed={"outlet": exact_u})
-    if formulation == "mixed":
-        cell = msh.basix_cell()
-        el_u = basix.ufl.element("Lagrange", cell, 2, shape=(2,))
-        W = fem.functionspace(
-            msh, basix.ufl.mixed_element([el_u, basix.ufl.element("DG", cell, 1)])
-        )
-        w = fem.Function(W)
-        u, p = ufl.split(w)
-        v, q = ufl.TestFunctions(W)
-        F = mixed.residual(kin, u, p, v, q, law(u, p), zeta, fem.Constant(msh, 1.0), load(v))
-        bcs = velocity_bcs(tagged, scene, W.sub(0))
-        _, vmap = W.sub(0).collapse()
-        Q, qmap = W.sub(1).collapse()
-        start_u, start_p = fem.Function(V), fem.Function(Q)
-        start_u.interpolate(exact_u)
-        start_p.interpolate(fem.Expression(p_ex, Q.element.interpolation_points))
-        w.x.array[vmap], w.x.array[qmap] = start_u.x.array, start_p.x.array
-    else:
-        W = V
-        w = fem.Function(V)
-        v = ufl.TestFunction(V)
-        mu = material.mu
-        F = penalty.bilinear_form(kin, w, v, mu, zeta * mu) - load(v)
-        bcs = velocity_bcs(tagged, scene, V)
-        w.interpolate(exact_u)
-    # Start from the interpolated exact solution: this verifies the discretisation, not the
-    # globalisation (the solver's own globalisation runs the eq. 52 rows).
+    w = fem.Function(V)
+    v = ufl.TestFunction(V)
+    mu = material.mu
+    F = penalty.bilinear_form(kin, w, v, mu, zeta * mu) - load(v)
+    w.interpolate(exact_u)
     problem = dolfinx.fem.petsc.NonlinearProblem(
         F,
         w,
-        bcs=bcs,
-        petsc_options_prefix=f"mms_{kin.kind}_{formulation}_",
+        bcs=velocity_bcs(tagged, scene, V),
+        petsc_options_prefix=f"mms_{kin.kind}_penalty_",
         petsc_options={
             "snes_type": "newtonls",
             "snes_linesearch_type": "bt",
@@ -246,16 +234,13 @@ def _solve_with_snes(
             f"manufactured solution n = {n}: SNES did not converge "
             f"(reason {snes.getConvergedReason()})"
         )
-    if W is V:  # eq. 46 is meaningful at the reduced points only: measure p there
-        uh, ph, p_measure = w, -zeta * mu * kin.divergence(w), penalty.reduced_measure(msh)
-    else:
-        (uh, ph), p_measure = ufl.split(w), dx_hi
-    ndofs = W.dofmap.index_map.size_global * W.dofmap.index_map_bs
+    ph = -zeta * mu * kin.divergence(w)  # eq. 46: meaningful at the reduced points only
+    ndofs = V.dofmap.index_map.size_global * V.dofmap.index_map_bs
     return _errors(
         n,
         tagged,
         kin,
-        uh,
+        w,
         ph,
         u_ex,
         p_ex,
@@ -263,7 +248,7 @@ def _solve_with_snes(
         snes.getIterationNumber(),
         seconds,
         dx_hi,
-        p_measure,
+        penalty.reduced_measure(msh),
     )
 
 

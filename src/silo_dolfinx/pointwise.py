@@ -1,0 +1,139 @@
+"""The law at the quadrature points instead of one viscosity per cell (no eq. 52 mean).
+
+The residual is the mixed form of :mod:`silo_dolfinx.forms.mixed` with mu the law itself,
+evaluated wherever the form is integrated (3x3 points for the deviatoric term, the reduced 2x2
+points for the continuity row), one law per material group. It is solved by Newton's method
+(PETSc SNES ``newtonls`` with a backtracking line search, exact Jacobian by UFL, MUMPS) started
+from the converged cell-mean solution of the default solver, which is close: the pointwise
+solve then needs a few Newton steps. The output fields ``mu`` hold the cell means of the law
+for display; the stress uses the law at the points. Units: m, kPa, s.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+from petsc4py import PETSc
+
+import dolfinx.fem.petsc
+import ufl
+from dolfinx import fem
+
+from .forms import mixed
+from .history import Iteration, SolveResult, Stop
+from .mixed import MixedProblem
+from .newton import solve_newton
+from .scene import Numerics
+
+logger = logging.getLogger(__name__)
+
+
+def law_at_points(problem: MixedProblem) -> ufl.core.expr.Expr:
+    """The scene's law as one UFL expression in the state, per material group (kPa s).
+
+    With a wall layer, a DG0 indicator of its cells switches between the two materials.
+    """
+    values = [g.mu if g.mu is not None else g.value for g in problem.law.groups]
+    if len(values) == 1:
+        return ufl.as_ufl(values[0])
+    wall = fem.Function(problem.mu.function_space, name="wall_layer")
+    cells = problem.law.groups[1].cells
+    wall.x.array[wall.function_space.dofmap.list[cells, 0]] = 1.0
+    wall.x.scatter_forward()
+    return (1 - wall) * values[0] + wall * values[1]
+
+
+def solve_pointwise(problem: MixedProblem, numerics: Numerics) -> SolveResult:
+    """Solve with the law at the quadrature points (collective).
+
+    Args:
+        problem: the mixed problem (its cell mean gives the starting point).
+        numerics: mu0, rtol, atol, max_iterations and the Newton options of the start.
+
+    Returns:
+        One record: the start's steps, then the pointwise Newton steps (method
+        ``pointwise``); ``stop`` and ``reason`` are those of the pointwise solve.
+    """
+    num, comm = numerics, problem.comm
+    record = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+    if not record.converged:
+        record.reason = f"the cell-mean start did not converge: {record.reason}"
+        return record
+    begin = time.perf_counter()
+    u, p = ufl.split(problem.w)
+    v, q = ufl.TestFunctions(problem.W)
+    mu = law_at_points(problem)
+    F = mixed.residual(problem.kin, u, p, v, q, mu, problem.zeta, problem.mu_s, problem.load_ufl)
+    f = problem.load_norm
+    nonlinear = dolfinx.fem.petsc.NonlinearProblem(
+        F,
+        problem.w,
+        bcs=problem.bcs,
+        petsc_options_prefix="silo_pointwise_",
+        petsc_options={
+            "snes_type": "newtonls",
+            "snes_linesearch_type": "bt",
+            "snes_rtol": 0.0,
+            "snes_atol": max(num.rtol * f, num.atol),
+            "snes_stol": 0.0,
+            "snes_max_it": 50,
+            "ksp_type": "preonly",
+            "pc_type": "lu",
+            "pc_factor_mat_solver_type": "mumps",
+        },
+    )
+    snes = nonlinear.solver
+    tic = [time.perf_counter()]
+    offset = record.iterations
+
+    def monitor(_snes, its, fnorm):
+        if its == 0:
+            return
+        record.history.append(
+            Iteration(
+                offset + its,
+                math.nan,  # change and viscosity range: not evaluated inside SNES
+                fnorm / f,
+                math.nan,
+                math.nan,
+                time.perf_counter() - tic[0],
+                "pointwise",
+                math.inf,
+                record.linear_solves + its,
+            )
+        )
+        tic[0] = time.perf_counter()
+        if comm.rank == 0:
+            logger.info("pointwise %3d  residual %.3e", offset + its, fnorm / f)
+
+    snes.setMonitor(monitor)
+    nonlinear.solve()
+    reason = snes.getConvergedReason()
+    its = snes.getIterationNumber()
+    residual = snes.getFunctionNorm() / f
+    problem.viscosity_ufl = mu
+    problem.w.x.scatter_forward()
+    problem.finalise_fields()
+    record.linear_solves += its
+    record.wall_time_s += time.perf_counter() - begin
+    record.solver = "newton, pointwise viscosity"
+    if reason > 0 and math.isfinite(residual):
+        record.finish(
+            Stop.CONVERGED,
+            f"pointwise: true residual {residual:.3e} <= rtol "
+            f"{num.rtol:g} after {its} Newton steps from the cell-mean solution",
+        )
+    else:
+        stop = (
+            Stop.ITERATION_LIMIT
+            if reason == PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT
+            else (Stop.DIVERGED)
+        )
+        record.finish(
+            stop,
+            f"pointwise Newton stopped: PETSc SNES reason {reason} after {its} "
+            f"steps at residual {residual:.3e}",
+        )
+    return record

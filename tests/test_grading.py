@@ -1,0 +1,55 @@
+"""Graded meshes and the pointwise viscosity option."""
+
+from mpi4py import MPI
+
+import numpy as np
+import pytest
+
+from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.errors import RangeError
+from silo_dolfinx.meshes import SiloGeometry, build_silo
+from silo_dolfinx.scene import Numerics
+from silo_dolfinx.simulation import run
+
+
+def _row_heights(geometry):
+    """Sorted distinct node heights on the axis (x = 0) of the silo mesh, gathered."""
+    tagged = build_silo(geometry, MPI.COMM_WORLD)
+    x = tagged.mesh.geometry.x
+    on_axis = x[np.abs(x[:, 0]) < 1e-12, 1]
+    heights = np.concatenate(MPI.COMM_WORLD.allgather(on_axis))
+    return np.unique(np.round(heights, 12))
+
+
+def test_row_grading_refines_outlet_and_junction_keeps_counts():
+    uniform = _row_heights(SiloGeometry(refinement=2))
+    graded = _row_heights(SiloGeometry(refinement=2, row_grading=0.2, bin_grading=0.5))
+    assert uniform.size == graded.size  # the same rows, moved
+    n = 2 * SiloGeometry().n_hopper  # the first rows on the axis are the hopper's
+    rows, bins = np.diff(graded)[:n], np.diff(graded)[n:]
+    assert rows[0] < 0.5 * rows[n // 2] and rows[-1] < 0.5 * rows[n // 2]
+    assert bins[0] == pytest.approx(0.5 * bins[-1], rel=1e-6)  # junction row / top row
+    assert np.allclose(np.diff(uniform)[:n], np.diff(uniform)[0])
+
+
+@pytest.mark.parametrize("name", ["row_grading", "column_grading", "bin_grading"])
+@pytest.mark.parametrize("value", [0.0, 1.5])
+def test_grading_out_of_range(name, value):
+    with pytest.raises(RangeError, match=rf"^{name} = .*0 < {name} <= 1") as info:
+        SiloGeometry(**{name: value})
+    assert info.value.flag == "--" + name.replace("_", "-")
+
+
+def test_pointwise_needs_the_newton_solver():
+    with pytest.raises(RangeError, match="viscosity"):
+        Numerics(viscosity="pointwise", solver="picard")
+
+
+def test_pointwise_run_is_converged_and_differs_from_the_cell_mean():
+    # The law at the quadrature points is a different discretisation: on the coarse silo its
+    # discharge is far closer to the fine-mesh value (0.098 m^2/s) than the cell mean's 0.049.
+    cell = run(paper_scene("silo"), MPI.COMM_WORLD)
+    point = run(paper_scene("silo", viscosity="pointwise"), MPI.COMM_WORLD)
+    assert point.solve.converged and point.solve.residual <= 1e-8
+    assert any(h.method == "pointwise" for h in point.solve.history)
+    assert cell.qoi["discharge"] < 0.06 < point.qoi["discharge"] < 0.1
