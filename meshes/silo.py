@@ -36,7 +36,9 @@ class SiloGeometry:
         column_grading: size of the bulk column at the wall over that at the axis, in (0, 1]
             (1: uniform; smaller: finer towards the wall and the wall-outlet corner).
         row_grading: size of the hopper rows at the outlet and at the top over that in the
-            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction).
+            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction;
+            default 0.1, chosen by measurement: docs/accuracy/grading.md; 1: the paper's
+            uniform layout).
         bin_grading: size of the bin row at the junction over that at the top, in (0, 1].
     """
 
@@ -52,7 +54,7 @@ class SiloGeometry:
     refinement: int = 1
     order: int = 1
     column_grading: float = 1.0
-    row_grading: float = 1.0
+    row_grading: float = 0.1
     bin_grading: float = 1.0
 
     def __post_init__(self):

@@ -15,7 +15,8 @@ from mpi4py import MPI
 from silo_dolfinx.studies.error_bars import assess, references, report, run_cases
 from silo_dolfinx.tables import write_rows
 
-LEVELS = Path(__file__).resolve().parents[1] / "docs" / "wellposedness"
+#: The mesh-family study whose extrapolations are the references.
+GRADING = Path(__file__).resolve().parents[1] / "docs" / "accuracy" / "grading.csv"
 
 
 def main(argv=None) -> int:
@@ -26,7 +27,7 @@ def main(argv=None) -> int:
     ap.add_argument("--hopper", default="1,2,3,4,6,8")
     args = ap.parse_args(argv)
     cases = [(c, int(r)) for c in ("silo", "hopper") for r in getattr(args, c).split(",") if r]
-    refs = {c: references(LEVELS / c / "levels.csv") for c in ("silo", "hopper")}
+    refs = references(GRADING)
     rows = run_cases(cases)
     checks = assess(rows, refs)
     if MPI.COMM_WORLD.rank == 0:

@@ -22,7 +22,7 @@ def _row_heights(geometry):
 
 
 def test_row_grading_refines_outlet_and_junction_keeps_counts():
-    uniform = _row_heights(SiloGeometry(refinement=2))
+    uniform = _row_heights(SiloGeometry(refinement=2, row_grading=1.0))
     graded = _row_heights(SiloGeometry(refinement=2, row_grading=0.2, bin_grading=0.5))
     assert uniform.size == graded.size  # the same rows, moved
     n = 2 * SiloGeometry().n_hopper  # the first rows on the axis are the hopper's

@@ -17,7 +17,7 @@ from silo_dolfinx.newton import diagnose, solve_newton
 from silo_dolfinx.scene import NewtonOptions, Scene
 from silo_dolfinx.simulation import build_mesh, run
 
-SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
+SMALL = dict(n_across=4, n_hopper=3, n_bin=3, row_grading=1.0)
 
 
 def _relative_difference(a: np.ndarray, b: np.ndarray) -> float:
@@ -121,7 +121,7 @@ def test_named_stop_diverged():
     # no damping at all (dt = 1e12, no step cap) from the first Picard iterate, no rejection;
     # the paper's law (with the well-posed law these undamped steps converge)
     result = solve_newton(
-        mixed_problem(small=False, law="paper"),
+        mixed_problem(small=False, law="paper", row_grading=1.0),
         mu0=150.0,
         options=NewtonOptions(shift0=1e-12, max_rejections=0, max_log_step=math.inf),
     )
@@ -166,7 +166,7 @@ def test_halved_step_saves_the_rejection():
     # fewer solves.
     runs = {}
     for backtracks in (0, 1):
-        problem = mixed_problem(small=False, law="paper")
+        problem = mixed_problem(small=False, law="paper", row_grading=1.0)
         options = NewtonOptions(backtracks=backtracks)
         result = solve_newton(problem, mu0=150.0, rtol=1e-10, options=options)
         assert result.converged, result.reason

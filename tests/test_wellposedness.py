@@ -221,17 +221,17 @@ def test_wellposed_law_with_cohesion(kinematics, c, m):
 
 
 def test_a_nearly_rigid_run_is_flagged(caplog):
-    # The paper's law leaves the 130-element hopper nearly rigid (about 92 % of the cells at the
-    # cap): the run warns and flags it; the well-posed law's hopper flows, unflagged.
+    # The paper's law leaves the paper's 130-element hopper nearly rigid (about 92 % of the cells at
+    # the cap): the run warns and flags it; the well-posed law's hopper flows, unflagged.
     from mpi4py import MPI
 
     from silo_dolfinx.cases import paper_scene
     from silo_dolfinx.simulation import run
 
     with caplog.at_level("WARNING", logger="silo_dolfinx.simulation"):
-        rigid = run(paper_scene("hopper", law="paper"), MPI.COMM_WORLD).rigidity
+        rigid = run(paper_scene("hopper", law="paper", row_grading=1.0), MPI.COMM_WORLD).rigidity
     assert rigid["mostly_rigid"] and rigid["cells_at_cap_share"] > 0.8
     if MPI.COMM_WORLD.rank == 0:
         assert any("viscosity cap" in r.getMessage() for r in caplog.records)
-    flowing = run(paper_scene("hopper"), MPI.COMM_WORLD).rigidity
+    flowing = run(paper_scene("hopper", row_grading=1.0), MPI.COMM_WORLD).rigidity
     assert not flowing["mostly_rigid"] and flowing["cells_at_cap_share"] < 0.2

@@ -197,7 +197,7 @@ def parser() -> argparse.ArgumentParser:
             default="auto",
             help="also solve a companion mesh with every element count halved and report each "
             "qoi +- its estimated discretisation error (grid convergence index); auto: from "
-            "--refinement 4, where it costs 22-31 %% extra",
+            "--refinement 4, where it costs 22-30 %% extra",
         )
         n.add_argument(
             "--allow-large",
@@ -345,7 +345,7 @@ def _main(argv: list[str] | None = None) -> int:
                 if args.error_bar == "off"
                 else (
                     f"--error-bar auto computes it from --refinement {AUTO_FROM_REFINEMENT} "
-                    "(below, the companion costs 38-102 % of a run of a few seconds); use "
+                    "(below, the companion costs 33-152 % of a run of a few seconds); use "
                     "--error-bar on"
                 )
             )

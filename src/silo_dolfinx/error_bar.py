@@ -34,7 +34,7 @@ _COUNTS = {
 
 
 #: Refinement from which ``--error-bar auto`` computes the error bar: the companion then cost
-#: 22-31 % of the run (38-102 % below, where the fixed costs of a sub-second run dominate;
+#: 22-30 % of the run (33-152 % below, where the fixed costs of a sub-second run dominate;
 #: docs/accuracy/error_bars.md).
 AUTO_FROM_REFINEMENT = 4
 #: The values of ``--error-bar``.

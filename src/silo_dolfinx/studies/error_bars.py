@@ -1,10 +1,11 @@
 """Reliability of the error bar: does the estimate bracket the error against a reference?
 
-Each case is a built-in scene at one refinement solved with its companion
-(:func:`silo_dolfinx.simulation.run_with_error_bar`). The reference of each qoi is the finest
-level of the scene's refinement series (``docs/wellposedness/<scene>/levels.csv``), whose own
-uncertainty is stated as its difference to the level before. A case brackets a qoi when
-|q - q_ref| <= estimate; the effectivity is estimate / |q - q_ref|. Units: those of each qoi.
+Each case is a built-in scene at one refinement (default mesh grading) solved with its companion
+(:func:`silo_dolfinx.simulation.run_with_error_bar`). The reference of each qoi is that of the
+mesh-family study (:func:`silo_dolfinx.studies.grading.references`: Richardson extrapolation of
+the finest graded, pointwise-viscosity levels, with its uncertainty). A case brackets a qoi
+when |q - q_ref| <= estimate; the effectivity is estimate / |q - q_ref|. Units: those of each
+qoi.
 """
 
 from __future__ import annotations
@@ -19,20 +20,15 @@ from ..cases import paper_scene
 from ..error_bar import SAFETY
 from ..simulation import run_with_error_bar
 from ..tables import markdown_table, read_rows
+from . import grading
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
 
 
-def references(levels_csv: Path) -> dict:
-    """Per qoi: (value at the finest level, |difference to the level before|, finest r)."""
-    rows = sorted(
-        (r for r in read_rows(levels_csv) if r.get("converged")), key=lambda r: r["refinement"]
-    )
-    finest, before = rows[-1], rows[-2]
-    return {
-        k: (finest[k], abs(finest[k] - before[k]), finest["refinement"], before["refinement"])
-        for k in QOI
-    }
+def references(grading_csv: Path) -> dict[str, dict]:
+    """Per scene and qoi: (reference, uncertainty, how) from the mesh-family study's rows."""
+    rows = read_rows(grading_csv)
+    return {c: grading.references([r for r in rows if r["case"] == c]) for c in ("silo", "hopper")}
 
 
 def run_cases(cases: list[tuple[str, int]], comm: MPI.Comm = MPI.COMM_WORLD) -> list[dict]:
@@ -68,9 +64,7 @@ def assess(rows: list[dict], refs: dict[str, dict]) -> list[dict]:
     for r in rows:
         ref = refs[r["case"]]
         for k in QOI:
-            value, _, finest, _ = ref[k]
-            if r["refinement"] >= finest:
-                continue
+            value = ref[k][0]
             true = abs(r[k] - value)
             est = r[f"{k}_error"]
             out.append(
@@ -95,18 +89,18 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
         "",
         f"Each case is solved with its companion mesh (every element count halved) on {ranks} "
         f"rank(s); the estimate is the two-grid grid convergence index with safety factor "
-        f"{SAFETY:g} and assumed order 1 (`silo_dolfinx.error_bar`). References: the finest "
-        "level of each scene's refinement series (docs/wellposedness/<scene>/levels.md), "
-        "with its own uncertainty taken as its difference to the level before it.",
+        f"{SAFETY:g} and assumed order 1 (`silo_dolfinx.error_bar`). References: the "
+        "extrapolations of the mesh-family study ([grading.md](grading.md)), with their own "
+        "uncertainty.",
         "",
         "## References",
         "",
     ]
     table = []
     for case, ref in refs.items():
-        for k, (value, unc, finest, before) in ref.items():
-            table.append([case, k, f"{value:.5g}", f"{unc:.2g} (r = {finest} against {before})"])
-    lines += markdown_table(["scene", "qoi", "reference (finest r)", "its uncertainty"], table)
+        for k, (value, unc, how) in ref.items():
+            table.append([case, k, f"{value:.5g}", f"{unc:.2g}", how])
+    lines += markdown_table(["scene", "qoi", "reference", "its uncertainty", "from"], table)
     lines += ["", "## Cost of the companion", ""]
     table = [
         [

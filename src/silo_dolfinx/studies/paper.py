@@ -43,8 +43,8 @@ class Task:
     fields: bool = False
 
     def params(self) -> dict:
-        """Scene overrides of this task."""
-        p = {"refinement": self.refinement}
+        """Scene overrides of this task: the paper's uniform layout, times the refinement."""
+        p = {"refinement": self.refinement, "row_grading": 1.0}
         if self.parameter:
             p[self.parameter] = self.value
         return p
