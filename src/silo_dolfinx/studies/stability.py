@@ -95,7 +95,8 @@ def report(rows, solvers) -> str:
         "Newton: pseudo-transient Newton on the log viscosities (Krylov or direct Woodbury "
         "steps, exact (u, p) Newton at the end) to a true residual of 1e-8. Picard: the "
         "paper's protocol (epsilon = 0.01 on the velocity change; its final true residual "
-        "is shown). Base scene: the default plane silo (graded mesh), default (well-posed) law unless "
+        "is shown). Base scene: the default plane silo (graded mesh), default (well-posed) law "
+        "unless "
         "`--param law=paper`. 'ill-posed': the larger of the bulk's and the wall layer's share "
         "of cells where the steady equations are not elliptic at the solution.",
         "",
