@@ -113,9 +113,12 @@ def report(rows: list[dict], ranks: int) -> str:
                 table.append([r["family"], r["refinement"], "-", "-", r.get("reason", "failed")])
                 continue
             errs = [f"{r[k]:.5g} ({100 * (r[k] - refs[k][0]) / refs[k][0]:+.2f})" for k in QOI]
-            table.append([r["family"], r["refinement"], r["cells"], f"{r['seconds']:.1f}", *errs])
+            steps = f"{r['iterations']} / {r['linear_solves']}"
+            table.append(
+                [r["family"], r["refinement"], r["cells"], steps, f"{r['seconds']:.1f}", *errs]
+            )
         lines += [""] + markdown_table(
-            ["mesh", "r", "cells", "s", *(f"{k} (err %)" for k in QOI)], table
+            ["mesh", "r", "cells", "steps / solves", "s", *(f"{k} (err %)" for k in QOI)], table
         )
         lines += ["", "Observed orders of the discharge (successive differences): "]
         for fam in dict.fromkeys(r["family"] for r in mine):
