@@ -150,6 +150,31 @@ class CellLaw:
         return shares
 
 
+class ReducedPointMean:
+    """A DG0 field kept equal to the mean of an expression over each cell's 4 reduced points.
+
+    Used for the element pressure (eq. 46 averaged, or the mixed pressure) of both problems.
+
+    Args:
+        expr: the expression (UFL scalar).
+        target: the DG0 field to fill (owned cells; ghosts by scatter).
+    """
+
+    def __init__(self, expr, target: fem.Function):
+        mesh = target.function_space.mesh
+        n = mesh.topology.index_map(mesh.topology.dim).size_local
+        self.mesh, self.target = mesh, target
+        self._cells = np.arange(n, dtype=np.int32)
+        self._dofs = target.function_space.dofmap.list[:n, 0]
+        self._kernel = fem.Expression(expr, REDUCED_POINTS, comm=mesh.comm)
+
+    def update(self) -> None:
+        """Evaluate the expression at the points and store the cell means."""
+        values = self._kernel.eval(self.mesh, self._cells)
+        self.target.x.array[self._dofs] = values.mean(axis=1).reshape(-1)
+        self.target.x.scatter_forward()
+
+
 def rigid_viscosity(scene: Scene) -> float | None:
     """Viscosity from which a cell counts as rigid (at the cap), kPa s; None if no cap.
 

@@ -25,7 +25,7 @@ import ufl
 from dolfinx import fem
 
 from .boundary import velocity_bcs
-from .cell_law import REDUCED_POINTS, CellLaw
+from .cell_law import CellLaw, ReducedPointMean
 from .forms import mixed, penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
@@ -103,9 +103,8 @@ class MixedProblem:
         # DG0-tested form whose derivative is H = dM/dw. Dividing by |det J| turns dx into the
         # reference weights, which sum to 1 on the unit square: exactly the plain mean of eq. 52.
         num_local = mesh.topology.index_map(tdim).size_local
-        self._cells = np.arange(num_local, dtype=np.int32)
         self._dof_of_cell = Q.dofmap.list[:num_local, 0]
-        self._p_expr = fem.Expression(p, REDUCED_POINTS, comm=self.comm)
+        self._pressure = ReducedPointMean(p, self.p)
         self.law = CellLaw(tagged, scene, kin.strain_rate(u), p)
         psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
         dx_tags = ufl.Measure(
@@ -257,9 +256,7 @@ class MixedProblem:
         """Fill the output fields u (Q2), p (DG0 mean at the reduced points) and mu = M(w)."""
         self.u.x.array[:] = self.w.x.array[self._v_to_w]
         self.u.x.scatter_forward()
-        values = self._p_expr.eval(self.tagged.mesh, self._cells)
-        self.p.x.array[self._dof_of_cell] = values.mean(axis=1).reshape(-1)
-        self.p.x.scatter_forward()
+        self._pressure.update()
         self.set_viscosity(self.viscosity_means())
 
     # -- residual, Picard solve and linearisation ------------------------------------------------

@@ -18,7 +18,7 @@ import ufl
 from dolfinx import fem
 
 from .boundary import velocity_bcs
-from .cell_law import REDUCED_POINTS, CellLaw
+from .cell_law import CellLaw, ReducedPointMean
 from .forms import penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
@@ -75,10 +75,9 @@ class ViscoplasticProblem:
         # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one kernel
         # per material so that the wall layer uses the wall friction angle.
         p_expr = penalty.penalty_pressure(self.kin, self.u, self.alpha)
-        self._p_expr = fem.Expression(p_expr, REDUCED_POINTS, comm=self.comm)
+        self._pressure = ReducedPointMean(p_expr, self.p)
         num_local = mesh.topology.index_map(tdim).size_local
-        self._cells_all = np.arange(num_local, dtype=np.int32)
-        self._dof_of_cell = Q.dofmap.list[:, 0]
+        self._dof_of_cell = Q.dofmap.list[:num_local, 0]
         self.law = CellLaw(tagged, scene, self.kin.strain_rate(self.u), p_expr)
 
         # Linear algebra, created once.
@@ -108,7 +107,7 @@ class ViscoplasticProblem:
     def update_viscosity(self) -> None:
         """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
         with self.times("viscosity"):
-            self.mu.x.array[self._dof_of_cell[self._cells_all]] = self.law.means()
+            self.mu.x.array[self._dof_of_cell] = self.law.means()
             self.mu.x.scatter_forward()
             self._update_penalty()
 
@@ -117,9 +116,7 @@ class ViscoplasticProblem:
 
     def update_pressure(self) -> None:
         """Element pressure: eq. 46 averaged over the 4 reduced points, with the current alpha."""
-        values = self._p_expr.eval(self.tagged.mesh, self._cells_all)
-        self.p.x.array[self._dof_of_cell[self._cells_all]] = values.mean(axis=1).reshape(-1)
-        self.p.x.scatter_forward()
+        self._pressure.update()
 
     # -- linear algebra --------------------------------------------------------------------
 
