@@ -110,6 +110,14 @@ def parser() -> argparse.ArgumentParser:
     """The argument parser of ``silo-dolfinx``."""
     top = argparse.ArgumentParser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
     sub = top.add_subparsers(dest="command", required=True)
+    sweep = sub.add_parser(
+        "sweep", help="run a study file: a grid of scenes, resumable (see study_file.py)"
+    )
+    sweep.add_argument("study", type=Path, help="the study file (TOML)")
+    sweep.add_argument("--out", type=Path, required=True, help="the study's output folder")
+    sweep.add_argument(
+        "--ranks-per-run", type=int, default=1, help="MPI ranks per run (must divide the ranks)"
+    )
     show = sub.add_parser("show", help="render a results folder's fields to PNG (off-screen)")
     show.add_argument("results", type=Path, help="a results folder written by 'run'")
     run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
@@ -279,6 +287,30 @@ def _show(results: Path, comm) -> int:
     return _error(comm, problem) if problem is not None else 0
 
 
+def _sweep(args, comm) -> int:
+    """Run a study file; 0 all runs converged, 1 some did not, 2 a bad study file or folder."""
+    from .study_file import StudyFileError, read_study
+
+    try:
+        study = read_study(args.study)  # every scene validated, no mesh built
+    except StudyFileError as exc:
+        return _error(comm, str(exc))
+    from .sweep import check_sweep_out, run_study
+
+    problem = _on_rank0(comm, lambda: check_sweep_out(args.out.resolve(), study))
+    if problem is not None:
+        return _error(comm, problem)
+    try:
+        rows = run_study(study, args.out, comm, args.ranks_per_run)
+    except StudyFileError as exc:
+        return _error(comm, str(exc))
+    ok = comm.bcast(all(r.get("converged") for r in rows) if comm.rank == 0 else None, root=0)
+    if comm.rank == 0:
+        bad = sum(not r.get("converged") for r in rows)
+        print(f"{study.name}: {len(rows)} runs, {bad} not converged -> {args.out / 'sweep.csv'}")
+    return 0 if ok else 1
+
+
 def _error(comm, message: str) -> int:
     """Print the error on rank 0; the bad-input exit code."""
     if comm.rank == 0:
@@ -313,6 +345,8 @@ def _main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     if args.command == "show":
         return _show(args.results, comm)
+    if args.command == "sweep":
+        return _sweep(args, comm)
     outputs = tuple(s for s in args.outputs.split(",") if s)
     try:
         scene = scene_from_args(args)

@@ -1,0 +1,175 @@
+"""Run a study file: its runs over MPI sub-communicators, resumable, into one CSV and run folders.
+
+The output folder holds ``study.toml`` (a copy of the study), one folder per run under
+``runs/`` (the outputs of :func:`silo_dolfinx.io.write_results` plus ``run.json``, the run's
+row) and ``sweep.csv`` (all rows). A run whose ``run.json`` exists is finished and is not
+redone: after an interruption the same command goes on where it stopped. A folder holding
+something else, or another study, is refused before any mesh is built. Units: m, kPa, s.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from mpi4py import MPI
+
+from . import error_bar
+from .errors import SolverError
+from .io import write_results
+from .simulation import run, run_with_error_bar
+from .study_file import Run, Study, StudyFileError
+from .tables import write_rows
+
+#: The file that marks a folder as the output of a study (it holds the study's text).
+MARKER = ".silo-dolfinx-sweep"
+ROW = "run.json"
+
+
+def check_sweep_out(out: Path, study: Study) -> None:
+    """Refuse an output folder that is not new, empty, or this study's own (rank 0).
+
+    Raises:
+        StudyFileError: naming --out and what is in the way.
+    """
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise StudyFileError(f"--out {str(out)!r} is an existing file, not a folder")
+    if not any(out.iterdir()):
+        return
+    marker = out / MARKER
+    if not marker.is_file():
+        raise StudyFileError(
+            f"--out {str(out)!r} is not empty and not the output of a study: give a new folder"
+        )
+    if marker.read_text() != study.text:
+        raise StudyFileError(
+            f"--out {str(out)!r} holds the results of a different study: give a new folder "
+            "(or the study file that made it, to resume)"
+        )
+
+
+def _finished(out: Path, study: Study) -> set[int]:
+    return {r.index for r in study.runs if (out / "runs" / r.name / ROW).is_file()}
+
+
+def _row(result, r: Run, seconds: float) -> dict:
+    s = result.solve
+    row = {
+        "index": r.index,
+        "run": r.name,
+        **r.params,
+        "converged": s.converged,
+        "stop": s.stop.value,
+        "reason": s.reason,
+        "iterations": s.iterations,
+        "residual": s.residual,
+        "seconds": seconds,
+        "ncells": result.problem.tagged.mesh.topology.index_map(2).size_global,
+        **result.qoi,
+        "cells_at_cap_percent": 100.0 * result.rigidity["cells_at_cap_share"],
+    }
+    for k, v in (result.qoi_error or {}).items():
+        row[f"{k}_error"] = v
+    return row
+
+
+def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
+    """Solve one run on ``comm``, write its folder, return its row (collective on ``comm``)."""
+    folder = out / "runs" / r.name
+    tic = time.perf_counter()
+    try:
+        if error_bar.wanted(r.scene.geometry, study.error_bar):
+            result = run_with_error_bar(r.scene, comm)
+        else:
+            result = run(r.scene, comm)
+        row = _row(result, r, time.perf_counter() - tic)
+        write_results(result, folder, study.outputs)
+        del result
+    except Exception as exc:  # noqa: BLE001 - a failed run is a row; the other groups go on
+        kind = "error" if isinstance(exc, SolverError | ValueError) else "unexpected error"
+        row = {
+            "index": r.index,
+            "run": r.name,
+            **r.params,
+            "converged": False,
+            "stop": kind,
+            "reason": f"{type(exc).__name__}: {exc}",
+            "seconds": time.perf_counter() - tic,
+        }
+    if comm.rank == 0:
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / ROW).write_text(json.dumps(row, indent=1))
+    return row
+
+
+def _progress(done: int, total: int, skipped: int, start: float) -> None:
+    elapsed = time.perf_counter() - start
+    fresh = done - skipped
+    left = f"about {elapsed / fresh * (total - done):.0f} s left" if fresh else "time left: -"
+    bar = "#" * int(30 * done / total) if total else ""
+    print(
+        f"\rsweep [{bar:<30}] {done}/{total} runs ({skipped} finished before), "
+        f"{elapsed:.0f} s, {left}",
+        end="" if done < total else "\n",
+        file=sys.stderr,
+        flush=True,
+    )
+
+
+def run_study(study: Study, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, ranks_per_run: int = 1):
+    """Run every unfinished run of ``study`` into ``out``; write sweep.csv (collective).
+
+    Returns:
+        On rank 0 the rows of all runs (finished before or now), in run order; None elsewhere.
+    """
+    out = Path(out).resolve()
+    problem = None
+    if comm.rank == 0:
+        try:
+            check_sweep_out(out, study)
+            (out / "runs").mkdir(parents=True, exist_ok=True)
+            (out / MARKER).write_text(study.text)
+            shutil.copyfile(study.path, out / "study.toml")
+        except (StudyFileError, OSError) as exc:
+            problem = str(exc)
+    problem = comm.bcast(problem, root=0)
+    if problem is not None:
+        raise StudyFileError(problem)
+    done = comm.bcast(_finished(out, study) if comm.rank == 0 else None, root=0)
+    pending = [r for r in study.runs if r.index not in done]
+    if ranks_per_run < 1 or comm.size % ranks_per_run:
+        raise StudyFileError(f"--ranks-per-run {ranks_per_run} must divide the {comm.size} ranks")
+    groups = comm.size // ranks_per_run
+    color = comm.rank // ranks_per_run
+    sub = comm.Split(color, comm.rank)
+    quiet = [logging.getLogger(f"silo_dolfinx.{m}") for m in ("newton", "simulation", "picard")]
+    levels = [lg.level for lg in quiet]
+    for lg in quiet:
+        lg.setLevel(logging.ERROR)
+    start = time.perf_counter()
+    total = len(study.runs)
+    try:
+        if comm.rank == 0:
+            _progress(len(done), total, len(done), start)
+        for first in range(0, len(pending), groups):
+            mine = first + color
+            if mine < len(pending):
+                run_one(pending[mine], sub, out, study)
+            comm.Barrier()
+            if comm.rank == 0:
+                _progress(len(done) + min(first + groups, len(pending)), total, len(done), start)
+    finally:
+        for lg, level in zip(quiet, levels, strict=True):
+            lg.setLevel(level)
+        sub.Free()
+    rows = None
+    if comm.rank == 0:
+        rows = [json.loads((out / "runs" / r.name / ROW).read_text()) for r in study.runs]
+        write_rows(rows, out / "sweep.csv", ["index", "run", *study.runs[0].params])
+    return rows
