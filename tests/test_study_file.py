@@ -123,3 +123,24 @@ def test_sweep_runs_resumes_and_refuses_foreign_folders(mpi_tmp_path, capsys):
     if comm.rank == 0:
         assert (foreign / "notes.txt").read_text() == "keep me"
         assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]
+
+
+def test_paper_study_files_are_the_paper_sweeps(mpi_tmp_path, capsys):
+    # The repository's study files hold the same sweeps as the reproduction; one of them run
+    # through the sweep gives the paper protocol's iteration counts (27/30/33 for gamma).
+    from pathlib import Path
+
+    from silo_dolfinx.studies.paper import SWEEPS
+
+    folder = Path(__file__).resolve().parents[1] / "scripts" / "studies"
+    for fig, (case, parameter, values) in SWEEPS.items():
+        study = read_study(folder / f"paper_{fig}.toml")
+        assert {r.case for r in study.runs} == {case}
+        assert [r.grid[parameter] for r in study.runs] == list(values)
+        assert all(
+            r.params["law"] == "paper" and r.params["solver"] == "picard" for r in study.runs
+        )
+    out = mpi_tmp_path / "fig9"
+    assert cli_main(["sweep", str(folder / "paper_fig9-10.toml"), "--out", str(out)]) == 0
+    if MPI.COMM_WORLD.rank == 0:
+        assert [r["iterations"] for r in read_rows(out / "sweep.csv")] == [27, 30, 33]
