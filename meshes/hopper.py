@@ -15,12 +15,14 @@ from mpi4py import MPI
 from ..errors import RangeError
 from . import checks
 from .groups import TaggedMesh
-from .profile import Profile, mesh_profile
+from .profile import Grading, Profile, mesh_profile
 
 
 @dataclass(frozen=True)
-class HopperGeometry:
+class HopperGeometry(Grading):
     """Conical hopper (half meridian section) geometry and resolution; lengths in m.
+
+    Grading fields: :class:`~silo_dolfinx.meshes.profile.Grading`.
 
     Attributes:
         half_angle_deg: cone half-angle from the vertical, degrees, in (0, 80).
@@ -34,13 +36,6 @@ class HopperGeometry:
         n_bin: element rows in the bin (used only if bin_height > 0).
         refinement: integer factor multiplying every element count.
         order: geometric order of the gmsh cells, 1 (4-node) or 2 (complete 9-node).
-        column_grading: size of the bulk column at the wall over that at the axis, in (0, 1]
-            (1: uniform; smaller: finer towards the wall and the wall-outlet corner).
-        row_grading: size of the hopper rows at the outlet and at the top over that in the
-            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction;
-            default 0.1, chosen by measurement: docs/accuracy/grading.md; 1: the paper's
-            uniform layout).
-        bin_grading: size of the bin row at the junction over that at the top, in (0, 1].
     """
 
     half_angle_deg: float = 20.0
@@ -54,9 +49,6 @@ class HopperGeometry:
     n_bin: int = 4
     refinement: int = 1
     order: int = 1
-    column_grading: float = 1.0
-    row_grading: float = 0.1
-    bin_grading: float = 1.0
 
     def __post_init__(self):
         a = self.half_angle_deg
@@ -69,8 +61,7 @@ class HopperGeometry:
         for name in ("layer_rows", "n_across", "n_hopper", "n_bin", "refinement"):
             checks.count(name, getattr(self, name))
         checks.order(self.order)
-        for name in ("column_grading", "row_grading", "bin_grading"):
-            checks.grading(name, getattr(self, name))
+        self.check_grading()
         checks.below(
             "layer_thickness",
             self.layer_thickness,

@@ -20,7 +20,32 @@ from dataclasses import dataclass
 
 import gmsh
 
+from . import checks
 from .groups import GmshSession, TaggedMesh, from_gmsh_model, set_order
+
+
+@dataclass(frozen=True, kw_only=True)
+class Grading:
+    """Mesh grading of a bin-over-hopper geometry: size ratios, 1 for a uniform layout.
+
+    Attributes:
+        column_grading: size of the bulk column at the wall over that at the axis, in (0, 1]
+            (1: uniform; smaller: finer towards the wall and the wall-outlet corner).
+        row_grading: size of the hopper rows at the outlet and at the top over that in the
+            middle (gmsh Bump), in (0, 1] (smaller: finer towards the outlet and the junction;
+            default 0.1, chosen by measurement: docs/accuracy/grading.md; 1: the paper's
+            uniform layout).
+        bin_grading: size of the bin row at the junction over that at the top, in (0, 1].
+    """
+
+    column_grading: float = 1.0
+    row_grading: float = 0.1
+    bin_grading: float = 1.0
+
+    def check_grading(self) -> None:
+        """Raise RangeError unless every grading is in (0, 1]."""
+        for name in ("column_grading", "row_grading", "bin_grading"):
+            checks.grading(name, getattr(self, name))
 
 
 @dataclass(frozen=True)

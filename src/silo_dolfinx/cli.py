@@ -51,8 +51,9 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 
 def _attribute_help(cls) -> dict[str, str]:
-    """The ``Attributes:`` descriptions of a dataclass's Google docstring, by name."""
-    text = (cls.__doc__ or "").split("Attributes:", 1)[-1]
+    """The ``Attributes:`` descriptions of a dataclass's (and its bases') Google docstrings."""
+    docs = [c.__doc__ for c in cls.__mro__[::-1] if c.__doc__ and "Attributes:" in c.__doc__]
+    text = "".join(d.split("Attributes:", 1)[1] for d in docs)
     found = re.findall(r"^\s{8}(\w+): (.+?)(?=^\s{8}\w+: |\Z)", text, re.M | re.S)
     out = {}
     for name, desc in found:  # plain text: no reST roles or literals
