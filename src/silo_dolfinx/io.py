@@ -64,6 +64,7 @@ def summary(result: RunResult) -> dict:
         "discharge_unit": quantities.discharge_unit(result.problem.kin.axisymmetric),
         "wellposedness": result.wellposedness,
         "rigidity": result.rigidity,
+        "flow_pattern": result.flow_pattern,
         "residual_history": [h.residual for h in sv.history],
     }
 

@@ -88,6 +88,73 @@ def axis_velocity(problem: SolvedProblem) -> np.ndarray:
     return _gather_sorted(problem.comm, [y, problem.u.x.array[dofs]])
 
 
+#: A wall-layer cell slower than this fraction of the axis speed at its height is stagnant.
+STAGNANT_FRACTION = 0.1
+
+
+def wall_speed_ratio(
+    problem: SolvedProblem, axis: np.ndarray, below: float, rigid: float | None
+) -> dict:
+    """Speed next to the wall against the axis speed at the same height (collective).
+
+    The cells next to the wall are the bulk cells that share a facet with the wall layer: the
+    wall layer itself carries the shear against the no-slip wall, so its own centre speed is
+    about half of the sliding speed even in mass flow.
+
+    Args:
+        problem: the solved problem.
+        axis: rows (height, u_y) of :func:`axis_velocity`.
+        below: only cells whose centre lies below this height (m) count: the hopper.
+        rigid: viscosity from which a cell is rigid (at the cap), kPa s; None: no cap.
+
+    Returns:
+        ``min_ratio`` (smallest |u| / |u_y,axis| over the counted cells), ``at_height_m``
+        (where), ``rigid_cells`` (counted cells at the cap) and ``pattern``: ``"mass flow"`` if
+        every counted cell moves at least :data:`STAGNANT_FRACTION` of the axis speed and no
+        wall-layer cell below ``below`` is rigid, else ``"funnel flow"`` (a stagnant zone at
+        the wall).
+    """
+    mesh, comm = problem.tagged.mesh, problem.comm
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim, tdim - 1)
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    c2f, f2c = (
+        mesh.topology.connectivity(tdim, tdim - 1),
+        mesh.topology.connectivity(tdim - 1, tdim),
+    )
+    layer = set(problem.tagged.cells("wall_layer").tolist())
+    bulk = problem.tagged.cells("bulk")
+    bulk = bulk[bulk < n]
+    touching = [c for c in bulk if any(o in layer for f in c2f.links(c) for o in f2c.links(f))]
+    cells = np.array(touching, dtype=np.int32)
+    centre = np.array([[0.5, 0.5]])
+    speed = fem.Expression(ufl.sqrt(ufl.inner(problem.u, problem.u)), centre, comm=comm)
+    height = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, 1] if cells.size else np.empty(0)
+    keep = height < below
+    cells, height = cells[keep], height[keep]
+    wall = speed.eval(mesh, cells).reshape(-1) if cells.size else np.empty(0)
+    along = np.abs(np.interp(height, axis[:, 0], axis[:, 1]))
+    ratio = np.where(along > 0, wall / np.maximum(along, 1e-300), np.inf)
+    wall_cells = np.array(sorted(c for c in layer if c < n), dtype=np.int32)
+    if wall_cells.size:
+        low_enough = dolfinx.mesh.compute_midpoints(mesh, tdim, wall_cells)[:, 1] < below
+        wall_cells = wall_cells[low_enough]
+    mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[wall_cells, 0]]
+    rigid_local = int(np.count_nonzero(mu >= rigid)) if rigid is not None else 0
+    i = int(np.argmin(ratio)) if ratio.size else -1
+    best = (float(ratio[i]), float(height[i])) if i >= 0 else (math.inf, math.nan)
+    low, at = min(comm.allgather(best))
+    rigid_cells = comm.allreduce(rigid_local)
+    mass = low >= STAGNANT_FRACTION and rigid_cells == 0
+    return {
+        "min_ratio": low,
+        "at_height_m": at,
+        "rigid_cells": rigid_cells,
+        "pattern": "mass flow" if mass else "funnel flow",
+    }
+
+
 def boundary_flux(problem: SolvedProblem, group: str) -> float:
     """Outward volume flux through a facet group of the full body.
 

@@ -61,6 +61,8 @@ class RunResult:
             when no error bar was computed (see :func:`run_with_error_bar`).
         error_bar: how the error bar was obtained (method, companion mesh, ratio, cost), or
             why there is none.
+        flow_pattern: mass or funnel flow from the wall-layer speed in the hopper (see
+            :func:`flow_pattern`); None for a user mesh.
     """
 
     scene: Scene
@@ -76,6 +78,7 @@ class RunResult:
     rigidity: dict
     qoi_error: dict | None = None
     error_bar: dict = field(default_factory=lambda: {"method": "none"})
+    flow_pattern: dict | None = None
 
 
 #: Above this share of cells at the viscosity cap a run is flagged as nearly rigid.
@@ -153,6 +156,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         raise SolverError(f"quantities of interest are not finite: {qoi}")
     field, report = wellposedness(scene, problem)
     rigid = rigidity(scene, problem)
+    flow = flow_pattern(scene, problem, axis)
     if rigid["mostly_rigid"] and comm.rank == 0:
         logger.warning(
             "warning: %.0f %% of the cells are at the viscosity cap (mu >= %g kPa s): the "
@@ -188,6 +192,7 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
         field,
         report,
         rigid,
+        flow_pattern=flow,
     )
 
 
@@ -263,7 +268,33 @@ def run_row(result: RunResult) -> dict:
             for k, v in result.wellposedness["ill_posed_share"].items()
         },
         **result.qoi,
+        **(
+            {
+                "flow_pattern": result.flow_pattern["pattern"],
+                "wall_speed_ratio": result.flow_pattern["min_ratio"],
+            }
+            if result.flow_pattern
+            else {}
+        ),
     }
+
+
+def flow_pattern(scene: Scene, problem: SolvedProblem, axis: np.ndarray) -> dict | None:
+    """Mass or funnel flow in the hopper of a built-in scene (collective; None for a user mesh).
+
+    The hopper is the part below the bin-hopper junction, or without a bin the lower 90 % of
+    the cone (the top 10 % is left out: the free surface). See
+    :func:`silo_dolfinx.quantities.wall_speed_ratio`.
+    """
+    g = scene.geometry
+    if isinstance(g, SiloGeometry):
+        below = g.hopper_height
+    elif isinstance(g, HopperGeometry):
+        below = g.cone_height if g.bin_height > 0 else 0.9 * g.cone_height
+    else:
+        return None
+    out = quantities.wall_speed_ratio(problem, axis, below, cell_law.rigid_viscosity(scene))
+    return {**out, "stagnant_fraction": quantities.STAGNANT_FRACTION}
 
 
 def rigidity(scene: Scene, problem: SolvedProblem) -> dict:

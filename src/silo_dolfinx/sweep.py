@@ -74,6 +74,9 @@ def _row(result, r: Run, seconds: float) -> dict:
         **result.qoi,
         "cells_at_cap_percent": 100.0 * result.rigidity["cells_at_cap_share"],
     }
+    if result.flow_pattern:
+        row["flow_pattern"] = result.flow_pattern["pattern"]
+        row["wall_speed_ratio"] = result.flow_pattern["min_ratio"]
     for k, v in (result.qoi_error or {}).items():
         row[f"{k}_error"] = v
     return row
