@@ -35,7 +35,7 @@ def paper_scene(case: str, geometry=None, **overrides) -> Scene:
         geometry: a geometry (or .msh path) instead of the case's default geometry.
         **overrides: material keys (phi, phi_wall, m, gamma, c, c_wall, rho, g, kinematics),
             regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys
-            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, newton,
+            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, viscosity, newton,
             petsc_options), Newton options as ``newton_<field>`` and geometry keys.
     """
     if case not in CASE_DEFAULTS:
