@@ -28,13 +28,13 @@ def test_janssen_limits_and_hand_value():
 
 def test_hopper_slice_hand_values():
     h = HopperSlice(unit_weight=1.4715, phi=25.0, phi_wall=15.0, half_angle=20.0, apex_height=4.0)
-    # By hand (EN 1991-4 eqs. 6.23-6.25, cone): sin 15 deg / sin 25 deg = 0.25882 / 0.42262
+    # By hand (EN 1991-4, discharge ratio F_e, cone): sin 15 deg / sin 25 deg = 0.25882 / 0.42262
     # = 0.61242, arcsin 37.765 deg, eps = 52.765 deg, cos eps = 0.60509, cos(40 + eps) =
-    # cos 92.765 deg = -0.048232; F = (1 + 2 (0.42262)(0.60509)) / (1 + 0.42262 (0.048232))
-    # = 1.51145 / 1.020384 = 1.48125; n = 2 (F tan 15 / tan 20 + F) - 2
-    # = 2 (1.48125 x 0.267949 / 0.363970 + 1.48125) - 2 = 3.14345.
-    assert h.F == pytest.approx(1.48125, rel=2e-5)
-    assert h.n == pytest.approx(3.14345, rel=2e-5)
+    # cos 92.765 deg = -0.048232; F = (1 + (0.42262)(0.60509)) / (1 + 0.42262 (0.048232))
+    # = 1.255724 / 1.020384 = 1.230639; n = 2 (F tan 15 / tan 20 + F) - 2
+    # = 2 (1.230639 x 0.267949 / 0.363970 + 1.230639) - 2 = 2.273228.
+    assert h.F == pytest.approx(1.230639, rel=2e-5)
+    assert h.n == pytest.approx(2.273228, rel=2e-5)
     # zero at the apex and at a free top surface; positive inside
     assert h.vertical(0.0) == 0.0
     assert h.vertical(4.0) == pytest.approx(0.0, abs=1e-12)

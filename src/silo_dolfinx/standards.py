@@ -74,7 +74,7 @@ class HopperSlice:
     x the height above the (virtual) apex, h_h the apex-to-transition height, n = S (F_e mu_w
     cot(beta) + F_e) - 2, S = 2 for a cone and 1 for a wedge, and the discharge ratio
 
-        F_e = (1 + 2 sin(phi) cos(eps)) / (1 - sin(phi) cos(2 beta + eps)),
+        F_e = (1 + sin(phi) cos(eps)) / (1 - sin(phi) cos(2 beta + eps)),
         eps = phi_w + arcsin(sin(phi_w) / sin(phi)).
 
     Attributes:
@@ -107,7 +107,10 @@ class HopperSlice:
         """Discharge ratio F_e of normal wall pressure to mean vertical stress."""
         phi, pw, b = _deg(self.phi), _deg(self.phi_wall), _deg(self.half_angle)
         eps = pw + math.asin(min(1.0, math.sin(pw) / math.sin(phi)))
-        return (1 + 2 * math.sin(phi) * math.cos(eps)) / (1 - math.sin(phi) * math.cos(2 * b + eps))
+        # Both factors from the same Mohr circle of the flowing (passive) state: the wall normal
+        # stress p (1 + sin phi cos eps) over the mean vertical stress p (1 - sin phi cos(2 beta
+        # + eps)). An earlier version had 2 sin phi in the numerator, which breaks that symmetry.
+        return (1 + math.sin(phi) * math.cos(eps)) / (1 - math.sin(phi) * math.cos(2 * b + eps))
 
     @property
     def n(self) -> float:
