@@ -49,3 +49,22 @@ def test_hopper_slice_hand_values():
 def test_hopper_slice_rejects_rough_wall():
     with pytest.raises(ValueError, match="phi_wall"):
         HopperSlice(1.0, phi=25.0, phi_wall=30.0, half_angle=20.0, apex_height=1.0)
+
+
+def test_reference_curves_cone_and_wedge():
+    # A hopper without a bin gets the slice curve of its own shape: S = 2 (cone) or 1 (wedge),
+    # so the wedge exponent is n = F tan(phi_w) / tan(beta) + F - 2.
+    import math
+
+    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.standards import reference_curves
+
+    cone, _ = reference_curves(paper_scene("hopper"))
+    wedge, note = reference_curves(paper_scene("hopper", kinematics="plane"))
+    assert len(cone) == len(wedge) == 1 and "wedge" in note
+    h = HopperSlice(1.4715, 25.0, 15.0, 20.0, 4.0, conical=False)
+    expected = h.F * math.tan(math.radians(15)) / math.tan(math.radians(20)) + h.F - 2
+    assert h.n == pytest.approx(expected, rel=1e-12)
+    # same heights, different pressures: the wedge carries less of the load by wall friction
+    assert (cone[0][1] == wedge[0][1]).all() and not (cone[0][2] == wedge[0][2]).all()
+    assert reference_curves(paper_scene("hopper", bin_height=1.0)) == ([], "")

@@ -135,9 +135,10 @@ class HopperSlice:
 def reference_curves(scene) -> tuple[list, str]:
     """EN 1991-4 wall pressure curves for a scene's wall plot: (curves, note).
 
-    A plane silo gets the Janssen bin curves (filling and discharge) over its bin; an
-    axisymmetric hopper without a bin the slice solution (discharge) along its cone; anything
-    else (a user mesh, a hopper under a bin) none. Curves are (label, heights m, kPa).
+    A plane silo gets the Janssen bin curves (filling and discharge) over its bin; a hopper
+    without a bin the slice solution (discharge) along its wall, conical (axisymmetric) or
+    wedge (plane); anything else (a user mesh, a hopper under a bin) none. Curves are (label,
+    heights m, kPa).
     """
     from .meshes import HopperGeometry, SiloGeometry
 
@@ -164,16 +165,18 @@ def reference_curves(scene) -> tuple[list, str]:
             ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
             ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
         ], note
-    if isinstance(g, HopperGeometry) and scene.kinematics == "axisymmetric" and g.bin_height == 0:
+    if isinstance(g, HopperGeometry) and g.bin_height == 0:
         beta = g.half_angle_deg
         below = g.outlet_radius / math.tan(math.radians(beta))
-        h = HopperSlice(scene.rho_g, phi, phi_wall, beta, g.cone_height + below)
+        conical = scene.kinematics == "axisymmetric"
+        h = HopperSlice(scene.rho_g, phi, phi_wall, beta, g.cone_height + below, conical)
         y = np.linspace(0.0, g.cone_height, 60)
         note = (
             f"EN 1991-4 / Walker slice solution, flowing (discharge) state: p_n = F_e p_v, "
             f"F_e = {h.F:.3f}, n = {h.n:.2f}, beta = {beta} deg, phi = {h.phi} deg, phi_w = "
-            f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, free surface at the cone top "
-            f"(p_vft = 0). Assumes mass flow and a radial stress field."
+            f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, "
+            f"{'cone' if conical else 'wedge'}, free surface at the top (p_vft = 0). Assumes "
+            "mass flow and a radial stress field."
         )
         return [("EN 1991-4 slice (Walker), discharge", y, h.normal(y + below))], note
     return [], ""
