@@ -21,10 +21,12 @@ import dolfinx.fem.petsc
 import ufl
 from dolfinx import fem
 
+from .errors import SolverError
 from .forms import mixed
 from .history import Iteration, SolveResult, Stop
 from .mixed import MixedProblem
 from .newton import solve_newton
+from .problem import all_finite
 from .scene import Numerics
 
 logger = logging.getLogger(__name__)
@@ -113,6 +115,11 @@ def solve_pointwise(problem: MixedProblem, numerics: Numerics) -> SolveResult:
     reason = snes.getConvergedReason()
     its = snes.getIterationNumber()
     residual = snes.getFunctionNorm() / f
+    if not all_finite(comm, problem.w.x.array):
+        raise SolverError(
+            f"NaN caught: the pointwise Newton solve (PETSc SNES reason {reason}, {its} steps) "
+            "left a state that is not finite"
+        )
     problem.viscosity_ufl = mu
     problem.w.x.scatter_forward()
     problem.finalise_fields()
