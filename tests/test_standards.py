@@ -51,20 +51,37 @@ def test_hopper_slice_rejects_rough_wall():
         HopperSlice(1.0, phi=25.0, phi_wall=30.0, half_angle=20.0, apex_height=1.0)
 
 
-def test_reference_curves_cone_and_wedge():
-    # A hopper without a bin gets the slice curve of its own shape: S = 2 (cone) or 1 (wedge),
-    # so the wedge exponent is n = F tan(phi_w) / tan(beta) + F - 2.
+def test_reference_curves_cone_wedge_and_switch():
+    # A hopper gets the slice curves (filling, discharge) of its own shape: S = 2 (cone) or 1
+    # (wedge), so the wedge exponent is n = F tan(phi_w) / tan(beta) + F - 2. Under a bin the
+    # hopper starts from the bin's Janssen vertical stress: the discharge curve jumps there to
+    # F_e p_vf (the switch peak), the filling curve to F_f p_vf.
     import math
 
     from silo_dolfinx.cases import paper_scene
-    from silo_dolfinx.standards import reference_curves
+    from silo_dolfinx.standards import JanssenBin, reference_curves
 
     cone, _ = reference_curves(paper_scene("hopper"))
     wedge, note = reference_curves(paper_scene("hopper", kinematics="plane"))
-    assert len(cone) == len(wedge) == 1 and "wedge" in note
+    assert [c[0] for c in cone] == ["EN 1991-4 hopper, filling", "EN 1991-4 hopper, discharge"]
+    assert len(wedge) == 2 and "wedge" in note
     h = HopperSlice(1.4715, 25.0, 15.0, 20.0, 4.0, conical=False)
     expected = h.F * math.tan(math.radians(15)) / math.tan(math.radians(20)) + h.F - 2
     assert h.n == pytest.approx(expected, rel=1e-12)
-    # same heights, different pressures: the wedge carries less of the load by wall friction
-    assert (cone[0][1] == wedge[0][1]).all() and not (cone[0][2] == wedge[0][2]).all()
-    assert reference_curves(paper_scene("hopper", bin_height=1.0)) == ([], "")
+    # filling by hand: F_f = 1 - 0.2 / (1 + tan 20 / tan 15) = 1 - 0.2 / 2.35838 = 0.915196
+    filling = HopperSlice(1.4715, 25.0, 15.0, 20.0, 4.0, state="filling")
+    assert filling.F == pytest.approx(0.915196, rel=1e-5)
+    scene = paper_scene("hopper", bin_height=1.0)
+    curves, note = reference_curves(scene)
+    labels = [c[0] for c in curves]
+    assert labels[:2] == ["EN 1991-4 Janssen, filling", "EN 1991-4 Janssen, discharge (x 1.15)"]
+    g = scene.geometry
+    j = JanssenBin(scene.rho_g, 25.0, 15.0, g.top_radius / 2)
+    p_vf = float(j.vertical_filling(1.0))
+    top = {label: kpa[-1] for label, y, kpa in curves[2:]}
+    below = g.outlet_radius / math.tan(math.radians(g.half_angle_deg))
+    e = HopperSlice(scene.rho_g, 25.0, 15.0, g.half_angle_deg, g.cone_height + below, True, p_vf)
+    assert top["EN 1991-4 hopper, discharge"] == pytest.approx(e.F * p_vf, rel=1e-9)
+    assert top["EN 1991-4 hopper, discharge"] > curves[1][2][0]  # the switch exceeds the bin
+    with pytest.raises(ValueError, match="state"):
+        HopperSlice(1.0, 25.0, 15.0, 20.0, 1.0, state="emptying")

@@ -65,17 +65,22 @@ class JanssenBin:
 
 @dataclass(frozen=True)
 class HopperSlice:
-    """EN 1991-4 (Sec. 6.3) hopper pressures from the slice (Walker) solution, flowing state.
+    """EN 1991-4 (Sec. 6.3) hopper pressures from the slice (Walker) solution.
 
-    The pressure normal to the hopper wall is p_n = F_e p_v with the mean vertical stress
+    The pressure normal to the hopper wall is p_n = F p_v with the mean vertical stress
 
         p_v(x) = gamma h_h / (n - 1) [x/h_h - (x/h_h)^n] + p_vft (x/h_h)^n,
 
-    x the height above the (virtual) apex, h_h the apex-to-transition height, n = S (F_e mu_w
-    cot(beta) + F_e) - 2, S = 2 for a cone and 1 for a wedge, and the discharge ratio
+    x the height above the (virtual) apex, h_h the apex-to-transition height, n = S (F mu_w
+    cot(beta) + F) - 2, S = 2 for a cone and 1 for a wedge. F is the discharge ratio (flowing,
+    passive state; the two factors from one Mohr circle)
 
         F_e = (1 + sin(phi) cos(eps)) / (1 - sin(phi) cos(2 beta + eps)),
-        eps = phi_w + arcsin(sin(phi_w) / sin(phi)).
+        eps = phi_w + arcsin(sin(phi_w) / sin(phi)),
+
+    or in the filling state EN 1991-4's empirical F_f = 1 - b / (1 + tan(beta) / mu_w), b = 0.2.
+    With a bin above, p_vft is the bin's vertical stress at the transition (bottom load
+    magnifier C_b = 1): in discharge p_n jumps there to F_e p_vft, the switch peak.
 
     Attributes:
         unit_weight: gamma = rho g, kPa/m.
@@ -85,6 +90,7 @@ class HopperSlice:
         apex_height: h_h, height of the transition above the virtual apex, m.
         conical: True for a cone (S = 2), False for a plane wedge (S = 1).
         top_pressure: p_vft, mean vertical pressure at the transition, kPa.
+        state: ``"discharge"`` (F = F_e) or ``"filling"`` (F = F_f).
     """
 
     unit_weight: float
@@ -94,8 +100,11 @@ class HopperSlice:
     apex_height: float
     conical: bool = True
     top_pressure: float = 0.0
+    state: str = "discharge"
 
     def __post_init__(self):
+        if self.state not in ("discharge", "filling"):
+            raise ValueError(f"state = {self.state!r} is out of range: 'discharge' or 'filling'")
         if not 0 < self.phi_wall <= self.phi:
             raise ValueError(
                 f"phi_wall = {self.phi_wall!r} is out of range: the slice solution needs "
@@ -104,8 +113,10 @@ class HopperSlice:
 
     @property
     def F(self) -> float:
-        """Discharge ratio F_e of normal wall pressure to mean vertical stress."""
+        """Ratio of normal wall pressure to mean vertical stress: F_e, or F_f when filling."""
         phi, pw, b = _deg(self.phi), _deg(self.phi_wall), _deg(self.half_angle)
+        if self.state == "filling":
+            return 1.0 - 0.2 / (1.0 + math.tan(b) / math.tan(pw))
         eps = pw + math.asin(min(1.0, math.sin(pw) / math.sin(phi)))
         # Both factors from the same Mohr circle of the flowing (passive) state: the wall normal
         # stress p (1 + sin phi cos eps) over the mean vertical stress p (1 - sin phi cos(2 beta
@@ -128,55 +139,87 @@ class HopperSlice:
         )
 
     def normal(self, x) -> np.ndarray:
-        """Wall normal pressure p_ne = F_e p_v at height x above the apex, kPa."""
+        """Wall normal pressure p_n = F p_v at height x above the apex, kPa."""
         return self.F * self.vertical(x)
+
+
+def _hopper_curves(scene, beta, outlet_half, height, top_pressure, conical):
+    """Filling and discharge slice curves along a hopper wall: (curves, F_f, F_e, n_e)."""
+    phi = scene.bulk.phi_deg
+    phi_wall = scene.wall.phi_deg if scene.wall is not None else phi
+    below = outlet_half / math.tan(math.radians(beta))
+    y = np.linspace(0.0, height, 60)
+    out, ratios = [], {}
+    for state in ("filling", "discharge"):
+        h = HopperSlice(
+            scene.rho_g, phi, phi_wall, beta, height + below, conical, top_pressure, state
+        )
+        ratios[state] = h
+        # A wall as rough as the material (phi_w = phi) has no passive radial stress field:
+        # no discharge curve then.
+        if not (state == "discharge" and phi_wall >= phi):
+            out.append((f"EN 1991-4 hopper, {state}", y, h.normal(y + below)))
+    return out, ratios["filling"].F, ratios["discharge"].F, ratios["discharge"].n
 
 
 def reference_curves(scene) -> tuple[list, str]:
     """EN 1991-4 wall pressure curves for a scene's wall plot: (curves, note).
 
-    A plane silo gets the Janssen bin curves (filling and discharge) over its bin; a hopper
-    without a bin the slice solution (discharge) along its wall, conical (axisymmetric) or
-    wedge (plane); anything else (a user mesh, a hopper under a bin) none. Curves are (label,
-    heights m, kPa).
+    Built-in scenes get the Janssen bin curves (filling and discharge) over a bin, and the
+    slice solution (filling and discharge) along the hopper wall, conical (axisymmetric) or
+    wedge (plane), starting from the bin's vertical stress at the transition (the discharge
+    switch peak) or from a free surface. A user mesh gets none. Curves are (label, heights
+    m, kPa).
     """
     from .meshes import HopperGeometry, SiloGeometry
 
     g = scene.geometry
     phi = scene.bulk.phi_deg
     phi_wall = scene.wall.phi_deg if scene.wall is not None else phi
-    if isinstance(g, SiloGeometry) and scene.kinematics == "plane":
-        j = JanssenBin(scene.rho_g, phi, phi_wall, g.bin_width / 2)
-        y = np.linspace(g.hopper_height, g.height, 60)
-        z = g.height - y
-        note = (
-            f"EN 1991-4 Janssen in the bin: p_h = gamma R / mu_w (1 - exp(-z/z0)), "
-            f"z0 = R/(K mu_w), K = 1.1(1 - sin phi) = {j.K:.3f}, mu_w = tan phi_w = "
-            f"{j.mu_w:.3f}, R = A/U = {j.radius} m, gamma = {j.unit_weight:.2f} kPa/m; discharge "
-            f"C_h = 1.15. Not applicable in the hopper."
-            + (
-                " phi_w = phi: the wall is as rough as the material, so this is the rough-wall "
-                "limit."
-                if phi_wall >= phi
-                else ""
-            )
+    conical = scene.kinematics == "axisymmetric"
+    if isinstance(g, SiloGeometry):
+        half, outlet_half, hopper_h, bin_h = (
+            g.bin_width / 2,
+            g.outlet_width / 2,
+            g.hopper_height,
+            g.bin_height,
         )
-        return [
+    elif isinstance(g, HopperGeometry):
+        half, outlet_half, hopper_h, bin_h = (
+            g.top_radius,
+            g.outlet_radius,
+            g.cone_height,
+            g.bin_height,
+        )
+    else:
+        return [], ""
+    beta = math.degrees(math.atan((half - outlet_half) / hopper_h))
+    curves, p_vft, note = [], 0.0, ""
+    if bin_h > 0:
+        # hydraulic radius A/U: half-width of a plane bin, D/4 = R/2 of a circular one
+        j = JanssenBin(scene.rho_g, phi, phi_wall, half / 2 if conical else half)
+        y = np.linspace(hopper_h, hopper_h + bin_h, 60)
+        z = hopper_h + bin_h - y
+        curves += [
             ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
             ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
-        ], note
-    if isinstance(g, HopperGeometry) and g.bin_height == 0:
-        beta = g.half_angle_deg
-        below = g.outlet_radius / math.tan(math.radians(beta))
-        conical = scene.kinematics == "axisymmetric"
-        h = HopperSlice(scene.rho_g, phi, phi_wall, beta, g.cone_height + below, conical)
-        y = np.linspace(0.0, g.cone_height, 60)
+        ]
+        p_vft = float(j.vertical_filling(bin_h))
         note = (
-            f"EN 1991-4 / Walker slice solution, flowing (discharge) state: p_n = F_e p_v, "
-            f"F_e = {h.F:.3f}, n = {h.n:.2f}, beta = {beta} deg, phi = {h.phi} deg, phi_w = "
-            f"{h.phi_wall} deg, gamma = {h.unit_weight:.3f} kPa/m, "
-            f"{'cone' if conical else 'wedge'}, free surface at the top (p_vft = 0). Assumes "
-            "mass flow and a radial stress field."
+            f"Bin: Janssen p_h = gamma R / mu_w (1 - exp(-z/z0)), K = 1.1(1 - sin phi) = "
+            f"{j.K:.3f}, R = A/U = {j.radius:.3g} m, discharge C_h = 1.15. "
         )
-        return [("EN 1991-4 slice (Walker), discharge", y, h.normal(y + below))], note
-    return [], ""
+    hopper, f_f, f_e, n_e = _hopper_curves(scene, beta, outlet_half, hopper_h, p_vft, conical)
+    curves += hopper
+    note += (
+        f"Hopper ({'cone' if conical else 'wedge'}, beta = {beta:.1f} deg): slice solution p_n = "
+        f"F p_v, filling F_f = {f_f:.3f}, discharge F_e = {f_e:.3f} (n = {n_e:.2f}), p_vft = "
+        f"{p_vft:.3g} kPa at the transition (C_b = 1); phi = {phi} deg, phi_w = {phi_wall} deg, "
+        f"gamma = {scene.rho_g:.3f} kPa/m. Assumes mass flow."
+        + (
+            " phi_w = phi: the rough-wall limit; the slice solution has no discharge curve."
+            if phi_wall >= phi
+            else ""
+        )
+    )
+    return curves, note

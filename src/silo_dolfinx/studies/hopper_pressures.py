@@ -1,0 +1,120 @@
+"""Wall pressures against EN 1991-4: the paper's two cases and one designer case.
+
+Each case is solved with its error bar (:func:`silo_dolfinx.simulation.run_with_error_bar`)
+and drawn with the EN 1991-4 curves of :func:`silo_dolfinx.standards.reference_curves`: Janssen
+in a bin, the slice solution in the hopper for filling and discharge, the discharge curve
+starting from the switch peak F_e p_vft at a bin-hopper transition. Units: m, kPa.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from mpi4py import MPI
+
+import numpy as np
+
+from .. import plots
+from ..cases import paper_scene
+from ..io import run_label
+from ..simulation import run_with_error_bar
+from ..standards import reference_curves
+from ..tables import markdown_table
+
+#: name -> (case, overrides): the paper's silo and hopper, and a designer's steel silo (a
+#: cylindrical bin over a 25 deg cone, phi = 30 deg, phi_w = 20 deg, rho = 1500 kg/m^3).
+CASES = {
+    "paper silo": ("silo", {}),
+    "paper hopper": ("hopper", {}),
+    "designer silo": (
+        "hopper",
+        dict(
+            bin_height=3.0,
+            cone_height=2.0,
+            half_angle_deg=25.0,
+            outlet_radius=0.15,
+            phi=30.0,
+            phi_wall=20.0,
+            rho=1500.0,
+        ),
+    ),
+}
+
+
+def run_cases(out: Path, refinement: int = 4, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dict]:
+    """Solve every case, write its figure into ``out``; one row per case (rank 0 writes)."""
+    rows = []
+    for name, (case, params) in CASES.items():
+        scene = paper_scene(case, refinement=refinement, **params)
+        r = run_with_error_bar(scene, comm)
+        refs, note = reference_curves(scene)
+        q, e = r.qoi, r.qoi_error or {}
+        png = name.replace(" ", "_") + ".png"
+        if comm.rank == 0:
+            peak = (
+                q["max_wall_stress_kPa"],
+                q["max_wall_stress_height_m"],
+                e.get("max_wall_stress_kPa", 0.0),
+                e.get("max_wall_stress_height_m", 0.0),
+            )
+            junction = getattr(scene.geometry, "junction_height", None)
+            plots.wall_plot(r.wall, out / png, f"{name}: {run_label(r)}", junction, refs, peak)
+        en = {label: (y, kpa) for label, y, kpa in refs}
+        discharge = [v for k, v in en.items() if "discharge" in k]
+        en_peak = max(float(np.max(kpa)) for _, kpa in discharge) if discharge else np.nan
+        hopper = en.get("EN 1991-4 hopper, discharge")
+        rows.append(
+            dict(
+                case=name,
+                png=png,
+                converged=r.solve.converged,
+                peak=q["max_wall_stress_kPa"],
+                peak_error=e.get("max_wall_stress_kPa", np.nan),
+                height=q["max_wall_stress_height_m"],
+                en_discharge_peak=en_peak,
+                en_switch=float(hopper[1][-1]) if hopper is not None else np.nan,
+                note=note,
+            )
+        )
+        del r
+    return rows
+
+
+def report(rows: list[dict], refinement: int) -> str:
+    """Markdown: the computed peak with its error bar against EN 1991-4, then the figures."""
+    lines = [
+        "# Wall pressures against EN 1991-4",
+        "",
+        f"Refinement {refinement}, default law and mesh, converged to 1e-8, with the error bar "
+        "of the companion mesh (`scripts/hopper_pressures.py`). EN 1991-4 curves: Janssen in "
+        "the bin (filling, and discharge x 1.15), the slice solution in the hopper (filling "
+        "with F_f = 1 - 0.2 / (1 + tan beta / mu_w), discharge with F_e), the discharge curve "
+        "starting at the transition from the switch value F_e p_vft. I could not consult the "
+        "standard's text here: the forms are those stated in `silo_dolfinx.standards`.",
+        "",
+    ]
+    body = [
+        [
+            r["case"],
+            f"{r['peak']:.3f} +- {r['peak_error']:.2g}",
+            f"{r['height']:.2f}",
+            f"{r['en_discharge_peak']:.3f}",
+            f"{r['en_switch']:.3f}" if np.isfinite(r["en_switch"]) else "-",
+            f"{100 * (r['peak'] - r['en_discharge_peak']) / r['en_discharge_peak']:+.0f} %",
+        ]
+        for r in rows
+    ]
+    lines += markdown_table(
+        [
+            "case",
+            "model peak sigma_n kPa",
+            "at m",
+            "EN discharge peak kPa",
+            "EN hopper value at the transition kPa",
+            "model - EN",
+        ],
+        body,
+    )
+    for r in rows:
+        lines += ["", f"## {r['case']}", "", r["note"], "", f"![{r['case']}]({r['png']})"]
+    return "\n".join(lines) + "\n"
