@@ -13,24 +13,35 @@ def map_runs(
     tasks: Sequence,
     comm: MPI.Comm = MPI.COMM_WORLD,
     ranks_per_run: int = 1,
+    progress: Callable[[int], None] | None = None,
 ) -> list | None:
     """Apply ``fn(task, subcomm)`` to every task, the tasks dealt round-robin to groups of ranks.
 
     The communicator is split into groups of ``ranks_per_run`` ranks; group g runs tasks g,
     g + G, g + 2G, ... on its own sub-communicator. ``fn`` must return a picklable value (the
     same on every rank of its group; rank 0 of the group's value is kept) and should catch its
-    own failures, so that a failed run is a result and the other runs go on.
+    own failures, so that a failed run is a result and the other runs go on. With
+    ``progress``, the groups wait for each other after every round of G tasks and rank 0 calls
+    ``progress(tasks done)``.
 
     Returns:
         On rank 0 of ``comm``, the results in task order; None on the other ranks.
     """
     if ranks_per_run < 1 or comm.size % ranks_per_run:
-        raise ValueError(f"ranks_per_run = {ranks_per_run} must divide the {comm.size} ranks")
+        raise ValueError(f"--ranks-per-run {ranks_per_run} must divide the {comm.size} ranks")
     groups = comm.size // ranks_per_run
     color = comm.rank // ranks_per_run
     sub = comm.Split(color, comm.rank)
+    mine = {}
     try:
-        mine = {i: fn(task, sub) for i, task in enumerate(tasks) if i % groups == color}
+        for first in range(0, len(tasks), groups):
+            i = first + color
+            if i < len(tasks):
+                mine[i] = fn(tasks[i], sub)
+            if progress is not None:
+                comm.Barrier()
+                if comm.rank == 0:
+                    progress(min(first + groups, len(tasks)))
     finally:
         sub.Free()
     gathered = comm.gather(mine if comm.rank % ranks_per_run == 0 else {}, root=0)

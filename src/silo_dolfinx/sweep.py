@@ -10,7 +10,6 @@ something else, or another study, is refused before any mesh is built. Units: m,
 from __future__ import annotations
 
 import json
-import logging
 import shutil
 import sys
 import time
@@ -18,10 +17,10 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from . import error_bar
 from .errors import SolverError
 from .io import write_results
-from .simulation import run, run_with_error_bar
+from .parallel import map_runs
+from .simulation import quiet_progress, run_row, run_with_error_bar
 from .study_file import Run, Study, StudyFileError
 from .tables import write_rows
 
@@ -59,24 +58,15 @@ def _finished(out: Path, study: Study) -> set[int]:
 
 
 def _row(result, r: Run, seconds: float) -> dict:
-    s = result.solve
+    """The run's parameters, its :func:`~silo_dolfinx.simulation.run_row` and error bars."""
     row = {
         "index": r.index,
         "run": r.name,
         **r.params,
-        "converged": s.converged,
-        "stop": s.stop.value,
-        "reason": s.reason,
-        "iterations": s.iterations,
-        "residual": s.residual,
         "seconds": seconds,
         "ncells": result.problem.tagged.mesh.topology.index_map(2).size_global,
-        **result.qoi,
-        "cells_at_cap_percent": 100.0 * result.rigidity["cells_at_cap_share"],
+        **run_row(result),
     }
-    if result.flow_pattern:
-        row["flow_pattern"] = result.flow_pattern["pattern"]
-        row["wall_speed_ratio"] = result.flow_pattern["min_ratio"]
     for k, v in (result.qoi_error or {}).items():
         row[f"{k}_error"] = v
     return row
@@ -87,10 +77,7 @@ def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
     folder = out / "runs" / r.name
     tic = time.perf_counter()
     try:
-        if error_bar.wanted(r.scene.geometry, study.error_bar):
-            result = run_with_error_bar(r.scene, comm)
-        else:
-            result = run(r.scene, comm)
+        result = run_with_error_bar(r.scene, comm, study.error_bar)
         row = _row(result, r, time.perf_counter() - tic)
         write_results(result, folder, study.outputs)
         del result
@@ -146,31 +133,20 @@ def run_study(study: Study, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, ranks_pe
         raise StudyFileError(problem)
     done = comm.bcast(_finished(out, study) if comm.rank == 0 else None, root=0)
     pending = [r for r in study.runs if r.index not in done]
-    if ranks_per_run < 1 or comm.size % ranks_per_run:
-        raise StudyFileError(f"--ranks-per-run {ranks_per_run} must divide the {comm.size} ranks")
-    groups = comm.size // ranks_per_run
-    color = comm.rank // ranks_per_run
-    sub = comm.Split(color, comm.rank)
-    quiet = [logging.getLogger(f"silo_dolfinx.{m}") for m in ("newton", "simulation", "picard")]
-    levels = [lg.level for lg in quiet]
-    for lg in quiet:
-        lg.setLevel(logging.ERROR)
-    start = time.perf_counter()
-    total = len(study.runs)
+    start, total = time.perf_counter(), len(study.runs)
+
+    def progress(now: int) -> None:
+        _progress(len(done) + now, total, len(done), start)
+
+    if comm.rank == 0:
+        progress(0)
     try:
-        if comm.rank == 0:
-            _progress(len(done), total, len(done), start)
-        for first in range(0, len(pending), groups):
-            mine = first + color
-            if mine < len(pending):
-                run_one(pending[mine], sub, out, study)
-            comm.Barrier()
-            if comm.rank == 0:
-                _progress(len(done) + min(first + groups, len(pending)), total, len(done), start)
-    finally:
-        for lg, level in zip(quiet, levels, strict=True):
-            lg.setLevel(level)
-        sub.Free()
+        with quiet_progress():
+            map_runs(
+                lambda r, sub: run_one(r, sub, out, study), pending, comm, ranks_per_run, progress
+            )
+    except ValueError as exc:  # ranks_per_run does not divide the ranks
+        raise StudyFileError(str(exc)) from None
     rows = None
     if comm.rank == 0:
         rows = [json.loads((out / "runs" / r.name / ROW).read_text()) for r in study.runs]
