@@ -363,28 +363,14 @@ def _main(argv: list[str] | None = None) -> int:
     problem = _on_rank0(comm, lambda: check_out(args.out, outputs, args.mesh))
     if problem is not None:
         return _error(comm, problem)
-    from .error_bar import AUTO_FROM_REFINEMENT, wanted
     from .io import (
         qoi_lines,
         write_results,  # dolfinx is imported only once the input is valid
     )
-    from .simulation import run, run_with_error_bar
+    from .simulation import run_with_error_bar
 
     try:
-        if wanted(scene.geometry, args.error_bar):
-            result = run_with_error_bar(scene, comm)
-        else:
-            result = run(scene, comm)
-            why = (
-                "--error-bar off"
-                if args.error_bar == "off"
-                else (
-                    f"--error-bar auto computes it from --refinement {AUTO_FROM_REFINEMENT} "
-                    "(below, the companion costs 33-152 % of a run of a few seconds); use "
-                    "--error-bar on"
-                )
-            )
-            result.error_bar = {"method": "none", "why": why}
+        result = run_with_error_bar(scene, comm, args.error_bar)
     except ValueError as exc:  # e.g. a mesh without the needed groups
         return _error(comm, str(exc))
     try:

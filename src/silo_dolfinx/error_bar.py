@@ -50,6 +50,16 @@ def wanted(geometry, mode: str) -> bool:
     return mode == "on"
 
 
+def why_not(mode: str) -> str:
+    """Why a run in ``mode`` has no error bar (for ``summary.json`` and the console)."""
+    if mode == "off":
+        return "--error-bar off"
+    return (
+        f"--error-bar auto computes it from --refinement {AUTO_FROM_REFINEMENT} (below, the "
+        "companion costs 33-152 % of a run of a few seconds); use --error-bar on"
+    )
+
+
 def companion_geometry(geometry):
     """The geometry with every element count halved; None for a user mesh (a path).
 

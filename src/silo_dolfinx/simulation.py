@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 import math
@@ -196,34 +197,50 @@ def run(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
     )
 
 
-def run_with_error_bar(scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD) -> RunResult:
+@contextlib.contextmanager
+def quiet_progress():
+    """Silence the progress log of the solvers and of :func:`run` (warnings too) for a block."""
+    loggers = [logging.getLogger(f"silo_dolfinx.{m}") for m in ("newton", "picard", "simulation")]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
+def run_with_error_bar(
+    scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD, mode: str = "on"
+) -> RunResult:
     """:func:`run`, plus a coarser companion mesh that gives every qoi an error bar.
 
-    The companion (:func:`silo_dolfinx.error_bar.companion_geometry`) is solved first, with
-    its progress log silenced; the estimate is :func:`silo_dolfinx.error_bar.estimate`. A user
-    mesh has no companion, and a companion that does not converge gives no error bar: both are
-    said in ``error_bar`` and on the console.
+    ``mode`` is ``--error-bar``: ``on``, ``off``, or ``auto``
+    (:func:`silo_dolfinx.error_bar.wanted`); without an error bar, ``error_bar["why"]`` says
+    why. The companion (:func:`silo_dolfinx.error_bar.companion_geometry`) is solved first,
+    with its progress log silenced; the estimate is :func:`silo_dolfinx.error_bar.estimate`. A
+    user mesh has no companion, and a companion that does not converge gives no error bar: both
+    are said in ``error_bar`` and on the console.
     """
+    if not error_bar.wanted(scene.geometry, mode):
+        result = run(scene, comm)
+        result.error_bar = {"method": "none", "why": error_bar.why_not(mode)}
+        return result
     companion = error_bar.companion_geometry(scene.geometry)
     if companion is None:
         result = run(scene, comm)
         result.error_bar = {"method": "none", "why": "no companion mesh for a user mesh"}
         return result
     tic = time.perf_counter()
-    quiet = [logging.getLogger(f"silo_dolfinx.{m}") for m in ("newton", "picard", "simulation")]
-    levels = [lg.level for lg in quiet]
-    for lg in quiet:
-        lg.setLevel(logging.ERROR)
     try:
-        coarse = run(dataclasses.replace(scene, geometry=companion), comm)
+        with quiet_progress():
+            coarse = run(dataclasses.replace(scene, geometry=companion), comm)
         coarse_ok, why = coarse.solve.converged, coarse.solve.reason
         coarse_cells = coarse.problem.tagged.mesh.topology.index_map(2).size_global
         coarse_qoi = dict(coarse.qoi)
     except SolverError as exc:
         coarse_ok, why, coarse_cells, coarse_qoi = False, str(exc), 0, {}
-    finally:
-        for lg, level in zip(quiet, levels, strict=True):
-            lg.setLevel(level)
     companion_s = time.perf_counter() - tic
     result = run(scene, comm)
     cells = result.problem.tagged.mesh.topology.index_map(2).size_global
