@@ -118,16 +118,11 @@ def wall_speed_ratio(
     n = mesh.topology.index_map(mesh.topology.dim).size_local
     tdim = mesh.topology.dim
     mesh.topology.create_connectivity(tdim, tdim - 1)
-    mesh.topology.create_connectivity(tdim - 1, tdim)
-    c2f, f2c = (
-        mesh.topology.connectivity(tdim, tdim - 1),
-        mesh.topology.connectivity(tdim - 1, tdim),
-    )
-    layer = set(problem.tagged.cells("wall_layer").tolist())
+    facets_of = mesh.topology.connectivity(tdim, tdim - 1).array.reshape(-1, 4)  # quadrilaterals
+    layer = problem.tagged.cells("wall_layer")  # owned and ghost: a neighbour may be a ghost
     bulk = problem.tagged.cells("bulk")
     bulk = bulk[bulk < n]
-    touching = [c for c in bulk if any(o in layer for f in c2f.links(c) for o in f2c.links(f))]
-    cells = np.array(touching, dtype=np.int32)
+    cells = bulk[np.isin(facets_of[bulk], facets_of[layer]).any(axis=1)].astype(np.int32)
     centre = np.array([[0.5, 0.5]])
     speed = fem.Expression(ufl.sqrt(ufl.inner(problem.u, problem.u)), centre, comm=comm)
     height = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, 1] if cells.size else np.empty(0)
@@ -136,7 +131,7 @@ def wall_speed_ratio(
     wall = speed.eval(mesh, cells).reshape(-1) if cells.size else np.empty(0)
     along = np.abs(np.interp(height, axis[:, 0], axis[:, 1]))
     ratio = np.where(along > 0, wall / np.maximum(along, 1e-300), np.inf)
-    wall_cells = np.array(sorted(c for c in layer if c < n), dtype=np.int32)
+    wall_cells = layer[layer < n]
     if wall_cells.size:
         low_enough = dolfinx.mesh.compute_midpoints(mesh, tdim, wall_cells)[:, 1] < below
         wall_cells = wall_cells[low_enough]
