@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.diagnosis import diagnose
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.history import Stop
 from silo_dolfinx.material import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
 from silo_dolfinx.mixed import MixedProblem
-from silo_dolfinx.diagnosis import diagnose
 from silo_dolfinx.newton import solve_newton
 from silo_dolfinx.scene import NewtonOptions, Scene
 from silo_dolfinx.simulation import build_mesh, run
