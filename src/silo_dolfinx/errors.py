@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 #: Parameters whose command-line flag is not ``--`` and their name with dashes.
-FLAGS = {"density": "--rho", "gravity": "--g", "phi_deg": "--phi"}
+FLAGS = {"density": "--rho", "gravity": "--g"}
 
 
 class RangeError(ValueError):

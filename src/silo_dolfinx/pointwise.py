@@ -133,11 +133,8 @@ def solve_pointwise(problem: MixedProblem, numerics: Numerics) -> SolveResult:
             f"{num.rtol:g} after {its} Newton steps from the cell-mean solution",
         )
     else:
-        stop = (
-            Stop.ITERATION_LIMIT
-            if reason == PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT
-            else (Stop.DIVERGED)
-        )
+        limit = reason == PETSc.SNES.ConvergedReason.DIVERGED_MAX_IT
+        stop = Stop.ITERATION_LIMIT if limit else Stop.DIVERGED
         record.finish(
             stop,
             f"pointwise Newton stopped: PETSc SNES reason {reason} after {its} "

@@ -161,7 +161,6 @@ def read_study(path: str | Path) -> Study:
             raise StudyFileError(f"{where}: {exc.for_command_line()}") from None
         except (ValueError, TypeError, FileNotFoundError) as exc:
             raise StudyFileError(f"{where}: {exc}") from None
-        grid_values = {k: v for k, v in point.items()}
-        runs.append(Run(index, case, {"case": case, **params}, grid_values, scene))
+        runs.append(Run(index, case, {"case": case, **params}, point, scene))
     name = str(study.get("name", path.stem))
     return Study(path, name, outputs, error_bar, runs, text)

@@ -20,7 +20,7 @@ from ..cases import paper_scene
 from ..errors import SolverError
 from ..simulation import run, run_row
 from ..tables import markdown_table
-from .rates import richardson
+from .rates import difference_orders, richardson
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
 #: The family whose extrapolation is the reference (the most accurate measured).
@@ -82,10 +82,7 @@ def references(rows: list[dict], family: str = REFERENCE, other: str = "graded")
 def observed_orders(rows: list[dict], key: str) -> list[float]:
     """Orders of successive differences of ``key`` (refinement doubling)."""
     v = [r[key] for r in sorted(rows, key=lambda r: r["refinement"]) if r.get("converged")]
-    d = [abs(b - a) for a, b in zip(v, v[1:], strict=False)]
-    return [
-        math.log(a / b, 2) if a > 0 and b > 0 else math.nan for a, b in zip(d, d[1:], strict=False)
-    ]
+    return difference_orders(v)
 
 
 def report(rows: list[dict], ranks: int) -> str:

@@ -53,3 +53,15 @@ def fit_exponent(ndofs, seconds) -> float:
         return math.nan
     x, y = np.array(pts).T
     return float(np.polyfit(x, y, 1)[0])
+
+
+def difference_orders(values, ratio: float = 2.0) -> list[float]:
+    """Orders of the successive differences of a series refined by ``ratio`` per level.
+
+    log(|f_i+1 - f_i| / |f_i+2 - f_i+1|) / log(ratio); NaN where a difference is zero.
+    """
+    d = [abs(b - a) for a, b in zip(values, values[1:], strict=False)]
+    return [
+        math.log(a / b) / math.log(ratio) if a > 0 and b > 0 else math.nan
+        for a, b in zip(d, d[1:], strict=False)
+    ]
