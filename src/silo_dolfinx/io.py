@@ -190,20 +190,21 @@ def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> N
         with open(folder / "summary.json", "w") as f:
             json.dump(summary(result), f, indent=2, default=_json_default)
     if "plots" in outputs:
-        junction = getattr(result.scene.geometry, "junction_height", None)
-        refs, _ = reference_curves(result.scene)
-        label = run_label(result)
-        err = result.qoi_error or {}
-        peak = (
-            (result.qoi["max_wall_stress_kPa"], result.qoi["max_wall_stress_height_m"])
-            + tuple(err.get(k, 0.0) for k in ("max_wall_stress_kPa", "max_wall_stress_height_m"))
-            if err
-            else None
+        wall_figure(result, folder / "wall.png")
+        plots.axis_plot(
+            result.axis, folder / "axis.png", run_label(result) + _error_caption(result)
         )
-        plots.wall_plot(
-            result.wall, folder / "wall.png", label + _error_caption(result), junction, refs, peak
-        )
-        plots.axis_plot(result.axis, folder / "axis.png", label + _error_caption(result))
+
+
+def wall_figure(result: RunResult, path: Path, prefix: str = "") -> None:
+    """The run's wall plot: EN 1991-4 curves, the junction, the peak with its error bar."""
+    junction = getattr(result.scene.geometry, "junction_height", None)
+    refs, _ = reference_curves(result.scene)
+    err, q = result.qoi_error, result.qoi
+    keys = ("max_wall_stress_kPa", "max_wall_stress_height_m")
+    peak = (*(q[k] for k in keys), *(err[k] for k in keys)) if err else None
+    title = prefix + run_label(result) + _error_caption(result)
+    plots.wall_plot(result.wall, path, title, junction, refs, peak)
 
 
 def run_label(result: RunResult) -> str:

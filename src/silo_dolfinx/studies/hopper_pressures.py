@@ -14,9 +14,8 @@ from mpi4py import MPI
 
 import numpy as np
 
-from .. import plots
 from ..cases import paper_scene
-from ..io import run_label
+from ..io import wall_figure
 from ..simulation import run_with_error_bar
 from ..standards import reference_curves
 from ..tables import markdown_table
@@ -51,14 +50,7 @@ def run_cases(out: Path, refinement: int = 4, comm: MPI.Comm = MPI.COMM_WORLD) -
         q, e = r.qoi, r.qoi_error or {}
         png = name.replace(" ", "_") + ".png"
         if comm.rank == 0:
-            peak = (
-                q["max_wall_stress_kPa"],
-                q["max_wall_stress_height_m"],
-                e.get("max_wall_stress_kPa", 0.0),
-                e.get("max_wall_stress_height_m", 0.0),
-            )
-            junction = getattr(scene.geometry, "junction_height", None)
-            plots.wall_plot(r.wall, out / png, f"{name}: {run_label(r)}", junction, refs, peak)
+            wall_figure(r, out / png, f"{name}: ")
         en = {label: (y, kpa) for label, y, kpa in refs}
         discharge = [v for k, v in en.items() if "discharge" in k]
         en_peak = max(float(np.max(kpa)) for _, kpa in discharge) if discharge else np.nan
