@@ -296,12 +296,9 @@ def _sweep(args, comm) -> int:
         study = read_study(args.study)  # every scene validated, no mesh built
     except StudyFileError as exc:
         return _error(comm, str(exc))
-    from .sweep import check_sweep_out, run_study
+    from .sweep import run_study
 
-    problem = _on_rank0(comm, lambda: check_sweep_out(args.out.resolve(), study))
-    if problem is not None:
-        return _error(comm, problem)
-    try:
+    try:  # the output folder is checked before any run
         rows = run_study(study, args.out, comm, args.ranks_per_run)
     except StudyFileError as exc:
         return _error(comm, str(exc))

@@ -8,6 +8,12 @@ from typing import Any
 from mpi4py import MPI
 
 
+def check_ranks_per_run(comm: MPI.Comm, ranks_per_run: int) -> None:
+    """Raise ValueError (naming --ranks-per-run) unless it divides the ranks of ``comm``."""
+    if ranks_per_run < 1 or comm.size % ranks_per_run:
+        raise ValueError(f"--ranks-per-run {ranks_per_run} must divide the {comm.size} ranks")
+
+
 def map_runs(
     fn: Callable[[Any, MPI.Comm], Any],
     tasks: Sequence,
@@ -27,8 +33,7 @@ def map_runs(
     Returns:
         On rank 0 of ``comm``, the results in task order; None on the other ranks.
     """
-    if ranks_per_run < 1 or comm.size % ranks_per_run:
-        raise ValueError(f"--ranks-per-run {ranks_per_run} must divide the {comm.size} ranks")
+    check_ranks_per_run(comm, ranks_per_run)
     groups = comm.size // ranks_per_run
     color = comm.rank // ranks_per_run
     sub = comm.Split(color, comm.rank)

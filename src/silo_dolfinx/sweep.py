@@ -19,7 +19,7 @@ from mpi4py import MPI
 
 from .errors import SolverError
 from .io import write_results
-from .parallel import map_runs
+from .parallel import check_ranks_per_run, map_runs
 from .simulation import quiet_progress, run_row, run_with_error_bar
 from .study_file import Run, Study, StudyFileError
 from .tables import write_rows
@@ -119,6 +119,10 @@ def run_study(study: Study, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, ranks_pe
         On rank 0 the rows of all runs (finished before or now), in run order; None elsewhere.
     """
     out = Path(out).resolve()
+    try:  # bad input before anything is written
+        check_ranks_per_run(comm, ranks_per_run)
+    except ValueError as exc:
+        raise StudyFileError(str(exc)) from None
     problem = None
     if comm.rank == 0:
         try:
