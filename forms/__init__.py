@@ -1,6 +1,6 @@
-"""UFL weak forms of the penalty viscoplastic flow problem (eq. 47).
+"""UFL weak forms of the viscoplastic flow problem (eq. 47), with nothing of meshes or solvers.
 
-``kinematics`` builds the rate of deformation and the measure of a scene (plane or
-axisymmetric); ``penalty`` builds the bilinear and linear forms of eq. 47 from them.
-Nothing here knows about meshes files, solvers or output.
+``kinematics`` builds the rate of deformation and the volume weight of a scene (plane or
+axisymmetric); ``terms`` the named terms of the balances and their quadrature rules;
+``penalty`` (eq. 47) and ``mixed`` (its mixed form, the solver's residual) sum those terms.
 """

@@ -9,22 +9,24 @@ discontinuous bilinear field (DQ1) tested at the 4 reduced Gauss points (Malkus 
 Eliminating p point by point gives back p = -zeta mu div u (eq. 46) and eq. 47 exactly, so both
 forms have the same discrete solution; here zeta enters only through 1/zeta, so zeta = 1e10
 costs no accuracy. mu_s (kPa s) gives the continuity row the units of the momentum row.
-The solver (:class:`silo_dolfinx.mixed.MixedProblem`) and the manufactured-solution study
-(:mod:`silo_dolfinx.verification`) both build their residual here. Units: m, kPa, s.
+The residual is the sum of the named terms of :mod:`.terms`; the solver
+(:class:`silo_dolfinx.mixed_problem.MixedProblem`) and the manufactured-solution study both
+build it here. Units: m, kPa, s.
 """
 
 from __future__ import annotations
 
-import math
-
 import ufl
 
-from . import penalty
+from . import terms
 from .kinematics import Kinematics
 
 
-def residual(kin: Kinematics, u, p, v, q, mu, zeta, mu_s, load: ufl.Form) -> ufl.Form:
-    """The mixed residual F((u, p); (v, q)) at viscosity ``mu`` (linear in (u, p) at frozen mu).
+def residual(kin: Kinematics, u, p, v, q, mu, zeta, mu_s, load: ufl.Form, rho=None) -> ufl.Form:
+    """The mixed residual F((u, p); (v, q)) at viscosity ``mu``.
+
+    Without inertia it is linear in (u, p) at frozen mu (the paper's slow-flow assumption,
+    Sec. 3); with ``rho`` it holds the convective acceleration rho (u . grad) u as well.
 
     Args:
         kin: kinematics of the scene.
@@ -36,25 +38,16 @@ def residual(kin: Kinematics, u, p, v, q, mu, zeta, mu_s, load: ufl.Form) -> ufl
         zeta: penalty factor of eq. 53 (``math.inf``: the incompressible limit), float or
             Constant.
         mu_s: scale of the continuity row, kPa s (a Constant).
-        load: the load form L(v), kPa m^2 (e.g. :func:`body_force_load`).
+        load: the load form L(v), kPa m^2 (e.g. :func:`.terms.body_force`).
+        rho: density of the convective term, kPa s^2/m^2 (None: no inertia).
     """
-    mesh = ufl.domain.extract_unique_domain(v)
-    w = kin.weight(mesh)
-    dxf, dxr = penalty.full_measure(mesh), penalty.reduced_measure(mesh)
-    continuity = kin.divergence(u)
-    if not (isinstance(zeta, float | int) and math.isinf(zeta)):
-        continuity = continuity + p / (zeta * mu)  # eq. 46 with alpha_e = zeta mu_e
-    return (
-        2 * mu * ufl.inner(kin.strain_rate(u), kin.strain_rate(v)) * w * dxf
-        - p * kin.divergence(v) * w * dxr
-        - mu_s * q * continuity * w * dxr
+    form = (
+        terms.viscous(kin, u, v, mu)
+        + terms.pressure(kin, p, v)
+        + terms.continuity(kin, u, p, q, mu, zeta, mu_s)
         - load
     )
-
-
-def body_force_load(kin: Kinematics, v, body_force) -> ufl.Form:
-    """L(v) = int b . v: the load of eq. 47, b = (0, -rho g) in kPa/m."""
-    return penalty.linear_form(kin, v, body_force)
+    return form if rho is None else form + terms.inertia(kin, rho, u, v)
 
 
 def schur_preconditioner(kin: Kinematics, du, dp, v, q, mu, zeta, mu_s) -> ufl.Form:
@@ -62,23 +55,14 @@ def schur_preconditioner(kin: Kinematics, du, dp, v, q, mu, zeta, mu_s) -> ufl.F
 
     The standard spectral match of the Schur complement for a variable viscosity.
     """
-    mesh = ufl.domain.extract_unique_domain(v)
-    w = kin.weight(mesh)
-    dxf, dxr = penalty.full_measure(mesh), penalty.reduced_measure(mesh)
-    fluidity = 1 / mu
-    if not (isinstance(zeta, float | int) and math.isinf(zeta)):
-        fluidity = fluidity + 1 / (zeta * mu)
-    return (
-        2 * mu * ufl.inner(kin.strain_rate(du), kin.strain_rate(v)) * w * dxf
-        - mu_s * q * dp * fluidity * w * dxr
-    )
+    return terms.viscous(kin, du, v, mu) + terms.pressure_mass(kin, dp, q, mu, zeta, mu_s)
 
 
 def cell_mean(psi, integrand, measure: ufl.Measure) -> ufl.Form:
     """Eq. 52 as a DG0-tested form: per cell, the plain mean of ``integrand`` at its points.
 
     ``measure`` is the reduced 2x2 rule (possibly restricted to a cell group). Dividing by
-    |det J| turns dx into the reference weights, which sum to 1 on the unit square.
+    |det J| turns dx into the reference weights, which sum to 1 on the unit square (or cube).
     """
     mesh = ufl.domain.extract_unique_domain(psi)
     return psi * integrand / abs(ufl.JacobianDeterminant(mesh)) * measure

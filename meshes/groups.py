@@ -18,6 +18,12 @@ CELL_GROUPS = ("bulk", "wall_layer")
 FACET_GROUPS = ("axis", "wall", "top", "outlet")
 
 
+def cell_nodes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:
+    """Geometry node indices of each cell (dolfinx 0.11 ``dofmaps[0]``; 0.10 ``dofmap``)."""
+    g = mesh.geometry
+    return g.dofmaps[0] if hasattr(g, "dofmaps") else g.dofmap
+
+
 @dataclass
 class TaggedMesh:
     """A dolfinx mesh with its cell and facet tags, looked up by group name.

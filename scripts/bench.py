@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.studies import bench_jobs, bench_report
+from silo_dolfinx.reports import bench_jobs, bench_report
 from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 

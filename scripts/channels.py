@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.studies.channels import report, run_channels
+from silo_dolfinx.reports.channels import report, run_channels
 from silo_dolfinx.tables import write_rows
 
 

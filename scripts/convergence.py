@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies import accuracy, accuracy_report
+from silo_dolfinx.reports import accuracy, accuracy_report
 from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 SENSITIVITY = {

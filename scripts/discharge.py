@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.studies.discharge import plot, report
+from silo_dolfinx.reports.discharge import plot, report
 from silo_dolfinx.tables import read_rows
 
 

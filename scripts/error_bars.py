@@ -1,4 +1,4 @@
-"""Reliability of the error bars (:mod:`silo_dolfinx.studies.error_bars`).
+"""Reliability of the error bars (:mod:`silo_dolfinx.reports.error_bars`).
 
 ``mpiexec -n 2 python scripts/error_bars.py --out DIR [--silo 1,2,3,4,6,8] [--hopper 1,2,3,4,6,8]
 [--viscosity cell,pointwise]``
@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies.error_bars import assess, references, report, run_cases
+from silo_dolfinx.reports.error_bars import assess, references, report, run_cases
 from silo_dolfinx.tables import write_rows
 
 #: The mesh-family study whose extrapolations are the references.

@@ -9,7 +9,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.studies.flow_pattern import plot, report
+from silo_dolfinx.reports.flow_pattern import plot, report
 from silo_dolfinx.tables import read_rows
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies.grading import THREE_GRIDS, report, run_family
+from silo_dolfinx.reports.grading import THREE_GRIDS, report, run_family
 from silo_dolfinx.tables import read_rows, write_rows
 
 

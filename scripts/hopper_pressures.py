@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies.hopper_pressures import report, run_cases
+from silo_dolfinx.reports.hopper_pressures import report, run_cases
 
 
 def main(argv=None) -> int:

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies import levels
+from silo_dolfinx.reports import levels
 from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 

@@ -11,8 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.material import GrayStiles, Newtonian, Regularisation
-from silo_dolfinx.studies.patch import PatchState, report, series
+from silo_dolfinx.materials import GrayStiles, Newtonian, Regularisation
+from silo_dolfinx.reports.patch import PatchState, report, series
 from silo_dolfinx.tables import write_rows
 
 
@@ -25,7 +25,7 @@ def cases() -> dict:
     """
 
     def silo(law):
-        return GrayStiles(33.0, 0.65, 1.0, reg=Regularisation(law=law, mu_max=1e12, cap="hard"))
+        return GrayStiles(33.0, 0.65, 1.0, law=law, reg=Regularisation(mu_max=1e12, cap="hard"))
 
     paper = silo("paper")
     low, high = (PatchState.at_rate_ratio(paper, p, 1.0 / 9.0) for p in (0.05, 3.0))

@@ -1,4 +1,4 @@
-"""Side-by-side solver measurements (:mod:`silo_dolfinx.studies.solvers`).
+"""Side-by-side solver measurements (:mod:`silo_dolfinx.reports.solvers`).
 
 ``mpiexec -n 2 python scripts/solvers.py --out DIR [--refinements 1,2,4] [--picard-max 3000]``
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies.solvers import COLUMNS, report, run_solvers
+from silo_dolfinx.reports.solvers import COLUMNS, report, run_solvers
 from silo_dolfinx.tables import write_rows
 
 

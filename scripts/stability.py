@@ -6,7 +6,7 @@ One parameter at a time is moved away from the paper's plane silo (and two hoppe
 each cell is solved with the default pseudo-transient Newton solver (true residual 1e-8) and
 with the paper's Picard iteration (epsilon = 0.01). Every run ends converged or with a named stop
 (iteration limit, stalled, diverged, NaN caught, rejected input); none returns NaN fields.
-Writes ``stability.csv`` and ``stability.md`` (:mod:`silo_dolfinx.studies.stability`).
+Writes ``stability.csv`` and ``stability.md`` (:mod:`silo_dolfinx.reports.stability`).
 """
 
 import argparse
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.studies.stability import COLUMNS, report, run_matrix
+from silo_dolfinx.reports.stability import COLUMNS, report, run_matrix
 from silo_dolfinx.tables import parse_params, write_rows
 
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from silo_dolfinx.material import Newtonian
-from silo_dolfinx.studies.rates import observed_rates
-from silo_dolfinx.studies.verification import MMS_MATERIAL, VISCOSITIES, solve_mms
+from silo_dolfinx.materials import Newtonian
+from silo_dolfinx.reports.rates import observed_rates
+from silo_dolfinx.reports.verification import MMS_MATERIAL, VISCOSITIES, solve_mms
 from silo_dolfinx.tables import markdown_table
 
 LABELS = {
@@ -38,7 +38,7 @@ def main(argv=None) -> int:
     lines = [
         "# Code verification (manufactured solutions)",
         "",
-        f"Law of the default material model with phi = {m.phi_deg} deg, m = {m.m}, gamma = "
+        f"Law of the default material model with phi = {m.phi} deg, m = {m.m}, gamma = "
         f"{m.gamma}, c = {m.c} kPa, on a smooth state (shear flow plus vortex, p from 3 to 4 "
         f"kPa); Q2 velocity, reduced 2x2 volumetric rule, DQ1 pressure at the reduced points, "
         f"zeta = 1e12; {comm.size} MPI rank(s). The solver rows run `MixedProblem` and the "

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from silo_dolfinx import quantities
-from silo_dolfinx.cases import paper_scene
-from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.cases import case_scene
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.newton import solve_newton
+from silo_dolfinx.reports import bench, bench_jobs, rates
 from silo_dolfinx.simulation import build_mesh
-from silo_dolfinx.studies import bench, bench_jobs, rates
 from silo_dolfinx.tables import read_rows
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "bench.py"
@@ -69,7 +69,7 @@ def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
 
 
 def test_fast_path_equals_plain_path():
-    scene = paper_scene("silo")
+    scene = case_scene("silo")
     qoi = []
     for reuse in (True, False):
         pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene, reuse=reuse)

@@ -7,9 +7,9 @@ from mpi4py import MPI
 import numpy as np
 import pytest
 
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cell_law import resolve_cell_mean
-from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.simulation import build_mesh
 
 SMALL = dict(n_across=4, n_hopper=3, n_bin=3)
@@ -20,7 +20,7 @@ def _consistent_residual(pb: MixedProblem, x):
     pb.set_state(x)
     pb.set_viscosity(pb.viscosity_means())
     out = pb.R.duplicate()
-    pb.residual(x, out)
+    pb.assemble_residual(x, out)
     return out
 
 
@@ -28,7 +28,7 @@ def _consistent_residual(pb: MixedProblem, x):
 def test_jacobian_matches_finite_differences(mean):
     # A wrong dM/dw for the chosen mean (e.g. the geometric mean's factor M left out of
     # H = M d(mean log mu)/dw) changes J v by the coupling term C H v, far above 1e-5.
-    scene = paper_scene("silo", cell_mean=mean, **SMALL)
+    scene = case_scene("silo", cell_mean=mean, **SMALL)
     pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     assert pb.law.cell_mean == mean
     x = pb.w.x.petsc_vec.copy()
@@ -69,7 +69,7 @@ def test_geometric_mean_is_below_the_arithmetic_one():
     # AM-GM per cell, equal only where the 4 points agree; the silo has both kinds of cells.
     means = {}
     for mean in ("arithmetic", "geometric"):
-        scene = paper_scene("silo", cell_mean=mean, **SMALL)
+        scene = case_scene("silo", cell_mean=mean, **SMALL)
         pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
         x = pb.w.x.petsc_vec.copy()
         pb.set_viscosity(150.0)
@@ -83,13 +83,13 @@ def test_geometric_mean_is_below_the_arithmetic_one():
 
 
 def test_auto_mean_follows_the_law():
-    assert resolve_cell_mean(paper_scene("silo", law="paper")) == "arithmetic"
-    assert resolve_cell_mean(paper_scene("silo")) == "geometric"
-    assert resolve_cell_mean(paper_scene("silo", law="paper", cell_mean="geometric")) == (
+    assert resolve_cell_mean(case_scene("silo", law="paper")) == "arithmetic"
+    assert resolve_cell_mean(case_scene("silo")) == "geometric"
+    assert resolve_cell_mean(case_scene("silo", law="paper", cell_mean="geometric")) == (
         "geometric"
     )
     with pytest.raises(ValueError, match="cell_mean"):
-        paper_scene("silo", cell_mean="harmonic")
+        case_scene("silo", cell_mean="harmonic")
 
 
 @pytest.mark.parametrize("mean", ["arithmetic", "geometric"])
@@ -101,7 +101,7 @@ def test_cell_viscosity_is_the_mean_over_the_reduced_points(mean):
     import ufl
     from dolfinx import fem
 
-    scene = paper_scene("silo", cell_mean=mean, **SMALL)
+    scene = case_scene("silo", cell_mean=mean, **SMALL)
     pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     x = pb.w.x.petsc_vec.copy()
     pb.set_viscosity(150.0)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from silo_dolfinx.studies.discharge import exponents, fit
+from silo_dolfinx.reports.discharge import exponents, fit
 
 
 def test_fit_recovers_a_power_law():

@@ -8,10 +8,10 @@ from mpi4py import MPI
 import pytest
 
 from silo_dolfinx import error_bar
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.companions import run_with_error_bar
 from silo_dolfinx.meshes import HopperGeometry, SiloGeometry
-from silo_dolfinx.simulation import run_with_error_bar
 
 
 def test_companion_halves_every_count():
@@ -79,7 +79,7 @@ def test_auto_mode_from_refinement_4():
 def test_run_reports_the_estimate_of_its_companion():
     # The estimate is the GCI of this run against the companion's own qoi (recorded), and the
     # companion is the mesh with half the element counts (a quarter of the cells at r = 2).
-    result = run_with_error_bar(paper_scene("silo", refinement=2), MPI.COMM_WORLD)
+    result = run_with_error_bar(case_scene("silo", refinement=2), MPI.COMM_WORLD)
     bar = result.error_bar
     cells = result.problem.tagged.mesh.topology.index_map(2).size_global
     assert bar["companion_cells"] * 4 == cells
@@ -99,7 +99,7 @@ def test_pointwise_run_extrapolates_its_flow_rates_from_three_grids():
     # mesh starts from the one before; the extrapolated discharge and outlet velocity are those
     # of the three recorded qoi, with the run's error bar, and closer to the fine-mesh
     # references (0.0982 m^2/s, 0.594 m/s, docs/accuracy/grading.md) than the run's values.
-    scene = paper_scene("silo", refinement=2, viscosity="pointwise")
+    scene = case_scene("silo", refinement=2, viscosity="pointwise")
     result = run_with_error_bar(scene, MPI.COMM_WORLD)
     bar, ext = result.error_bar, result.qoi_extrapolated
     assert 3 * bar["quarter_cells"] < bar["companion_cells"]

@@ -12,11 +12,11 @@ import pytest
 import ufl
 from dolfinx import fem
 
-from silo_dolfinx.forms import penalty
-from silo_dolfinx.material import Newtonian
+from silo_dolfinx.forms import penalty, terms
+from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
+from silo_dolfinx.penalty_problem import PenaltyProblem
 from silo_dolfinx.picard import solve_picard
-from silo_dolfinx.problem import ViscoplasticProblem
 from silo_dolfinx.scene import Numerics, Scene
 from silo_dolfinx.simulation import build_mesh
 
@@ -37,7 +37,7 @@ def solve(kinematics, prescribed, nx=3, ny=4, zeta=1e7):
         Numerics(zeta=zeta, epsilon=1e-12, max_iterations=3),
         prescribed,
     )
-    problem = ViscoplasticProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    problem = PenaltyProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     result = solve_picard(problem, 1e-12, 3, MU)
     return problem, result
 
@@ -106,7 +106,7 @@ def hydrostatic_errors(kinematics, zeta):
     umax = problem.comm.allreduce(np.max(np.abs(problem.u.x.array[:n])), op=MPI.MAX)
     # pressure (eq. 46) at the reduced Gauss points against the hydrostatic pressure
     mesh = problem.tagged.mesh
-    X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
+    X = terms.reduced_points(basix.CellType.quadrilateral)
     x = ufl.SpatialCoordinate(mesh)
     p_expr = penalty.penalty_pressure(problem.kin, problem.u, problem.alpha)
     cells = np.arange(mesh.topology.index_map(2).size_local, dtype=np.int32)

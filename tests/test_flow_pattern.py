@@ -6,9 +6,9 @@ from mpi4py import MPI
 
 import pytest
 
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
+from silo_dolfinx.reports.flow_pattern import arnold_mclean, boundaries
 from silo_dolfinx.simulation import run
-from silo_dolfinx.studies.flow_pattern import arnold_mclean, boundaries
 
 
 def test_arnold_mclean_by_hand():
@@ -23,7 +23,7 @@ def test_arnold_mclean_by_hand():
 @pytest.mark.parametrize("kinematics", ["axisymmetric", "plane"])
 def test_steep_smooth_hopper_is_mass_flow_shallow_rough_is_funnel(kinematics):
     def pattern(angle, phi_wall):
-        scene = paper_scene(
+        scene = case_scene(
             "hopper", kinematics=kinematics, phi=40.0, phi_wall=phi_wall, half_angle_deg=angle
         )
         return run(scene, MPI.COMM_WORLD).flow_pattern

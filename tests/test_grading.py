@@ -5,7 +5,7 @@ from mpi4py import MPI
 import numpy as np
 import pytest
 
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import RangeError
 from silo_dolfinx.meshes import SiloGeometry, build_silo
 from silo_dolfinx.scene import Numerics
@@ -48,8 +48,8 @@ def test_pointwise_needs_the_newton_solver():
 def test_pointwise_run_is_converged_and_differs_from_the_cell_mean():
     # The law at the quadrature points is a different discretisation: on the coarse silo its
     # discharge is far closer to the fine-mesh value (0.098 m^2/s) than the cell mean's 0.049.
-    cell = run(paper_scene("silo"), MPI.COMM_WORLD)
-    point = run(paper_scene("silo", viscosity="pointwise"), MPI.COMM_WORLD)
+    cell = run(case_scene("silo"), MPI.COMM_WORLD)
+    point = run(case_scene("silo", viscosity="pointwise"), MPI.COMM_WORLD)
     assert point.solve.converged and point.solve.residual <= 1e-8
     assert any(h.method == "pointwise" for h in point.solve.history)
     assert cell.qoi["discharge"] < 0.06 < point.qoi["discharge"] < 0.1
@@ -61,8 +61,8 @@ def test_pointwise_from_a_coarser_mesh_is_the_same_solution_in_fewer_steps():
     # broken interpolation (swapped or shifted fields) would not converge from there, and the
     # record would say the start was abandoned.
     comm = MPI.COMM_WORLD
-    coarse = run(paper_scene("silo", viscosity="pointwise"), comm)
-    scene = paper_scene("silo", refinement=2, viscosity="pointwise")
+    coarse = run(case_scene("silo", viscosity="pointwise"), comm)
+    scene = case_scene("silo", refinement=2, viscosity="pointwise")
     alone = run(scene, comm)
     started = run(scene, comm, coarse.problem)
     assert started.solve.converged and started.solve.history[0].method == "interpolated"
@@ -75,9 +75,9 @@ def test_pointwise_from_a_coarser_mesh_is_the_same_solution_in_fewer_steps():
 
 def test_a_failed_coarse_start_falls_back_to_the_cell_mean_start():
     comm = MPI.COMM_WORLD
-    coarse = run(paper_scene("silo", viscosity="pointwise"), comm)
+    coarse = run(case_scene("silo", viscosity="pointwise"), comm)
     coarse.problem.w.x.array[:] = np.nan  # a start that cannot converge
-    started = run(paper_scene("silo", viscosity="pointwise"), comm, coarse.problem)
+    started = run(case_scene("silo", viscosity="pointwise"), comm, coarse.problem)
     assert started.solve.converged and "from the cell-mean solution" in started.solve.reason
     assert "the start from a coarser mesh was abandoned" in started.solve.reason
     assert np.isfinite(started.problem.w.x.array).all()

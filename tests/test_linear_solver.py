@@ -6,10 +6,10 @@ from petsc4py import PETSc
 import numpy as np
 import pytest
 
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.linear_solver import FIELD_SPLIT
-from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.simulation import build_mesh
 
 
@@ -19,7 +19,7 @@ def _left(prefix: str) -> list[str]:
 
 def _problem(options: dict):
     """The paper's silo with these linear-solver options, at mu0, and a zero start."""
-    scene = paper_scene("silo", petsc_options=options)
+    scene = case_scene("silo", petsc_options=options)
     pb = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     pb.set_viscosity(scene.numerics.mu0)
     x = pb.w.x.petsc_vec.duplicate()

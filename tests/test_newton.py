@@ -7,15 +7,15 @@ from mpi4py import MPI
 import numpy as np
 import pytest
 
-from silo_dolfinx.cases import paper_scene
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.diagnosis import diagnose
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.history import Stop
-from silo_dolfinx.material import Newtonian
+from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry
-from silo_dolfinx.mixed import MixedProblem
+from silo_dolfinx.meshes.groups import cell_nodes
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.newton import solve_newton
-from silo_dolfinx.quantities import cell_nodes
 from silo_dolfinx.scene import NewtonOptions, Scene
 from silo_dolfinx.simulation import build_mesh, run
 
@@ -31,7 +31,7 @@ def _relative_difference(a: np.ndarray, b: np.ndarray) -> float:
 
 def test_newton_and_picard_agree():
     picard = run(
-        paper_scene(
+        case_scene(
             "silo",
             solver="picard",
             epsilon=1e-300,
@@ -42,9 +42,7 @@ def test_newton_and_picard_agree():
         ),
         MPI.COMM_WORLD,
     )
-    newton = run(
-        paper_scene("silo", solver="newton", rtol=1e-10, zeta=1e4, **SMALL), MPI.COMM_WORLD
-    )
+    newton = run(case_scene("silo", solver="newton", rtol=1e-10, zeta=1e4, **SMALL), MPI.COMM_WORLD)
     assert picard.solve.converged and newton.solve.converged
     assert newton.solve.linear_solves < picard.solve.linear_solves
     for key, value in picard.qoi.items():
@@ -52,7 +50,7 @@ def test_newton_and_picard_agree():
 
 
 def test_superlinear_convergence():
-    result = run(paper_scene("silo", rtol=1e-11, **SMALL), MPI.COMM_WORLD)
+    result = run(case_scene("silo", rtol=1e-11, **SMALL), MPI.COMM_WORLD)
     res = [h.residual for h in result.solve.history if h.method.startswith("newton")]
     assert result.solve.converged and res[-1] <= 1e-11
     # observed order log(r_k+1) / log(r_k) of the last two steps (exact Newton at the end)
@@ -61,16 +59,16 @@ def test_superlinear_convergence():
 
 
 def test_zeta_independence():
-    q6 = run(paper_scene("silo", zeta=1e6, **SMALL), MPI.COMM_WORLD).qoi
-    q10 = run(paper_scene("silo", zeta=1e10, **SMALL), MPI.COMM_WORLD).qoi
+    q6 = run(case_scene("silo", zeta=1e6, **SMALL), MPI.COMM_WORLD).qoi
+    q10 = run(case_scene("silo", zeta=1e10, **SMALL), MPI.COMM_WORLD).qoi
     for key, value in q6.items():
         assert q10[key] == pytest.approx(value, rel=5e-3), key
 
 
 @pytest.mark.two_ranks
 def test_default_silo_ranks_agree():
-    serial = run(paper_scene("silo"), MPI.COMM_SELF)
-    distributed = run(paper_scene("silo"), MPI.COMM_WORLD)
+    serial = run(case_scene("silo"), MPI.COMM_SELF)
+    distributed = run(case_scene("silo"), MPI.COMM_WORLD)
     assert serial.solve.converged and distributed.solve.converged
     assert serial.solve.residual <= 1e-8 and distributed.solve.residual <= 1e-8
     for key, value in serial.qoi.items():
@@ -78,7 +76,7 @@ def test_default_silo_ranks_agree():
 
 
 def mixed_problem(small=True, **params):
-    scene = paper_scene("silo", **(SMALL if small else {}), **params)
+    scene = case_scene("silo", **(SMALL if small else {}), **params)
     return MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from silo_dolfinx.radial_field import radial_field_limit, wall_yield_angle
-from silo_dolfinx.studies.flow_pattern import arnold_mclean
+from silo_dolfinx.reports.flow_pattern import arnold_mclean
 
 
 @pytest.mark.parametrize("delta", [40.0, 50.0, 60.0])

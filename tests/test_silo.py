@@ -8,7 +8,7 @@ from mpi4py import MPI
 import pytest
 
 from silo_dolfinx.cli import main as cli_main
-from silo_dolfinx.material import GrayStiles
+from silo_dolfinx.materials import GrayStiles
 from silo_dolfinx.meshes import SiloGeometry
 from silo_dolfinx.scene import Numerics, Scene
 from silo_dolfinx.simulation import run
@@ -17,7 +17,7 @@ GEOMETRY = SiloGeometry()
 
 
 def silo_scene(zeta=1e7, max_iterations=200, geometry=GEOMETRY, solver="picard"):
-    bulk = GrayStiles(phi_deg=33.0, m=0.65, gamma=1.0)
+    bulk = GrayStiles(phi=33.0, m=0.65, gamma=1.0)
     return Scene(
         "silo",
         "plane",

@@ -109,17 +109,17 @@ def test_reference_curves_cone_wedge_and_switch():
     # F_e p_vf (the switch peak), the filling curve to F_f p_vf.
     import math
 
-    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.cases import case_scene
     from silo_dolfinx.standards import JanssenBin, reference_curves
 
-    cone, _ = reference_curves(paper_scene("hopper"))
-    wedge, note = reference_curves(paper_scene("hopper", kinematics="plane"))
+    cone, _ = reference_curves(case_scene("hopper"))
+    wedge, note = reference_curves(case_scene("hopper", kinematics="plane"))
     assert [c[0] for c in cone] == ["EN 1991-4 hopper, filling", "EN 1991-4 hopper, discharge"]
     assert len(wedge) == 2 and "wedge" in note
     # filling by hand: F_f = 1 - 0.2 / (1 + tan 20 / tan 15) = 1 - 0.2 / 2.35838 = 0.915196
     filling = HopperSlice(1.4715, 25.0, 15.0, 20.0, 4.0, state="filling")
     assert filling.F == pytest.approx(0.915196, rel=1e-5)
-    scene = paper_scene("hopper", bin_height=1.0)
+    scene = case_scene("hopper", bin_height=1.0)
     curves, note = reference_curves(scene)
     labels = [c[0] for c in curves]
     assert labels[:2] == ["EN 1991-4 Janssen, filling", "EN 1991-4 Janssen, discharge (x 1.15)"]
@@ -140,14 +140,14 @@ def test_steep_or_shallow_by_en_1991_4_eq_6_1():
     # K = 0.450, mu_h = 0.458): beta = 39.8 deg is shallow (0.83 > 0.60). The paper's hopper
     # (phi 25, phi_w 15, beta 20: 0.364 < 0.681) is steep; the paper's silo hopper (wedge,
     # phi = phi_w = 33, tan beta = 0.5 > 0.384) is shallow: one curve, filling = discharge.
-    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.cases import case_scene
     from silo_dolfinx.standards import is_steep, reference_curves
 
     phi_k = math.degrees(math.asin(1 - 0.450 / 1.1))  # the phi that gives K = 0.450
     assert not is_steep(phi_k, math.degrees(math.atan(0.458)), 39.8)
     assert is_steep(phi_k, math.degrees(math.atan(0.458)), 30.0)  # tan 30 = 0.577 < 0.60
     assert is_steep(25.0, 15.0, 20.0)
-    curves, note = reference_curves(paper_scene("silo"))
+    curves, note = reference_curves(case_scene("silo"))
     assert [c[0] for c in curves] == [
         "EN 1991-4 Janssen, filling",
         "EN 1991-4 Janssen, discharge (x 1.15)",

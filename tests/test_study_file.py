@@ -130,7 +130,7 @@ def test_paper_study_files_are_the_paper_sweeps(mpi_tmp_path, capsys):
     # through the sweep gives the paper protocol's iteration counts (27/30/33 for gamma).
     from pathlib import Path
 
-    from silo_dolfinx.studies.paper import SWEEPS
+    from silo_dolfinx.reports.paper import SWEEPS
 
     folder = Path(__file__).resolve().parents[1] / "scripts" / "studies"
     for fig, (case, parameter, values) in SWEEPS.items():

@@ -8,9 +8,9 @@ import pytest
 
 from silo_dolfinx.cli import main as cli_main
 from silo_dolfinx.errors import SolverError
-from silo_dolfinx.material import Newtonian
+from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.meshes import ChannelGeometry, HopperGeometry, SiloGeometry, read_msh
-from silo_dolfinx.problem import ViscoplasticProblem
+from silo_dolfinx.penalty_problem import PenaltyProblem
 from silo_dolfinx.scene import Numerics, Scene
 from silo_dolfinx.simulation import build_mesh, run
 
@@ -83,7 +83,7 @@ def test_user_mesh_missing_group(mpi_tmp_path):
     write_rectangle_msh(path, ["wall", "top", "axis"])
     scene = Scene("user", "plane", path, Newtonian(1.0))
     with pytest.raises(ValueError, match="lacks the physical group.*outlet"):
-        ViscoplasticProblem(read_msh(path, MPI.COMM_WORLD), scene)
+        PenaltyProblem(read_msh(path, MPI.COMM_WORLD), scene)
     out = mpi_tmp_path / "res"
     assert cli_main(["run", "silo", "--out", str(out), "--mesh", str(path)]) == 2
     assert not out.exists()
@@ -108,7 +108,7 @@ def test_nan_is_caught_on_every_rank():
         return np.vstack([np.zeros(x.shape[1]), np.full(x.shape[1], np.nan)])
 
     scene = Scene("nan", "plane", ChannelGeometry(), Newtonian(1.0), prescribed={"top": poisoned})
-    problem = ViscoplasticProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+    problem = PenaltyProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
     from silo_dolfinx.picard import solve_picard
 
     with pytest.raises(SolverError, match="NaN"):
@@ -168,12 +168,12 @@ def test_every_numerics_field_is_a_flag():
 
 
 def test_interrupt_exits_130(monkeypatch, mpi_tmp_path):
-    import silo_dolfinx.simulation as simulation
+    import silo_dolfinx.companions as companions
 
     def interrupted(scene, comm):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(simulation, "run", interrupted)
+    monkeypatch.setattr(companions, "run", interrupted)
     assert cli_main(["run", "silo", "--out", str(mpi_tmp_path / "r")]) == 130
 
 
@@ -243,5 +243,5 @@ def test_help_shows_each_case_defaults(capsys):
         with pytest.raises(SystemExit):
             cli_main(["run", case, "--help"])
         text = " ".join(capsys.readouterr().out.split())
-        assert f"yield exponent, 0 < m <= 2 (default: {m})" in text
+        assert f"exponent of the yield function, in (0, 2]. (default: {m})" in text
         assert "(default: 150.0)" in text and "(default: None)" not in text

@@ -4,9 +4,9 @@ import math
 
 import pytest
 
-from silo_dolfinx.material import Newtonian
-from silo_dolfinx.studies.rates import observed_rates, richardson
-from silo_dolfinx.studies.verification import solve_mms
+from silo_dolfinx.materials import Newtonian
+from silo_dolfinx.reports.rates import observed_rates, richardson
+from silo_dolfinx.reports.verification import solve_mms
 
 #: Orders on the finest pair: the solver's DG0 cell means (eq. 52) are an O(h) viscosity, so
 #: u converges at 2 in L2 and 1 in H1; the law at the quadrature points gives Q2's 3 and 2.

@@ -8,18 +8,18 @@ import pytest
 
 from silo_dolfinx.ellipticity import KAPPA, critical_sensitivity, indicator
 from silo_dolfinx.ellipticity import worst_critical_sensitivity as worst
-from silo_dolfinx.material import GrayStiles, Newtonian, Regularisation
+from silo_dolfinx.materials import GrayStiles, Newtonian, Regularisation
 
-SILO = dict(phi_deg=33.0, m=0.65, gamma=1.0)
+SILO = dict(phi=33.0, m=0.65, gamma=1.0)
 
 
 def paper(**kw):
-    return GrayStiles(**{**SILO, **kw}, reg=Regularisation(law="paper", mu_max=1e12, cap="hard"))
+    return GrayStiles(**{**SILO, **kw}, law="paper", reg=Regularisation(mu_max=1e12, cap="hard"))
 
 
 def wellposed(margin=0.1, uncapped=False, **kw):
     caps = dict(mu_max=1e12, cap="hard") if uncapped else {}
-    return GrayStiles(**{**SILO, **kw}, reg=Regularisation(margin=margin, **caps))
+    return GrayStiles(**{**SILO, **kw}, margin=margin, reg=Regularisation(**caps))
 
 
 def tangents(mat, dii, p, kinematics="plane"):
@@ -150,7 +150,7 @@ def test_linearised_operator_on_a_patch_under_refinement():
     # with the same rate sensitivity r = 0.05 (J = 1/9) differ only in beta': the elliptic one
     # (p = 3 kPa) falls like a Newtonian fluid (the pair's inf-sup constant, order ~1 in h),
     # the ill-posed one (p = 0.05 kPa) much faster; the well-posed law at that state does not.
-    from silo_dolfinx.studies.patch import PatchState, observed_order, singular_values
+    from silo_dolfinx.reports.patch import PatchState, observed_order, singular_values
 
     def order(material, state):
         a, b = (singular_values(material, state, n) for n in (8, 12))
@@ -174,12 +174,12 @@ def test_every_run_reports_its_ellipticity(caplog):
     # its record, its per-cell field and a warning; the default law leaves no cell ill-posed.
     from mpi4py import MPI
 
-    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.cases import case_scene
     from silo_dolfinx.simulation import run
 
     comm = MPI.COMM_WORLD
     with caplog.at_level("WARNING", logger="silo_dolfinx.simulation"):
-        paper_run = run(paper_scene("silo", law="paper"), comm)
+        paper_run = run(case_scene("silo", law="paper"), comm)
     record = paper_run.wellposedness
     assert (record["law"], record["margin"], record["cell_mean"]) == ("paper", None, "arithmetic")
     assert 0.2 < record["ill_posed_share"]["bulk"] < 0.6
@@ -191,7 +191,7 @@ def test_every_run_reports_its_ellipticity(caplog):
     )
     if comm.rank == 0:
         assert any("not elliptic" in r.getMessage() for r in caplog.records)
-    default = run(paper_scene("silo"), comm).wellposedness
+    default = run(case_scene("silo"), comm).wellposedness
     assert (default["law"], default["margin"], default["cell_mean"]) == (
         "wellposed",
         0.1,
@@ -225,13 +225,13 @@ def test_a_nearly_rigid_run_is_flagged(caplog):
     # the cap): the run warns and flags it; the well-posed law's hopper flows, unflagged.
     from mpi4py import MPI
 
-    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.cases import case_scene
     from silo_dolfinx.simulation import run
 
     with caplog.at_level("WARNING", logger="silo_dolfinx.simulation"):
-        rigid = run(paper_scene("hopper", law="paper", row_grading=1.0), MPI.COMM_WORLD).rigidity
+        rigid = run(case_scene("hopper", law="paper", row_grading=1.0), MPI.COMM_WORLD).rigidity
     assert rigid["mostly_rigid"] and rigid["cells_at_cap_share"] > 0.8
     if MPI.COMM_WORLD.rank == 0:
         assert any("viscosity cap" in r.getMessage() for r in caplog.records)
-    flowing = run(paper_scene("hopper", row_grading=1.0), MPI.COMM_WORLD).rigidity
+    flowing = run(case_scene("hopper", row_grading=1.0), MPI.COMM_WORLD).rigidity
     assert not flowing["mostly_rigid"] and flowing["cells_at_cap_share"] < 0.2

@@ -1,72 +1,138 @@
-"""The paper's two cases (Sec. 5) as scenes, with any parameter overridden.
+"""The named cases (the paper's two of Sec. 5) as scenes, with any parameter overridden.
 
+A case fixes a geometry class, the kinematics, the density and the law, and default values for
+the parameters of its law. :func:`case_scene` takes flat keyword overrides, the names of the
+command-line flags with underscores: the law's own fields (and ``<field>_wall`` for the wall
+layer), the guards of :class:`~silo_dolfinx.materials.Regularisation`, the numerics, the Newton
+options as ``newton_<field>``, the geometry fields, and ``kinematics``, ``rho``, ``g`` and
+``inertia``.
 Units: m, kPa, s, degrees; density in kg/m^3.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from dataclasses import dataclass, field
 
 from .errors import RangeError
-from .material import GrayStiles, Regularisation
+from .materials import REGISTRY, GrayStiles, Material, Regularisation, law_class
 from .meshes import HopperGeometry, SiloGeometry
 from .scene import NewtonOptions, Numerics, Scene
 
-#: Paper Sec. 5 material defaults of each case (hopper density as printed in the paper).
-CASE_DEFAULTS = {
-    "silo": dict(phi=33.0, phi_wall=33.0, m=0.65, gamma=1.0, c=0.0, rho=1623.0, kinematics="plane"),
-    "hopper": dict(
-        phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0, c=0.0, rho=150.0, kinematics="axisymmetric"
+
+@dataclass(frozen=True)
+class Case:
+    """A named scene: geometry class, kinematics, density, law and its parameter defaults.
+
+    Attributes:
+        geometry: the geometry dataclass.
+        kinematics: ``"plane"`` or ``"axisymmetric"``.
+        density: bulk density, kg/m^3 (for laws that do not fix it).
+        law: the default ``--law``.
+        material: default parameters per law class (fields and ``<field>_wall``).
+        description: one line for ``--help``.
+    """
+
+    geometry: type
+    kinematics: str
+    density: float
+    law: str
+    material: dict[type, dict] = field(default_factory=dict)
+    description: str = ""
+
+
+#: The paper's Sec. 5 cases (hopper density as printed in the paper).
+CASES = {
+    "silo": Case(
+        SiloGeometry,
+        "plane",
+        1623.0,
+        "wellposed",
+        {GrayStiles: dict(phi=33.0, phi_wall=33.0, m=0.65, gamma=1.0)},
+        "the paper's plane silo (Sec. 5.1): a bin over a wedge hopper",
+    ),
+    "hopper": Case(
+        HopperGeometry,
+        "axisymmetric",
+        150.0,
+        "wellposed",
+        {GrayStiles: dict(phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0)},
+        "the paper's axisymmetric conical hopper (Sec. 5.2)",
     ),
 }
-GEOMETRY = {"silo": SiloGeometry, "hopper": HopperGeometry}
-MATERIAL_KEYS = ("phi", "phi_wall", "m", "gamma", "c", "c_wall", "rho", "kinematics", "g")
+#: Keys of the scene itself and the Scene field each sets.
+SCENE_KEYS = {"kinematics": "kinematics", "rho": "density", "g": "gravity", "inertia": "inertia"}
 REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
 NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))
 #: Newton options as flat keys: ``newton_<field>`` (e.g. ``newton_step="direct"``).
 NEWTON_KEYS = tuple(f"newton_{f.name}" for f in dataclasses.fields(NewtonOptions))
 
 
-def paper_scene(case: str, geometry=None, **overrides) -> Scene:
-    """The scene of the paper's ``case`` ("silo" or "hopper") with parameters overridden.
+def material_keys(cls: type[Material]) -> tuple[str, ...]:
+    """The flat keys of a law's parameters: its fields (not ``reg``, ``law``) and wall fields."""
+    own = tuple(f.name for f in dataclasses.fields(cls) if f.name not in ("reg", "law"))
+    return own + tuple(f"{name}_wall" for name in cls.WALL_FIELDS)
+
+
+def case_scene(case: str, geometry=None, **overrides) -> Scene:
+    """The scene of ``case`` with parameters overridden (keys: see the module docstring).
 
     Args:
-        case: ``"silo"`` (plane) or ``"hopper"`` (axisymmetric).
+        case: a key of :data:`CASES` (``"silo"``: plane, ``"hopper"``: axisymmetric).
         geometry: a geometry (or .msh path) instead of the case's default geometry.
-        **overrides: material keys (phi, phi_wall, m, gamma, c, c_wall, rho, g, kinematics),
-            regularisation keys (dii_floor, mu_min, mu_max, cap, law, margin), numerics keys
-            (zeta, epsilon, mu0, max_iterations, solver, rtol, atol, cell_mean, viscosity, newton,
-            petsc_options), Newton options as ``newton_<field>`` and geometry keys.
+        **overrides: flat parameter keys and their values.
+
+    Raises:
+        RangeError: a parameter out of range (naming its flag).
+        ValueError: an unknown key, or a key of another law than the one chosen.
     """
-    if case not in CASE_DEFAULTS:
-        raise RangeError("case", case, f"one of {sorted(CASE_DEFAULTS)}")
-    d = dict(CASE_DEFAULTS[case])
-    geo_keys = {f.name for f in dataclasses.fields(GEOMETRY[case])}
-    unknown = (
-        set(overrides)
-        - set(MATERIAL_KEYS)
-        - set(REGULARISATION_KEYS)
-        - set(NUMERICS_KEYS)
-        - set(NEWTON_KEYS)
-        - geo_keys
-    )
+    if case not in CASES:
+        raise RangeError("case", case, f"one of {sorted(CASES)}")
+    c = CASES[case]
+    law = overrides.pop("law", c.law)
+    cls = law_class(law)
+    geo_keys = {f.name for f in dataclasses.fields(c.geometry)}
+    mine = set(material_keys(cls))
+    known = mine | set(SCENE_KEYS) | set(REGULARISATION_KEYS) | set(NUMERICS_KEYS)
+    unknown = set(overrides) - known - set(NEWTON_KEYS) - geo_keys
+    for other in REGISTRY:
+        foreign = sorted(unknown & set(material_keys(other)))
+        if foreign:
+            flags = ", ".join("--" + k.replace("_", "-") for k in foreign)
+            raise ValueError(
+                f"{flags}: a parameter of --law {' or '.join(other.LAWS)}, not of --law {law}"
+            )
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)} for case {case!r}")
-    d.update({k: v for k, v in overrides.items() if k in MATERIAL_KEYS})
-    reg = Regularisation(**{k: v for k, v in overrides.items() if k in REGULARISATION_KEYS})
+    bulk, wall = _materials(cls, law, c.material.get(cls, {}), overrides)
     if geometry is None:
-        geometry = GEOMETRY[case](**{k: v for k, v in overrides.items() if k in geo_keys})
-    bulk = GrayStiles(d["phi"], d["m"], d["gamma"], d["c"], reg)
-    try:
-        wall = GrayStiles(d["phi_wall"], d["m"], d["gamma"], d.get("c_wall", d["c"]), reg)
-    except RangeError as exc:  # name the wall's own parameters, not the bulk's
-        own = {"phi": "phi_wall", "c": "c_wall"}.get(exc.name)
-        if own is None:
-            raise
-        raise exc.renamed(own) from None
+        geometry = c.geometry(**{k: v for k, v in overrides.items() if k in geo_keys})
+    scene = {SCENE_KEYS[k]: v for k, v in overrides.items() if k in SCENE_KEYS}
+    if bulk.density is not None:
+        if "density" in scene:
+            raise ValueError(f"--rho cannot be given with --law {law}: the law fixes the density")
+        scene["density"] = bulk.density
+    scene = {"kinematics": c.kinematics, "density": c.density, **scene}
+    return Scene(
+        case, geometry=geometry, bulk=bulk, wall=wall, numerics=_numerics(overrides), **scene
+    )
+
+
+def _materials(cls, law: str, defaults: dict, overrides: dict) -> tuple[Material, Material]:
+    """The bulk and wall-layer materials of a law from its defaults and the overrides."""
+    params = {**defaults, **{k: v for k, v in overrides.items() if k in material_keys(cls)}}
+    wall = {name: params.pop(f"{name}_wall", None) for name in cls.WALL_FIELDS}
+    reg = Regularisation(**{k: v for k, v in overrides.items() if k in REGULARISATION_KEYS})
+    names = {f.name for f in dataclasses.fields(cls)}
+    extra = {"law": law} if "law" in names else {}
+    bulk = cls(**params, **extra, reg=reg) if "reg" in names else cls(**params, **extra)
+    return bulk, bulk.for_wall(**wall)
+
+
+def _numerics(overrides: dict) -> Numerics:
+    """The numerics of the overrides (Newton options as ``newton_<field>``)."""
     num = {k: v for k, v in overrides.items() if k in NUMERICS_KEYS}
     newton = {k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}
     if newton:
         num["newton"] = dataclasses.replace(num.get("newton", NewtonOptions()), **newton)
-    numerics = Numerics(**num)
-    return Scene(case, d["kinematics"], geometry, bulk, wall, d["rho"], d.get("g", 9.81), numerics)
+    return Numerics(**num)

@@ -1,10 +1,12 @@
-"""The constitutive law at the 4 reduced points of each cell: eq. 52 means and the ellipticity.
+"""The constitutive law at the reduced points of each cell: eq. 52 means and the ellipticity.
 
 Both discrete problems (penalty and mixed) evaluate the viscosity of their materials at the
-reduced 2x2 Gauss points, one kernel per material group so that the wall layer uses the wall
-friction angle, and average it per cell (eq. 52). The same points carry the law's tangents,
-from which :mod:`silo_dolfinx.ellipticity` decides per point whether the linearised steady
-problem is elliptic; a cell's indicator is the largest of its 4 points.
+reduced Gauss points (2x2 on a quadrilateral), one law per material group so that the wall layer
+uses the wall friction angle, and average it per cell (eq. 52). The average is one DG0-tested
+form (:func:`silo_dolfinx.forms.mixed.cell_mean`): assembled it gives the cell means, and its
+derivative is the matrix H = dM/dw of the exact linearisation. The same points carry the law's
+tangents, from which :mod:`silo_dolfinx.ellipticity` decides per point whether the linearised
+steady problem is elliptic; a cell's indicator is the largest of its points.
 """
 
 from __future__ import annotations
@@ -14,18 +16,51 @@ from dataclasses import dataclass
 
 from mpi4py import MPI
 
-import basix
 import numpy as np
 import ufl
 from dolfinx import fem
 
 from . import ellipticity
-from .forms import penalty
+from .forms import mixed, terms
+from .materials import Material
 from .meshes.groups import TaggedMesh
 from .scene import Scene
 
-#: The reduced 2x2 Gauss points of the reference quadrilateral (Sec. 4.4).
-REDUCED_POINTS = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
+
+class CellMean:
+    """The mean of an expression over each owned cell's reduced points, as one compiled form.
+
+    Args:
+        space: the DG0 space of the means.
+        integrands: (cell tag or None for every cell, UFL scalar) pairs; each is averaged over
+            the cells of its tag.
+        cell_tags: the mesh's cell tags (for tagged integrands).
+    """
+
+    def __init__(self, space: fem.FunctionSpace, integrands, cell_tags=None):
+        mesh = space.mesh
+        tdim = mesh.topology.dim
+        n = mesh.topology.index_map(tdim).size_local
+        self._dofs = space.dofmap.list[:n, 0]
+        psi = ufl.TestFunction(space)
+        dx = terms.reduced_measure(mesh, subdomain_data=cell_tags)
+        parts = [mixed.cell_mean(psi, e, dx if tag is None else dx(tag)) for tag, e in integrands]
+        #: The UFL form (None without integrands): its derivative is dM/dw.
+        self.form = sum(parts[1:], parts[0]) if parts else None
+        self._compiled = fem.form(self.form) if parts else None
+        self._work = np.zeros(space.dofmap.index_map.size_local + space.dofmap.index_map.num_ghosts)
+
+    def values(self) -> np.ndarray:
+        """The mean of each owned cell (0 for cells of no integrand)."""
+        self._work[:] = 0.0
+        if self._compiled is not None:
+            fem.assemble_vector(self._work, self._compiled)
+        return self._work[self._dofs]
+
+    def update(self, target: fem.Function) -> None:
+        """Store the means in a DG0 field (owned cells; ghosts by scatter)."""
+        target.x.array[self._dofs] = self.values()
+        target.x.scatter_forward()
 
 
 @dataclass
@@ -36,19 +71,16 @@ class Group:
         name: cell group name (``bulk`` or ``wall_layer``).
         tag: physical tag of the group.
         cells: owned local cell indices.
+        material: the group's law.
         mu: the viscosity as UFL (None for a constant viscosity).
-        value: the constant viscosity, kPa s (None for a nonlinear law).
-        low, high: bounds of the viscosity, kPa s.
+        tangent_kernel: (r, beta', n_33) of the law at the reduced points (None if constant).
     """
 
     name: str
     tag: int
     cells: np.ndarray
+    material: Material
     mu: ufl.core.expr.Expr | None
-    value: float | None
-    low: float
-    high: float
-    mu_kernel: fem.Expression | None = None
     tangent_kernel: fem.Expression | None = None
 
 
@@ -58,38 +90,39 @@ class CellLaw:
     Args:
         tagged: the mesh with its groups.
         scene: the scene (materials, kinematics).
-        strain: the rate of deformation D(u) as UFL (2x2, or 3x3 axisymmetric), 1/s.
+        strain: the rate of deformation D(u) as UFL (gdim x gdim, or 3x3 axisymmetric), 1/s.
         p: the pressure at the points as UFL, kPa.
+        space: the problem's DG0 space (the rows of H = dM/dw are its dofs).
     """
 
-    def __init__(self, tagged: TaggedMesh, scene: Scene, strain, p):
+    def __init__(self, tagged: TaggedMesh, scene: Scene, strain, p, space: fem.FunctionSpace):
         mesh = tagged.mesh
         self.mesh, self.comm = mesh, mesh.comm
-        num_local = mesh.topology.index_map(mesh.topology.dim).size_local
-        self.num_cells = num_local
+        self.num_cells = mesh.topology.index_map(mesh.topology.dim).size_local
         dii = 0.5 * ufl.inner(strain, strain)
-        kind = scene.kinematics
-        materials = [("bulk", scene.bulk)] + ([("wall_layer", scene.wall)] if scene.wall else [])
+        kind = self.kinematics = scene.kinematics
+        points = terms.reduced_points(mesh.basix_cell())
         self.groups: list[Group] = []
-        for name, material in materials:
+        for name, material in scene.materials.items():
             cells = tagged.cells(name)
-            cells = cells[cells < num_local]
-            q = material.constants(mesh)
-            reg = getattr(material, "reg", None)
-            low, high = (reg.mu_min, reg.mu_max) if reg else (material.mu, material.mu)
-            mu = material.viscosity(dii, p, q, kind)
-            tag = tagged.groups[name][1]
-            if isinstance(mu, ufl.constantvalue.ConstantValue):  # Newtonian: no kernel
-                self.groups.append(Group(name, tag, cells, None, float(mu), low, high))
-                continue
-            group = Group(name, tag, cells, mu, None, low, high)
-            group.mu_kernel = fem.Expression(mu, REDUCED_POINTS, comm=self.comm)
-            group.tangent_kernel = fem.Expression(
-                _tangents(material, q, dii, p, strain, kind), REDUCED_POINTS, comm=self.comm
+            group = Group(
+                name, tagged.groups[name][1], cells[cells < self.num_cells], material, None
             )
+            if material.nonlinear:
+                q = material.constants(mesh)
+                group.mu = material.viscosity(dii, p, q, kind)
+                group.tangent_kernel = fem.Expression(
+                    _tangents(material, q, dii, p, strain, kind), points, comm=self.comm
+                )
             self.groups.append(group)
-        self.kinematics = kind
         self.cell_mean = resolve_cell_mean(scene)
+        self._mean = CellMean(
+            space,
+            [(g.tag, self.mean_integrand(g)) for g in self.groups if g.mu is not None],
+            tagged.cell_tags,
+        )
+        #: The eq. 52 form of the nonlinear groups (None if all are constant): d/dw gives H.
+        self.mean_form = self._mean.form
 
     @property
     def nonlinear(self) -> bool:
@@ -99,7 +132,23 @@ class CellLaw:
     @property
     def bounds(self) -> tuple[float, float]:
         """Smallest and largest viscosity any material can take, kPa s."""
-        return min(g.low for g in self.groups), max(g.high for g in self.groups)
+        lows, highs = zip(*(g.material.bounds for g in self.groups), strict=True)
+        return min(lows), max(highs)
+
+    @property
+    def rigid_viscosity(self) -> float | None:
+        """Viscosity from which a cell counts as rigid (at the cap), kPa s; None if no cap.
+
+        The smallest over the regularised materials (mu_max / 2 with the series cap).
+        """
+        values = [g.material.rigid_viscosity for g in self.groups]
+        values = [v for v in values if v is not None]
+        return min(values) if values else None
+
+    @property
+    def bulk(self) -> Material:
+        """The material of the bulk."""
+        return self.groups[0].material
 
     @property
     def geometric(self) -> bool:
@@ -111,20 +160,16 @@ class CellLaw:
         return ufl.ln(group.mu) if self.geometric else group.mu
 
     def means(self) -> np.ndarray:
-        """Eq. 52 per owned cell: the mean of the law over its 4 reduced points, kPa s.
+        """Eq. 52 per owned cell: the mean of the law over its reduced points, kPa s.
 
         Arithmetic (the paper's eq. 52) or geometric, exp(mean log mu), per ``cell_mean``.
         """
-        out = np.empty(self.num_cells)
+        out = self._mean.values().copy()
+        if self.geometric:
+            out = np.exp(out)
         for g in self.groups:
             if g.mu is None:
-                out[g.cells] = g.value
-            elif g.cells.size:
-                vals = g.mu_kernel.eval(self.mesh, g.cells)
-                if self.geometric:
-                    out[g.cells] = np.exp(np.log(vals).mean(axis=1)).reshape(-1)
-                else:
-                    out[g.cells] = vals.mean(axis=1).reshape(-1)
+                out[g.cells] = g.material.bounds[0]
         return out
 
     def indicator(self) -> np.ndarray:
@@ -149,49 +194,16 @@ class CellLaw:
             shares[g.name] = bad / total if total else 0.0
         return shares
 
-
-class ReducedPointMean:
-    """A DG0 field kept equal to the mean of an expression over each cell's 4 reduced points.
-
-    Used for the element pressure (eq. 46 averaged, or the mixed pressure) of both problems.
-
-    Args:
-        expr: the expression (UFL scalar).
-        target: the DG0 field to fill (owned cells; ghosts by scatter).
-    """
-
-    def __init__(self, expr, target: fem.Function):
-        mesh = target.function_space.mesh
-        n = mesh.topology.index_map(mesh.topology.dim).size_local
-        self.mesh, self.target = mesh, target
-        self._cells = np.arange(n, dtype=np.int32)
-        self._dofs = target.function_space.dofmap.list[:n, 0]
-        self._kernel = fem.Expression(expr, REDUCED_POINTS, comm=mesh.comm)
-
-    def update(self) -> None:
-        """Evaluate the expression at the points and store the cell means."""
-        values = self._kernel.eval(self.mesh, self._cells)
-        self.target.x.array[self._dofs] = values.mean(axis=1).reshape(-1)
-        self.target.x.scatter_forward()
-
-
-def rigid_viscosity(scene: Scene) -> float | None:
-    """Viscosity from which a cell counts as rigid (at the cap), kPa s; None if no cap.
-
-    The smallest over the scene's regularised materials (mu_max / 2 with the series cap).
-    """
-    regs = [m.reg for m in (scene.bulk, scene.wall) if getattr(m, "reg", None)]
-    return min(r.rigid_viscosity for r in regs) if regs else None
-
-
-def uses_paper_law(scene: Scene) -> bool:
-    """True if any material of the scene has the paper's law (eq. 19 as printed)."""
-    materials = [scene.bulk] + ([scene.wall] if scene.wall else [])
-    return any(getattr(getattr(m, "reg", None), "law", None) == "paper" for m in materials)
+    def rigid_share(self, mu: np.ndarray, total_cells: int) -> float | None:
+        """Share of all cells with mu (owned values) at the cap (collective); None if no cap."""
+        threshold = self.rigid_viscosity
+        if threshold is None:
+            return None
+        return self.comm.allreduce(int(np.count_nonzero(mu >= threshold)), MPI.SUM) / total_cells
 
 
 def resolve_cell_mean(scene: Scene) -> str:
-    """The scene's cell mean: ``auto`` is arithmetic for the paper's law, else geometric.
+    """The scene's cell mean: ``auto`` is the bulk law's own (arithmetic for the paper's law).
 
     The arithmetic mean of eq. 52 is dominated by the stiffest of a cell's 4 points: one point
     at the rigid cap makes the whole cell rigid, which stiffens its neighbours in turn. On the
@@ -202,10 +214,11 @@ def resolve_cell_mean(scene: Scene) -> str:
     mean = scene.numerics.cell_mean
     if mean != "auto":
         return mean
-    return "arithmetic" if uses_paper_law(scene) else "geometric"
+    laws = {m.default_cell_mean for m in scene.materials.values()}
+    return "arithmetic" if "arithmetic" in laws else "geometric"
 
 
-def _tangents(material, q, dii, p, strain, kinematics: str):
+def _tangents(material: Material, q, dii, p, strain, kinematics: str):
     """(r, beta', n_33) of the law at a point, as a UFL vector.
 
     r = nu_t / nu = 1 + d log mu / d log gdot = 1 + 2 D_II (d mu / d D_II) / mu, and

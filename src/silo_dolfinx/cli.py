@@ -10,26 +10,17 @@ import argparse
 import dataclasses
 import logging
 import os
-import re
 import sys
 from pathlib import Path
 
 from mpi4py import MPI
 
-from .cases import CASE_DEFAULTS, GEOMETRY, paper_scene
-from .errors import RangeError
-from .material import CAPS, LAWS, Regularisation
+from .cases import CASES, SCENE_KEYS, case_scene
+from .errors import FLAGS, RangeError
+from .materials import Regularisation
+from .options import add_dataclass_options, add_law_options
 from .outdir import check_out
-from .scene import (
-    CELL_MEANS,
-    SOLVERS,
-    STEPS,
-    VISCOSITIES,
-    NewtonOptions,
-    Numerics,
-    Scene,
-    newton_flag,
-)
+from .scene import NewtonOptions, Numerics, Scene, newton_flag
 
 logger = logging.getLogger(__name__)
 
@@ -50,63 +41,6 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
-def _attribute_help(cls) -> dict[str, str]:
-    """The ``Attributes:`` descriptions of a dataclass's (and its bases') Google docstrings."""
-    docs = [c.__doc__ for c in cls.__mro__[::-1] if c.__doc__ and "Attributes:" in c.__doc__]
-    text = "".join(d.split("Attributes:", 1)[1] for d in docs)
-    found = re.findall(r"^\s{8}(\w+): (.+?)(?=^\s{8}\w+: |\Z)", text, re.M | re.S)
-    out = {}
-    for name, desc in found:  # plain text: no reST roles or literals
-        desc = re.sub(r":\w+:`~?(?:[\w.]+\.)?(\w+)`", r"\1", " ".join(desc.split()))
-        out[name] = desc.replace("``", "").replace('"', "")
-    return out
-
-
-#: Choices of the str-valued dataclass fields that have a fixed set.
-CHOICES = {
-    "cap": CAPS,
-    "law": LAWS,
-    "solver": SOLVERS,
-    "cell_mean": CELL_MEANS,
-    "step": STEPS,
-    "viscosity": VISCOSITIES,
-}
-
-
-def _add_dataclass_options(
-    group, cls, dest: str, flag=None, skip: tuple[str, ...] = (), defaults: dict | None = None
-) -> None:
-    """One option per field of a dataclass, typed, defaulted and described from its docstring.
-
-    Args:
-        group: the argument group.
-        cls: the dataclass.
-        dest: prefix of the parsed names (``geo_``, ``reg_``, ...).
-        flag: field name -> flag (default ``--`` and the name with dashes).
-        skip: fields without an option.
-        defaults: defaults other than the dataclass's.
-    """
-    described, defaults = _attribute_help(cls), defaults or {}
-    for fld in dataclasses.fields(cls):
-        name = fld.name
-        if name in skip:
-            continue
-        default = defaults.get(name, fld.default)
-        kind = type(fld.default)
-        text = described.get(name, "m" if kind is float else "integer")
-        if default is None and fld.default is not None:
-            text += f" (default {fld.default})"
-        group.add_argument(
-            flag(name) if flag else "--" + name.replace("_", "-"),
-            dest=dest + name,
-            metavar=None if name in CHOICES else name.upper(),
-            type=kind,
-            choices=CHOICES.get(name),
-            default=default,
-            help=text,
-        )
-
-
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``silo-dolfinx``."""
     top = argparse.ArgumentParser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
@@ -123,108 +57,79 @@ def parser() -> argparse.ArgumentParser:
     show.add_argument("results", type=Path, help="a results folder written by 'run'")
     run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
     cases = run.add_subparsers(dest="case", required=True)
-    for case, d in CASE_DEFAULTS.items():
-        p = cases.add_parser(
-            case,
-            help=f"the paper's {case} case",
-            formatter_class=_DefaultsFormatter,
-        )
-        p.add_argument(
-            "--out",
-            type=Path,
-            required=True,
-            help="output folder: new, empty, or a previous results folder (replaced)",
-        )
-        p.add_argument(
-            "--mesh",
-            type=Path,
-            default=None,
-            help="gmsh .msh file with the named groups, instead of the built-in geometry",
-        )
-        p.add_argument(
-            "--kinematics",
-            dest="mat_kinematics",
-            choices=("plane", "axisymmetric"),
-            default=d["kinematics"],
-            help="plane (per unit depth) or axisymmetric (about x = 0)",
-        )
-        m = p.add_argument_group("material")
-        m.add_argument(
-            "--phi", dest="mat_phi", type=float, default=d["phi"], help="friction angle, deg"
-        )
-        m.add_argument(
-            "--phi-wall",
-            dest="mat_phi_wall",
-            type=float,
-            default=d["phi_wall"],
-            help="wall friction angle of the wall layer, deg",
-        )
-        m.add_argument("--c", dest="mat_c", type=float, default=0.0, help="cohesion, kPa")
-        m.add_argument(
-            "--c-wall",
-            dest="mat_c_wall",
-            type=float,
-            default=None,
-            help="wall cohesion, kPa (if not given: the bulk's)",
-        )
-        m.add_argument(
-            "--m", dest="mat_m", type=float, default=d["m"], help="yield exponent, 0 < m <= 2"
-        )
-        m.add_argument(
-            "--gamma", dest="mat_gamma", type=float, default=d["gamma"], help="fluidity, 1/(kPa s)"
-        )
-        m.add_argument(
-            "--rho", dest="mat_rho", type=float, default=d["rho"], help="density, kg/m^3"
-        )
-        m.add_argument("--g", dest="mat_g", type=float, default=9.81, help="gravity, m/s^2")
-        _add_dataclass_options(
-            p.add_argument_group("regularisation of the law (Regularisation)"),
-            Regularisation,
-            "reg_",
-        )
-        n = p.add_argument_group("numerics")
-        _add_dataclass_options(
-            n, Numerics, "num_", skip=("petsc_options", "newton"), defaults={"epsilon": None}
-        )
-        _add_dataclass_options(
-            p.add_argument_group("Newton solver (NewtonOptions)"),
-            NewtonOptions,
-            "newton_",
-            flag=newton_flag,
-        )
-        n.add_argument(
-            "--petsc",
-            type=_petsc_option,
-            action="append",
-            default=[],
-            metavar="KEY=VALUE",
-            help="PETSc option of the linear solver (repeatable)",
-        )
-        n.add_argument(
-            "--error-bar",
-            choices=("auto", "on", "off"),
-            default="auto",
-            help="also solve a companion mesh with every element count halved and report each "
-            "qoi +- its estimated discretisation error (grid convergence index); with "
-            "--viscosity pointwise also one with the counts quartered, for the extrapolated "
-            "flow rates; auto: from --refinement 4 (cost: 15-40 %% with the cell mean, less "
-            "than the run alone with pointwise)",
-        )
-        n.add_argument(
-            "--allow-large",
-            action="store_true",
-            help="run even if the estimated memory exceeds 80 %% of this machine's",
-        )
-        n.add_argument(
-            "--outputs",
-            default="csv,summary,fields,plots",
-            help="comma-separated subset of csv,summary,fields,plots",
-        )
-        cls = GEOMETRY[case]
-        _add_dataclass_options(
-            p.add_argument_group(f"geometry ({cls.__name__}, lengths in m)"), cls, "geo_"
+    for case, c in CASES.items():
+        _case_parser(
+            cases.add_parser(case, help=c.description, formatter_class=_DefaultsFormatter), c
         )
     return top
+
+
+def _case_parser(p: argparse.ArgumentParser, c) -> None:
+    """The options of ``run CASE``: output, mesh, scene, law, guards, numerics, geometry."""
+    p.add_argument(
+        "--out",
+        type=Path,
+        required=True,
+        help="output folder: new, empty, or a previous results folder (replaced)",
+    )
+    p.add_argument(
+        "--mesh",
+        type=Path,
+        default=None,
+        help="gmsh .msh file with the named groups, instead of the built-in geometry",
+    )
+    flags = {field: FLAGS.get(field, "--" + field) for field in SCENE_KEYS.values()}
+    add_dataclass_options(
+        p.add_argument_group("scene"),
+        Scene,
+        "scene_",
+        flag=flags.get,
+        skip=tuple(f.name for f in dataclasses.fields(Scene) if f.name not in flags),
+        defaults={"kinematics": c.kinematics, "density": c.density},
+        suppress=True,
+    )
+    add_law_options(p, c.law, c.material)
+    add_dataclass_options(
+        p.add_argument_group("guards of the laws (Regularisation)"), Regularisation, "reg_"
+    )
+    n = p.add_argument_group("numerics")
+    add_dataclass_options(
+        n, Numerics, "num_", skip=("petsc_options", "newton"), defaults={"epsilon": None}
+    )
+    add_dataclass_options(
+        p.add_argument_group("Newton solver (NewtonOptions)"), NewtonOptions, "newton_", newton_flag
+    )
+    n.add_argument(
+        "--petsc",
+        type=_petsc_option,
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="PETSc option of the linear solver (repeatable)",
+    )
+    n.add_argument(
+        "--error-bar",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="also solve a companion mesh with every element count halved and report each "
+        "qoi +- its estimated discretisation error (grid convergence index); with "
+        "--viscosity pointwise also one with the counts quartered, for the extrapolated "
+        "flow rates; auto: from --refinement 4 (cost: 15-40 %% with the cell mean, less "
+        "than the run alone with pointwise)",
+    )
+    n.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="run even if the estimated memory exceeds 80 %% of this machine's",
+    )
+    n.add_argument(
+        "--outputs",
+        default="csv,summary,fields,plots",
+        help="comma-separated subset of csv,summary,fields,plots",
+    )
+    add_dataclass_options(
+        p.add_argument_group(f"geometry ({c.geometry.__name__}, lengths in m)"), c.geometry, "geo_"
+    )
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
@@ -239,17 +144,19 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         raise ValueError(
             "--epsilon applies to --solver picard only (the newton solver stops on --rtol)"
         )
-    params = {**given("mat_"), **given("reg_"), **given("num_")}
+    keys = {field: key for key, field in SCENE_KEYS.items()}
+    scene = {keys[k]: v for k, v in given("scene_").items()}
+    params = {**scene, **given("mat_"), **given("reg_"), **given("num_")}
     params["newton"] = NewtonOptions(**given("newton_"))
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
-        defaults = {f.name: f.default for f in dataclasses.fields(GEOMETRY[args.case])}
+        defaults = {f.name: f.default for f in dataclasses.fields(CASES[args.case].geometry)}
         changed = sorted(k for k, v in geo.items() if v != defaults[k])
         if changed:
             flags = ", ".join("--" + k.replace("_", "-") for k in changed)
             raise ValueError(f"{flags} cannot be combined with --mesh (the mesh is the geometry)")
-        return paper_scene(args.case, geometry=args.mesh, **params)
-    return paper_scene(args.case, **params, **geo)
+        return case_scene(args.case, geometry=args.mesh, **params)
+    return case_scene(args.case, **params, **geo)
 
 
 #: Measured on the plane silo at 1.06M unknowns, 2 ranks: 2.3 GB peak per rank, 162 s.
@@ -361,11 +268,11 @@ def _main(argv: list[str] | None = None) -> int:
     problem = _on_rank0(comm, lambda: check_out(args.out, outputs, args.mesh))
     if problem is not None:
         return _error(comm, problem)
+    from .companions import run_with_error_bar
     from .io import (
         qoi_lines,
         write_results,  # dolfinx is imported only once the input is valid
     )
-    from .simulation import run_with_error_bar
 
     try:
         result = run_with_error_bar(scene, comm, args.error_bar)

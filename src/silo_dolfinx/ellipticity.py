@@ -34,6 +34,20 @@ import numpy as np
 KAPPA = {"plane": 4.0, "axisymmetric": 3.0}
 
 
+def kappa(kinematics: str) -> float:
+    """The worst-case constant KAPPA of a scene kind: the one place it is chosen.
+
+    Raises:
+        ValueError: for a kind whose constant has not been derived.
+    """
+    try:
+        return KAPPA[kinematics]
+    except KeyError:
+        raise ValueError(
+            f"no ellipticity constant for kinematics {kinematics!r}: derived for {list(KAPPA)}"
+        ) from None
+
+
 def critical_sensitivity(r, n33=0.0) -> np.ndarray:
     """Beta_crit: the smallest beta' >= 0 at which the symbol of the state is singular.
 

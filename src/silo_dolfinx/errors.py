@@ -12,7 +12,7 @@ class RangeError(ValueError):
     """A parameter outside its allowed range, raised before any mesh is built.
 
     Attributes:
-        name: the parameter's name (a dataclass field or ``paper_scene`` key).
+        name: the parameter's name (a dataclass field or ``case_scene`` key).
         value: the value given.
         allowed: the allowed range, in words (e.g. ``"0 < epsilon < 1"``).
         flag: the command-line flag that sets it.

@@ -65,6 +65,7 @@ def summary(result: RunResult) -> dict:
         "discharge_unit": quantities.discharge_unit(result.problem.kin.axisymmetric),
         "wellposedness": result.wellposedness,
         "rigidity": result.rigidity,
+        "inertia": result.inertia,
         "flow_pattern": result.flow_pattern,
         "residual_history": [h.residual for h in sv.history],
     }
@@ -230,6 +231,11 @@ def qoi_lines(result: RunResult) -> list[str]:
             e = ext[k]
             line += f"   extrapolated {e['value']:.6g} +- {e['error']:.2g} (order {e['order']:.2f})"
         lines.append(line + unit.get(k, ""))
+    flow = result.inertia
+    lines.append(
+        f"  {'outlet_froude':<28s} {flow['outlet_froude']:.3g}"
+        f"   (v^2/(g D), inertia {'on' if flow['inertia'] else 'off'})"
+    )
     return lines
 
 

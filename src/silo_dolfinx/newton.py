@@ -41,55 +41,13 @@ import numpy as np
 
 from .diagnosis import diagnose
 from .errors import SolverError
+from .finite import all_finite
+from .fixed_point import FixedPointJacobian
 from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
-from .mixed import MixedProblem
-from .problem import all_finite
+from .protocols import NewtonProblem
 from .scene import NewtonOptions
 
 logger = logging.getLogger(__name__)
-
-
-class _FixedPointJacobian:
-    """(1 + s) I - G'(y) at the current step: a PETSc shell matrix, or solved directly.
-
-    ``shift`` (s), ``mu`` (exp y) and ``means`` (M) are set before each step.
-    """
-
-    def __init__(self, problem: MixedProblem):
-        self.pb = problem
-        self.shift = 1.0
-        self.mu = self.means = None
-        self._cw = problem.R.duplicate()
-        self._sw = problem.R.duplicate()
-        self._hq = problem.mu.x.petsc_vec.duplicate()
-        self._dmu = problem.mu.x.petsc_vec.duplicate()
-
-    def mult(self, mat, dy, out):
-        """Out <- (1 + s) dy - G' dy, one back-substitution with the current factorisation."""
-        pb = self.pb
-        self._dmu.array[:] = self.mu * dy.array_r
-        pb.C.mult(self._dmu, self._cw)
-        pb.ksp.solve(self._cw, self._sw)
-        pb.H.mult(self._sw, self._hq)
-        out.array[:] = (1.0 + self.shift) * dy.array_r + self._hq.array_r / self.means
-
-    def solve_direct(self, r: np.ndarray, dy: PETSc.Vec) -> None:
-        """Dy <- -((1 + s) I - G')^-1 r by Woodbury, one factorisation, no iterations.
-
-        With U = diag(1/M) H, V = C diag(mu), a = 1 + s:
-        dy = -r/a + U (J + V U / a)^-1 V r / a^2.
-        """
-        a = 1.0 + self.shift
-        self._dmu.array[:] = self.mu * r / a
-        self.pb.C.mult(self._dmu, self._cw)
-        self.pb.shifted_solve(self._cw, self._sw, self.mu / (self.means * a))
-        self.pb.H.mult(self._sw, self._hq)
-        dy.array[:] = -r / a + self._hq.array_r / (self.means * a)
-
-    def free(self) -> None:
-        """Free the work vectors (not ``destroy``: PETSc calls that on the shell context)."""
-        for vec in (self._cw, self._sw, self._hq, self._dmu):
-            vec.destroy()
 
 
 class PseudoTransientNewton:
@@ -101,7 +59,7 @@ class PseudoTransientNewton:
     are those of :class:`~silo_dolfinx.scene.NewtonOptions`.
 
     Args:
-        problem: the mixed problem; its fields hold the result after :meth:`solve`.
+        problem: the problem (the mixed one); its fields hold the result after :meth:`solve`.
         options: the solver's knobs.
         rtol: tolerance on ||F(w; M(w))|| / ||f||.
         atol: absolute floor on ||F(w; M(w))||, kPa m^2.
@@ -110,7 +68,7 @@ class PseudoTransientNewton:
 
     def __init__(
         self,
-        problem: MixedProblem,
+        problem: NewtonProblem,
         options: NewtonOptions | None = None,
         rtol: float = 1e-8,
         atol: float = 0.0,
@@ -122,7 +80,7 @@ class PseudoTransientNewton:
         self.result = SolveResult(solver="newton")
         self.lo, self.hi = (math.log(b) for b in problem.mu_bounds)
         self.solves = 0
-        self.x = problem.w.x.petsc_vec.duplicate()
+        self.x = problem.state_vector()
         self.x.set(0.0)
         self._x_old, self._x_try, self._x_step = (self.x.duplicate() for _ in range(3))
         self._x_old.set(0.0)
@@ -144,14 +102,21 @@ class PseudoTransientNewton:
         """Mu = exp(y); x <- S(mu); returns (log M(x), true residual, M(x))."""
         pb = self.pb
         pb.set_viscosity(np.exp(y_local))
-        pb.solve_frozen(self.x)
-        self.solves += 1
+        self.solves += pb.solve_frozen(self.x, self._frozen_rtol())
         means = pb.viscosity_means()
         if not all_finite(self.comm, self.x.array_r, means):
             raise SolverError(
                 f"NaN caught: velocity or viscosity not finite after solve {self.solves}"
             )
         return np.log(means), pb.true_residual(self.x), means
+
+    def _frozen_rtol(self) -> float:
+        """Tolerance of S(mu) where it is nonlinear (inertia): 1 % of the best residual so far.
+
+        An inexact S only perturbs G by that much, well below the steps' own error; the final
+        steps are exact Newton steps on the full residual anyway.
+        """
+        return max(0.1 * self.rtol, 0.01 * min(self.best, default=0.1))
 
     def _set_point(self, y, g, res, means) -> None:
         self.y, self.g, self.res, self.means = y, g, res, means
@@ -168,7 +133,7 @@ class PseudoTransientNewton:
 
     def record(self, method: str, step: float, krylov: int, tic: float, note: str = "") -> None:
         """Append the accepted step to the history and log it (rank 0)."""
-        comm, mu = self.comm, self.pb.mu.x.array
+        comm, mu = self.comm, self.pb.cell_viscosities()
         it = Iteration(
             self.result.iterations + 1,
             self._rel_change(),
@@ -205,8 +170,7 @@ class PseudoTransientNewton:
         pb = self.pb
         tic = time.perf_counter()
         pb.set_viscosity(mu0)
-        pb.solve_frozen(self.x)
-        self.solves += 1
+        self.solves += pb.solve_frozen(self.x, self._frozen_rtol())
         y = np.clip(np.log(pb.viscosity_means()), self.lo, self.hi)
         self.res = pb.true_residual(self.x)
         self.record("picard", 1.0, 0, tic)
@@ -218,7 +182,7 @@ class PseudoTransientNewton:
 
     def _setup_krylov(self) -> None:
         n = self.y.size
-        self.op = _FixedPointJacobian(self.pb)
+        self.op = FixedPointJacobian(self.pb)
         self.jac = PETSc.Mat().createPython(((n, None), (n, None)), self.op, comm=self.comm)
         self.jac.setUp()
         self.gmres = gmres = PETSc.KSP().create(self.comm)
@@ -401,7 +365,7 @@ class PseudoTransientNewton:
 
 
 def solve_newton(
-    problem: MixedProblem,
+    problem: NewtonProblem,
     mu0: float,
     rtol: float = 1e-8,
     atol: float = 0.0,

@@ -15,8 +15,9 @@ from mpi4py import MPI
 import numpy as np
 
 from .errors import SolverError
+from .finite import all_finite
 from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
-from .problem import ViscoplasticProblem, all_finite
+from .penalty_problem import PenaltyProblem
 
 logger = logging.getLogger(__name__)
 
@@ -25,7 +26,7 @@ STALL_WINDOW = 300
 
 
 def solve_picard(
-    problem: ViscoplasticProblem,
+    problem: PenaltyProblem,
     epsilon: float,
     max_iterations: int,
     mu0: float,
@@ -70,7 +71,7 @@ def solve_picard(
         if not all_finite(problem.comm, mu):
             raise SolverError(f"viscosity is NaN/Inf after iteration {k} (Picard)")
         problem.assemble()
-        residual = problem.residual()
+        residual = problem.relative_residual()
         mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
         mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
         it = Iteration(

@@ -22,11 +22,10 @@ import ufl
 from dolfinx import fem
 
 from .errors import SolverError
-from .forms import mixed
+from .finite import all_finite
 from .history import Iteration, SolveResult, Stop
-from .mixed import MixedProblem
+from .mixed_problem import MixedProblem
 from .newton import solve_newton
-from .problem import all_finite
 from .scene import Numerics
 from .transfer import interpolate_state
 
@@ -38,7 +37,7 @@ def law_at_points(problem: MixedProblem) -> ufl.core.expr.Expr:
 
     With a wall layer, a DG0 indicator of its cells switches between the two materials.
     """
-    values = [g.mu if g.mu is not None else g.value for g in problem.law.groups]
+    values = [g.mu if g.mu is not None else g.material.bounds[0] for g in problem.law.groups]
     if len(values) == 1:
         return ufl.as_ufl(values[0])
     wall = fem.Function(problem.mu.function_space, name="wall_layer")
@@ -99,10 +98,8 @@ def _pointwise_newton(
     """
     comm = problem.comm
     begin = time.perf_counter()
-    u, p = ufl.split(problem.w)
-    v, q = ufl.TestFunctions(problem.W)
     mu = law_at_points(problem)
-    F = mixed.residual(problem.kin, u, p, v, q, mu, problem.zeta, problem.mu_s, problem.load_ufl)
+    F = problem.residual_form(mu)
     f = problem.load_norm
     nonlinear = dolfinx.fem.petsc.NonlinearProblem(
         F,

@@ -9,20 +9,16 @@ from __future__ import annotations
 
 import math
 
-import basix
+from mpi4py import MPI
+
 import dolfinx.mesh
 import numpy as np
 import ufl
 from dolfinx import fem
 
-from .forms import penalty
-from .solved import SolvedProblem
-
-
-def cell_nodes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:
-    """Geometry node indices of each cell (dolfinx 0.11 ``dofmaps[0]``; 0.10 ``dofmap``)."""
-    g = mesh.geometry
-    return g.dofmaps[0] if hasattr(g, "dofmaps") else g.dofmap
+from .forms import terms
+from .meshes.groups import cell_nodes
+from .protocols import SolvedProblem
 
 
 def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
@@ -46,37 +42,62 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
         flow, at most about tan(phi_w) sigma_n where the wall layer yields).
     """
     mesh = problem.tagged.mesh
-    tdim = mesh.topology.dim
+    tdim, gdim = mesh.topology.dim, mesh.geometry.dim
     facets = problem.tagged.facets("wall")
     facets = facets[facets < mesh.topology.index_map(tdim - 1).size_local]
     mesh.topology.create_connectivity(tdim - 1, tdim)
     f2c = mesh.topology.connectivity(tdim - 1, tdim)
     cells = np.array([f2c.links(f)[0] for f in facets], dtype=np.int32)
-
-    # Outward unit normal and midpoint of each wall facet (straight facets: first two nodes).
-    nodes = dolfinx.mesh.entities_to_geometry(mesh, tdim - 1, facets)[:, :2]
-    x0, x1 = mesh.geometry.x[nodes[:, 0], :2], mesh.geometry.x[nodes[:, 1], :2]
-    mid = 0.5 * (x0 + x1)
-    normal = np.column_stack([x1[:, 1] - x0[:, 1], x0[:, 0] - x1[:, 0]])
-    normal /= np.linalg.norm(normal, axis=1)[:, None]
-    inward = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :2] - mid
-    normal *= np.where(np.sum(normal * inward, axis=1) > 0, -1.0, 1.0)[:, None]
+    mid, normal, tangent = facet_frames(mesh, facets, cells)
 
     d = problem.kin.strain_rate(problem.u)
-    s_inplane = 2 * problem.viscosity_ufl * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
-    X = basix.make_quadrature(basix.CellType.quadrilateral, penalty.REDUCED_DEGREE)[0]
-    expr = fem.Expression(s_inplane, X, comm=problem.comm)
+    s_space = (
+        2
+        * problem.viscosity_ufl
+        * ufl.as_matrix([[d[i, j] for j in range(gdim)] for i in range(gdim)])
+    )
+    points = terms.reduced_points(mesh.basix_cell())
+    expr = fem.Expression(s_space, points, comm=problem.comm)
     s = (
-        expr.eval(mesh, cells).reshape(cells.size, -1, 2, 2).mean(axis=1)
+        expr.eval(mesh, cells).reshape(cells.size, -1, gdim, gdim).mean(axis=1)
         if cells.size
-        else np.empty((0, 2, 2))
+        else np.empty((0, gdim, gdim))
     )
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
-    tangent = np.column_stack([-normal[:, 1], normal[:, 0]])
-    tangent *= np.where(tangent[:, 1] < 0, -1.0, 1.0)[:, None]  # upward along the wall
     tau = np.einsum("fi,fij,fj->f", tangent, s, normal)
-    return _gather_sorted(problem.comm, [mid[:, 1], mid[:, 0], sigma_n, p, tau])
+    return _gather_sorted(problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau])
+
+
+def facet_frames(mesh, facets: np.ndarray, cells: np.ndarray):
+    """Midpoint, outward unit normal and upward unit tangent of straight boundary facets.
+
+    ``cells`` holds the cell of each facet (for the outward direction). The tangent is the
+    vertical (last axis) projected onto the facet; on a horizontal facet, the first axis
+    (away from the symmetry axis) projected instead. Works for edges (2D) and faces (3D).
+
+    Returns:
+        (mid, normal, tangent), each of shape (len(facets), gdim), m and unit vectors.
+    """
+    tdim, gdim = mesh.topology.dim, mesh.geometry.dim
+    if not facets.size:
+        return (np.empty((0, gdim)),) * 3
+    x = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(mesh, tdim - 1, facets)][..., :gdim]
+    mid = dolfinx.mesh.compute_midpoints(mesh, tdim - 1, facets)[:, :gdim]
+    edge = x[:, 1] - x[:, 0]
+    if gdim == 2:
+        normal = np.column_stack([edge[:, 1], -edge[:, 0]])
+    else:  # the first node's two edges of a (tensor-product ordered) face
+        normal = np.cross(edge, x[:, 2] - x[:, 0])
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    inward = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim] - mid
+    normal *= np.where(np.sum(normal * inward, axis=1) > 0, -1.0, 1.0)[:, None]
+    up, out = np.eye(gdim)[-1], np.eye(gdim)[0]
+    tangent = up - (normal @ up)[:, None] * normal
+    flat = np.linalg.norm(tangent, axis=1) < 1e-9
+    tangent[flat] = out - (normal[flat] @ out)[:, None] * normal[flat]
+    tangent /= np.linalg.norm(tangent, axis=1)[:, None]
+    return mid, normal, tangent
 
 
 def axis_velocity(problem: SolvedProblem) -> np.ndarray:
@@ -86,11 +107,12 @@ def axis_velocity(problem: SolvedProblem) -> np.ndarray:
         Array of rows (height y, u_y), sorted by height; u_y < 0 is downward flow.
     """
     V = problem.V
-    tdim = V.mesh.topology.dim
-    dofs = fem.locate_dofs_topological(V.sub(1), tdim - 1, problem.tagged.facets("axis"))
+    tdim, gdim = V.mesh.topology.dim, V.mesh.geometry.dim
+    vertical = V.sub(gdim - 1)
+    dofs = fem.locate_dofs_topological(vertical, tdim - 1, problem.tagged.facets("axis"))
     bs = V.dofmap.index_map_bs
     dofs = dofs[dofs // bs < V.dofmap.index_map.size_local]
-    y = V.tabulate_dof_coordinates()[dofs // bs, 1]
+    y = V.tabulate_dof_coordinates()[dofs // bs, gdim - 1]
     return _gather_sorted(problem.comm, [y, problem.u.x.array[dofs]])
 
 
@@ -124,14 +146,16 @@ def wall_speed_ratio(
     n = mesh.topology.index_map(mesh.topology.dim).size_local
     tdim = mesh.topology.dim
     mesh.topology.create_connectivity(tdim, tdim - 1)
-    facets_of = mesh.topology.connectivity(tdim, tdim - 1).array.reshape(-1, 4)  # quadrilaterals
+    c2f = mesh.topology.connectivity(tdim, tdim - 1)
+    facets_of = c2f.array.reshape(-1, len(c2f.links(0)))  # one cell type: fixed facet count
     layer = problem.tagged.cells("wall_layer")  # owned and ghost: a neighbour may be a ghost
     bulk = problem.tagged.cells("bulk")
     bulk = bulk[bulk < n]
     cells = bulk[np.isin(facets_of[bulk], facets_of[layer]).any(axis=1)].astype(np.int32)
-    centre = np.array([[0.5, 0.5]])
+    centre = terms.cell_centre(mesh.basix_cell())
     speed = fem.Expression(ufl.sqrt(ufl.inner(problem.u, problem.u)), centre, comm=comm)
-    height = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, 1] if cells.size else np.empty(0)
+    up = mesh.geometry.dim - 1  # the vertical axis
+    height = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, up] if cells.size else np.empty(0)
     keep = height < below
     cells, height = cells[keep], height[keep]
     wall = speed.eval(mesh, cells).reshape(-1) if cells.size else np.empty(0)
@@ -139,7 +163,7 @@ def wall_speed_ratio(
     ratio = np.where(along > 0, wall / np.maximum(along, 1e-300), np.inf)
     wall_cells = layer[layer < n]
     if wall_cells.size:
-        low_enough = dolfinx.mesh.compute_midpoints(mesh, tdim, wall_cells)[:, 1] < below
+        low_enough = dolfinx.mesh.compute_midpoints(mesh, tdim, wall_cells)[:, up] < below
         wall_cells = wall_cells[low_enough]
     mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[wall_cells, 0]]
     rigid_local = int(np.count_nonzero(mu >= rigid)) if rigid is not None else 0
@@ -172,6 +196,15 @@ def boundary_flux(problem: SolvedProblem, group: str) -> float:
     return factor * problem.comm.allreduce(local)
 
 
+def outlet_size(problem: SolvedProblem) -> float:
+    """Full outlet width (plane) or diameter (axisymmetric), m: twice its reach from the axis."""
+    mesh = problem.tagged.mesh
+    facets = problem.tagged.facets("outlet")
+    nodes = dolfinx.mesh.entities_to_geometry(mesh, mesh.topology.dim - 1, facets).reshape(-1)
+    reach = np.abs(mesh.geometry.x[nodes, 0]).max(initial=0.0)
+    return 2.0 * problem.comm.allreduce(float(reach), op=MPI.MAX)
+
+
 def quantities_of_interest(
     wall: np.ndarray, axis: np.ndarray, discharge: float, axisymmetric: bool
 ) -> dict:
@@ -197,8 +230,8 @@ def discharge_unit(axisymmetric: bool) -> str:
 
 
 def _owned_quadrilaterals(mesh) -> np.ndarray:
-    """Corner coordinates (n_owned, 4, 2) of the owned cells, counter-clockwise, m."""
-    n = mesh.topology.index_map(2).size_local
+    """Corner coordinates (n_owned, 4, 2) of the owned cells, counter-clockwise, m (2D)."""
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
     nodes = cell_nodes(mesh)[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
     return mesh.geometry.x[nodes][..., :2]
 
@@ -210,7 +243,7 @@ def cell_polygons(problem: SolvedProblem) -> tuple[np.ndarray, np.ndarray]:
         (polygons of shape (ncells, 4, 2) in counter-clockwise order, mu in kPa s).
     """
     mesh = problem.tagged.mesh
-    n = mesh.topology.index_map(2).size_local
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
     local = _owned_quadrilaterals(mesh)
     mu = problem.mu.x.array[problem.mu.function_space.dofmap.list[:n, 0]]
     comm = problem.comm
@@ -225,13 +258,13 @@ def cell_fields(problem: SolvedProblem, ellipticity) -> dict[str, np.ndarray] | 
         m/s, ``p`` kPa, ``mu`` kPa s and ``ellipticity`` (the cell indicator, < 0 elliptic).
     """
     mesh = problem.tagged.mesh
-    n = mesh.topology.index_map(2).size_local
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
     cells = np.arange(n, dtype=np.int32)
-    centre = fem.Expression(problem.u, np.array([[0.5, 0.5]]), comm=problem.comm)
+    centre = fem.Expression(problem.u, terms.cell_centre(mesh.basix_cell()), comm=problem.comm)
     dof = problem.mu.function_space.dofmap.list[:n, 0]
     local = {
         "polygons": _owned_quadrilaterals(mesh),
-        "u": centre.eval(mesh, cells).reshape(n, 2),
+        "u": centre.eval(mesh, cells).reshape(n, mesh.geometry.dim),
         "p": problem.p.x.array[dof],
         "mu": problem.mu.x.array[dof],
         "ellipticity": ellipticity.x.array[dof],

@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import RangeError
 from .forms.kinematics import KINEMATICS
-from .material import GrayStiles, Material, Newtonian
+from .materials import Material
 from .meshes import ChannelGeometry, HopperGeometry, SiloGeometry
 from .meshes.groups import FACET_GROUPS
 
@@ -194,10 +194,13 @@ class Scene:
         wall: material of the ``wall_layer`` cells (wall friction angle and cohesion); None for a
             scene without a wall layer.
         density: bulk density rho, kg/m^3, > 0.
-        gravity: gravitational acceleration g, m/s^2, > 0 (acts in -y).
+        gravity: gravitational acceleration g, m/s^2, > 0 (acts along -y, the last axis).
         numerics: penalty and iteration parameters.
         prescribed: velocity data (m/s) on named facet groups, x -> (2, n) array; the ``wall``
             group is always no-slip and ``axis`` always has zero normal velocity.
+        inertia: on: keep the convective acceleration rho (u . grad) u in the momentum balance;
+            off (the paper, Sec. 3: slow flow) drops it. Every run reports the outlet Froude
+            number v^2 / (g D) that says whether dropping it holds (it does for Fr << 1).
     """
 
     name: str
@@ -209,8 +212,17 @@ class Scene:
     gravity: float = 9.81
     numerics: Numerics = field(default_factory=Numerics)
     prescribed: dict[str, VelocityData] = field(default_factory=dict)
+    inertia: bool = False
 
     def __post_init__(self):
+        if not isinstance(self.inertia, bool):
+            raise RangeError("inertia", self.inertia, "on or off")
+        if self.inertia and self.numerics.solver == "picard":
+            raise RangeError(
+                "inertia",
+                "on",
+                "off with --solver picard (the paper's iteration has no convective term)",
+            )
         if self.kinematics not in KINEMATICS:
             raise RangeError("kinematics", self.kinematics, f"one of {KINEMATICS}")
         for name in ("density", "gravity"):
@@ -218,10 +230,10 @@ class Scene:
             if not (math.isfinite(value) and value > 0):
                 unit = "kg/m^3" if name == "density" else "m/s^2"
                 raise RangeError(name, value, f"{name} > 0 ({unit})")
-        if not isinstance(self.bulk, GrayStiles | Newtonian):
-            raise TypeError(f"bulk must be a GrayStiles or Newtonian material, got {self.bulk!r}")
-        if self.wall is not None and not isinstance(self.wall, GrayStiles | Newtonian):
-            raise TypeError(f"wall must be a GrayStiles or Newtonian material, got {self.wall!r}")
+        if not isinstance(self.bulk, Material):
+            raise TypeError(f"bulk must be a Material, got {self.bulk!r}")
+        if self.wall is not None and not isinstance(self.wall, Material):
+            raise TypeError(f"wall must be a Material, got {self.wall!r}")
         bad = sorted(set(self.prescribed) - set(FACET_GROUPS) | set(self.prescribed) & {"wall"})
         if bad:
             allowed = sorted(set(FACET_GROUPS) - {"wall"})
@@ -234,10 +246,21 @@ class Scene:
         """Unit weight rho g, kPa/m."""
         return self.density * self.gravity / 1000.0
 
+    def body_force(self, gdim: int) -> np.ndarray:
+        """The body force rho g as a ``gdim``-vector along -y (the last axis), kPa/m."""
+        b = np.zeros(gdim)
+        b[-1] = -self.rho_g
+        return b
+
+    @property
+    def materials(self) -> dict[str, Material]:
+        """The material of each cell group: ``bulk``, and ``wall_layer`` if there is one."""
+        return {"bulk": self.bulk, **({"wall_layer": self.wall} if self.wall else {})}
+
     @property
     def cell_groups(self) -> tuple[str, ...]:
         """Cell groups the mesh must have."""
-        return ("bulk", "wall_layer") if self.wall is not None else ("bulk",)
+        return tuple(self.materials)
 
     def parameters(self) -> dict:
         """All parameters as plain data, for summary.json."""
@@ -251,7 +274,7 @@ class Scene:
                 return {k: plain(v) if not callable(v) else "callable" for k, v in obj.items()}
             return obj
 
-        out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity")}
+        out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity", "inertia")}
         out["rho_g_kPa_per_m"] = self.rho_g
         if isinstance(self.geometry, str | Path):
             out["geometry"] = {"type": "mesh file", "file": str(Path(self.geometry).resolve())}

@@ -195,8 +195,8 @@ class HopperSlice:
 
 def _hopper_curves(scene, beta, outlet_half, height, top_pressure, conical):
     """Filling and discharge slice curves along the hopper wall: (curves, slices by state)."""
-    phi = scene.bulk.phi_deg
-    phi_wall = scene.wall.phi_deg if scene.wall is not None else phi
+    phi = scene.bulk.friction_angle_deg
+    phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
     below = outlet_half / math.tan(math.radians(beta))
     y = np.linspace(0.0, height, 60)
     slices = {
@@ -231,8 +231,8 @@ def reference_curves(scene) -> tuple[list, str]:
     from .meshes import HopperGeometry, SiloGeometry
 
     g = scene.geometry
-    phi = scene.bulk.phi_deg
-    phi_wall = scene.wall.phi_deg if scene.wall is not None else phi
+    phi = scene.bulk.friction_angle_deg
+    phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
     conical = scene.kinematics == "axisymmetric"
     if isinstance(g, SiloGeometry):
         half, outlet_half, hopper_h, bin_h = (

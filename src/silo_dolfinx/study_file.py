@@ -24,12 +24,11 @@ from __future__ import annotations
 
 import itertools
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import tomllib
-
-from .cases import CASE_DEFAULTS, paper_scene
+from .cases import CASES, case_scene
 from .error_bar import MODES
 from .errors import RangeError
 from .outdir import OUTPUTS, check_outputs
@@ -151,12 +150,12 @@ def read_study(path: str | Path) -> Study:
         params = {**fixed, **point}
         case = params.pop("case", study.get("case"))
         where = f"{path}: run {index} ({', '.join(f'{k} = {_short(v)}' for k, v in point.items())})"
-        if case not in CASE_DEFAULTS:
+        if case not in CASES:
             raise StudyFileError(
-                f"{where}: case = {case!r} is out of range: allowed {sorted(CASE_DEFAULTS)}"
+                f"{where}: case = {case!r} is out of range: allowed {sorted(CASES)}"
             )
         try:
-            scene = paper_scene(case, **params)
+            scene = case_scene(case, **params)
         except RangeError as exc:
             raise StudyFileError(f"{where}: {exc.for_command_line()}") from None
         except (ValueError, TypeError, FileNotFoundError) as exc:

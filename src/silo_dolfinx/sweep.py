@@ -17,10 +17,11 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+from .companions import run_with_error_bar
 from .errors import SolverError
 from .io import write_results
 from .parallel import check_ranks_per_run, map_runs
-from .simulation import error_bar_row, quiet_progress, run_row, run_with_error_bar
+from .simulation import error_bar_row, quiet_progress, run_row
 from .study_file import Run, Study, StudyFileError
 from .tables import write_rows
 

@@ -1,6 +1,6 @@
 """Start a solve from the solution of a coarser mesh of the same domain (grid sequencing).
 
-The state (u, p) of a solved :class:`~silo_dolfinx.mixed.MixedProblem` is interpolated onto
+The state (u, p) of a solved :class:`~silo_dolfinx.mixed_problem.MixedProblem` is interpolated onto
 another mesh of the same domain that need not be nested in it (graded meshes of different
 counts are not): dolfinx's non-matching interpolation evaluates the coarse Q2 velocity and DQ1
 pressure at the interpolation points of the fine spaces. The pointwise-viscosity Newton solve
@@ -16,7 +16,7 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import fem
 
-from .mixed import MixedProblem
+from .mixed_problem import MixedProblem
 
 #: Bounding-box padding of the point search, relative to the extent of the domain: points on
 #: the boundary of the fine mesh lie on that of the coarse one up to round-off.
@@ -28,7 +28,8 @@ def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
     mesh = target.tagged.mesh
     cells = np.arange(mesh.topology.index_map(mesh.topology.dim).size_local, dtype=np.int32)
     x = source.tagged.mesh.geometry.x
-    extent = source.comm.allreduce(float(np.abs(x[:, :2]).max(initial=0.0)), op=MPI.MAX)
+    gdim = source.tagged.mesh.geometry.dim
+    extent = source.comm.allreduce(float(np.abs(x[:, :gdim]).max(initial=0.0)), op=MPI.MAX)
     padding = PADDING * max(extent, 1.0)
     for i in range(2):  # velocity, pressure
         V_to, to_w = target.W.sub(i).collapse()

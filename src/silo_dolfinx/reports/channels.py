@@ -12,7 +12,7 @@ import itertools
 
 from mpi4py import MPI
 
-from ..material import GrayStiles, Regularisation
+from ..materials import GrayStiles
 from ..meshes import ChannelGeometry
 from ..scene import Numerics, Scene
 from ..simulation import run, run_row
@@ -32,7 +32,7 @@ def run_channels(law: str, comm: MPI.Comm = MPI.COMM_SELF) -> list[dict]:
                 "channel",
                 kind,
                 ChannelGeometry(0.5, height, nx, ny),
-                GrayStiles(33.0, m, 1.0, reg=Regularisation(law=law)),
+                GrayStiles(33.0, m, 1.0, law=law),
                 numerics=Numerics(solver=solver, epsilon=1e-300, rtol=1e-10, max_iterations=limit),
             )
             row = dict(law=law, kinematics=kind, m=m, mesh=f"{nx}x{ny}", height_m=height)

@@ -21,7 +21,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..errors import SolverError
 from ..simulation import run, run_row
 
@@ -82,7 +82,7 @@ def run_levels(case: str, levels: list[int], comm: MPI.Comm = MPI.COMM_WORLD, **
     """
     rows, solved = [], {}
     for level in levels:
-        scene = paper_scene(case, refinement=level, **params)
+        scene = case_scene(case, refinement=level, **params)
         tic = time.perf_counter()
         row = {"case": case, "refinement": level, **{k: str(v) for k, v in params.items()}}
         try:

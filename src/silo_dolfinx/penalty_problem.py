@@ -1,13 +1,13 @@
-"""The discrete problem of one scene: spaces, DG0 viscosity, forms, boundary conditions, solver.
+"""The paper's penalty problem (eq. 47): spaces, DG0 viscosity, forms, boundary conditions, solver.
 
-Order as in the dolfinx demos: mesh -> spaces -> boundary conditions -> forms -> linear solver.
+The velocity is the only unknown; the pressure is eq. 46, p = -alpha_e div u at the reduced
+points. Solved by the paper's Picard iteration (:mod:`silo_dolfinx.picard`). Order as in the
+dolfinx demos: mesh -> spaces -> boundary conditions -> forms -> linear solver.
 The PETSc matrix, vectors, compiled forms, Expressions and the KSP are created once; each
 iteration only refills them. Units: m, kPa, s.
 """
 
 from __future__ import annotations
-
-import logging
 
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -18,7 +18,7 @@ import ufl
 from dolfinx import fem
 
 from .boundary import velocity_bcs
-from .cell_law import CellLaw, ReducedPointMean
+from .cell_law import CellLaw, CellMean
 from .forms import penalty
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
@@ -26,16 +26,8 @@ from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
 
-logger = logging.getLogger(__name__)
 
-
-def all_finite(comm: MPI.Comm, *arrays: np.ndarray) -> bool:
-    """True on every rank if all local values of all arrays are finite (collective)."""
-    ok = all(bool(np.isfinite(a).all()) for a in arrays)
-    return bool(comm.allreduce(ok, op=MPI.LAND))
-
-
-class ViscoplasticProblem:
+class PenaltyProblem:
     """Spaces, fields, compiled forms, boundary conditions and a persistent linear solver.
 
     Args:
@@ -54,7 +46,7 @@ class ViscoplasticProblem:
         mesh.topology.create_connectivity(tdim - 1, tdim)
 
         # Spaces: Q2 velocity (the paper's 9-node element), DG0 viscosity, penalty, pressure.
-        self.V = fem.functionspace(mesh, ("Lagrange", 2, (tdim,)))
+        self.V = fem.functionspace(mesh, ("Lagrange", 2, (mesh.geometry.dim,)))
         Q = fem.functionspace(mesh, ("DG", 0))
         self.u = fem.Function(self.V, name="velocity")
         self.mu = fem.Function(Q, name="viscosity")
@@ -68,17 +60,17 @@ class ViscoplasticProblem:
 
         # Forms: eq. 47 with mu and alpha_e as DG0 coefficients.
         w, v = ufl.TrialFunction(V), ufl.TestFunction(V)
-        gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
+        gravity = fem.Constant(mesh, scene.body_force(mesh.geometry.dim))
         self.a = fem.form(penalty.bilinear_form(self.kin, w, v, self.mu, self.alpha))
         self.L = fem.form(penalty.linear_form(self.kin, v, gravity))
 
         # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one kernel
         # per material so that the wall layer uses the wall friction angle.
         p_expr = penalty.penalty_pressure(self.kin, self.u, self.alpha)
-        self._pressure = ReducedPointMean(p_expr, self.p)
+        self._pressure = CellMean(Q, [(None, p_expr)])
         num_local = mesh.topology.index_map(tdim).size_local
         self._dof_of_cell = Q.dofmap.list[:num_local, 0]
-        self.law = CellLaw(tagged, scene, self.kin.strain_rate(self.u), p_expr)
+        self.law = CellLaw(tagged, scene, self.kin.strain_rate(self.u), p_expr, Q)
 
         # Linear algebra, created once.
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
@@ -99,24 +91,27 @@ class ViscoplasticProblem:
 
     # -- viscosity and pressure ------------------------------------------------------------
 
-    def set_viscosity(self, value: float) -> None:
-        """Set mu = value (kPa s) everywhere and alpha_e = zeta mu_e (eq. 53)."""
-        self.mu.x.array[:] = value
-        self._update_penalty()
+    def set_viscosity(self, values) -> None:
+        """Set the DG0 viscosity (kPa s, a number or owned cell values) and alpha_e = zeta mu_e.
 
-    def update_viscosity(self) -> None:
-        """Eq. 52: mu_e = mean of eq. 19 at the 4 reduced points of each cell; then eq. 53."""
-        with self.times("viscosity"):
-            self.mu.x.array[self._dof_of_cell] = self.law.means()
-            self.mu.x.scatter_forward()
-            self._update_penalty()
-
-    def _update_penalty(self) -> None:
+        Eq. 53 makes the penalty part of the viscosity of this problem.
+        """
+        self.mu.x.array[self._dof_of_cell] = values
+        self.mu.x.scatter_forward()
         self.alpha.x.array[:] = self.scene.numerics.zeta * self.mu.x.array  # eq. 53
 
+    def viscosity_means(self) -> np.ndarray:
+        """M(u): eq. 52, the mean of the law at the reduced points of each owned cell, kPa s."""
+        with self.times("viscosity"):
+            return self.law.means()
+
+    def update_viscosity(self) -> None:
+        """Eq. 52 at the current velocity, then eq. 53."""
+        self.set_viscosity(self.viscosity_means())
+
     def update_pressure(self) -> None:
-        """Element pressure: eq. 46 averaged over the 4 reduced points, with the current alpha."""
-        self._pressure.update()
+        """Element pressure: eq. 46 averaged over the reduced points, with the current alpha."""
+        self._pressure.update(self.p)
 
     # -- linear algebra --------------------------------------------------------------------
 
@@ -139,7 +134,7 @@ class ViscoplasticProblem:
             self.linear.solve(self.b, self.u.x.petsc_vec)
         self.u.x.scatter_forward()
 
-    def residual(self) -> float:
+    def relative_residual(self) -> float:
         """Relative residual ||K(mu) a - f|| / ||f|| with the current matrix and velocity."""
         self.A.mult(self.u.x.petsc_vec, self._r)
         self._r.axpy(-1.0, self.b)

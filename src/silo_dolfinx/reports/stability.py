@@ -12,7 +12,7 @@ import time
 
 from mpi4py import MPI
 
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..errors import SolverError
 from ..history import Stop
 from ..simulation import run, run_row
@@ -57,7 +57,7 @@ def cell(case, parameter, value, solver, **params):
     row = dict(case=case, parameter=parameter, value=value, solver=solver)
     tic = time.perf_counter()
     try:
-        scene = paper_scene(case, solver=solver, **params)
+        scene = case_scene(case, solver=solver, **params)
         r = run(scene, MPI.COMM_WORLD)
         row.update(
             **run_row(r),

@@ -11,7 +11,7 @@ import math
 
 from mpi4py import MPI
 
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..errors import SolverError
 from ..simulation import run, run_row
 from .rates import richardson
@@ -30,7 +30,7 @@ def measure(
     case: str, refinement: int, solver: str, comm: MPI.Comm = MPI.COMM_WORLD, **params
 ) -> dict:
     """One run as a CSV row: ndofs, cells, iterations, times per phase and the qoi."""
-    scene = paper_scene(case, refinement=refinement, solver=solver, **params)
+    scene = case_scene(case, refinement=refinement, solver=solver, **params)
     row = dict(case=case, refinement=refinement, solver=solver, mpi_size=comm.size, **params)
     try:
         r = run(scene, comm)

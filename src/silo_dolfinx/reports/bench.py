@@ -1,8 +1,8 @@
 """Speed and memory of the plane silo solve: phases per nonlinear iteration, scaling exponents.
 
-One measurement is one process group (``python -m silo_dolfinx.studies.bench`` under
+One measurement is one process group (``python -m silo_dolfinx.reports.bench`` under
 ``mpiexec``), so that the peak memory of a rank belongs to that run alone;
-:mod:`~silo_dolfinx.studies.bench_jobs` launches them, :mod:`~silo_dolfinx.studies.bench_report`
+:mod:`~silo_dolfinx.reports.bench_jobs` launches them, :mod:`~silo_dolfinx.reports.bench_report`
 writes ``bench.md``.
 
 Phases, seconds per nonlinear iteration (max over ranks): ``assembly`` (Picard matrix and the
@@ -29,10 +29,10 @@ from petsc4py import PETSc
 
 import numpy as np
 
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..errors import SolverError
 from ..linear_solver import FIELD_SPLIT, FIELD_SPLIT_EXACT_U
-from ..mixed import MixedProblem
+from ..mixed_problem import MixedProblem
 from ..simulation import run, run_row
 
 EVENTS = {"symbolic": "MatLUFactorSym", "numeric": "MatLUFactorNum", "solve": "MatSolve"}
@@ -61,7 +61,7 @@ def measure(
     """
     PETSc.Log.begin()
     before = _events()
-    scene = paper_scene("silo", refinement=refinement, petsc_options=petsc_options or {}, **params)
+    scene = case_scene("silo", refinement=refinement, petsc_options=petsc_options or {}, **params)
     row = dict(refinement=refinement, ranks=comm.size)
     tic = time.perf_counter()
     try:
@@ -134,9 +134,9 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
 
     Two viscosity fields: constant mu0 (the first Picard system) and the converged one.
     """
-    lu_scene = paper_scene("silo", refinement=refinement)
-    fs_scene = paper_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT)
-    ex_scene = paper_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT_EXACT_U)
+    lu_scene = case_scene("silo", refinement=refinement)
+    fs_scene = case_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT)
+    ex_scene = case_scene("silo", refinement=refinement, petsc_options=FIELD_SPLIT_EXACT_U)
     converged = run(lu_scene, comm).problem
     fields = {
         "constant mu0": np.full(converged.law.num_cells, lu_scene.numerics.mu0),

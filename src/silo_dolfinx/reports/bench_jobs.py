@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 #: The worker module: one measurement per process group.
-WORKER = "silo_dolfinx.studies.bench"
+WORKER = "silo_dolfinx.reports.bench"
 
 
 def _mpiexec() -> str:

@@ -7,7 +7,8 @@ no accuracy (the penalty matrix has entries zeta mu_e / (2 mu) ~ 1e13 times the 
 The viscosity is the DG0 element mean of eq. 19 at the reduced points (eq. 52), with the mixed
 pressure. For a nonlinear solver the problem also provides the two sparse matrices of the exact
 linearisation of the fixed point mu = M(S(mu)), S the (u, p) solution at frozen mu:
-C = dF/dmu (one column per cell) and H = dM/dw (one row per cell). Units: m, kPa, s.
+C = dF/dmu (one column per cell) and H = dM/dw (one row per cell), applied through the methods
+of the :class:`~silo_dolfinx.protocols.NewtonProblem` contract. Units: m, kPa, s.
 """
 
 from __future__ import annotations
@@ -25,19 +26,24 @@ import ufl
 from dolfinx import fem
 
 from .boundary import velocity_bcs
-from .cell_law import CellLaw, ReducedPointMean
-from .forms import mixed, penalty
+from .cell_law import CellLaw, CellMean
+from .forms import mixed, terms
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
 
+#: Newton steps at frozen viscosity with inertia: a limit, not a stop (the outer solver's
+#: residual, which includes the convective term, decides convergence).
+FROZEN_MAX_STEPS = 12
+
 
 class MixedProblem:
     """Q2 velocity x DQ1 pressure problem with a DG0 viscosity and its exact linearisation.
 
-    A :class:`~silo_dolfinx.solved.SolvedProblem` once :meth:`finalise_fields` has run.
+    A :class:`~silo_dolfinx.protocols.NewtonProblem`, and a
+    :class:`~silo_dolfinx.protocols.SolvedProblem` once :meth:`finalise_fields` has run.
 
     Args:
         tagged: the mesh with its named groups.
@@ -61,14 +67,13 @@ class MixedProblem:
         self.times = PhaseTimes()
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
-        self.kin = kin = Kinematics(scene.kinematics)
+        self.kin = Kinematics(scene.kinematics)
         tdim = mesh.topology.dim
         mesh.topology.create_connectivity(tdim - 1, tdim)
-        num = scene.numerics
 
         # Spaces: W = Q2 velocity x DQ1 pressure; DG0 viscosity; Q2 and DG0 fields for output.
-        cell = mesh.basix_cell()
-        el_u = basix.ufl.element("Lagrange", cell, 2, shape=(tdim,))
+        cell, gdim = mesh.basix_cell(), mesh.geometry.dim
+        el_u = basix.ufl.element("Lagrange", cell, 2, shape=(gdim,))
         el_p = basix.ufl.element("DG", cell, 1)
         self.W = W = fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
         self.V, self._v_to_w = W.sub(0).collapse()
@@ -81,71 +86,83 @@ class MixedProblem:
         # Boundary conditions on the velocity block (the pressure is discontinuous and free).
         self.bcs = velocity_bcs(tagged, scene, W.sub(0))
 
-        # Forms: residual at frozen mu (linear in w) and its matrix, the Picard operator.
+        # Forms, eq. 52 (the law at the reduced points) and the linear algebra, created once.
+        num_local = mesh.topology.index_map(tdim).size_local
+        self._dof_of_cell = Q.dofmap.list[:num_local, 0]
+        self._build_forms(load)
+        self._build_linear_algebra()
+        self.load_norm = self._load_norm()
+
+    def _build_forms(self, load) -> None:
+        """The residual F(w; mu), its Jacobian dF/dw, the cell law and the derivatives C, H.
+
+        F is the mixed residual of :mod:`silo_dolfinx.forms.mixed`, with the convective term
+        rho (u . grad) u when the scene asks for inertia; it is linear in w at frozen mu only
+        without it. Eq. 52 at the reduced points (CellLaw): one DG0-tested form gives the cell
+        means and, by its derivative, H = dM/dw. The pressure output is the mean of p there.
+        """
+        mesh, scene, kin, num = self.tagged.mesh, self.scene, self.kin, self.scene.numerics
         u, p = ufl.split(self.w)
-        v, q = ufl.TestFunctions(W)
-        gravity = fem.Constant(mesh, np.array([0.0, -scene.rho_g]))
-        mu = self.mu
-        zeta = fem.Constant(mesh, float(num.zeta)) if math.isfinite(num.zeta) else math.inf
-        mu_s = fem.Constant(mesh, float(num.mu0))
-        load = mixed.body_force_load(kin, v, gravity) if load is None else load(v)
-        F = mixed.residual(kin, u, p, v, q, mu, zeta, mu_s, load)
-        self.load_ufl, self.zeta, self.mu_s = load, zeta, mu_s
+        v, q = ufl.TestFunctions(self.W)
+        gravity = fem.Constant(mesh, scene.body_force(mesh.geometry.dim))
+        self.zeta = fem.Constant(mesh, float(num.zeta)) if math.isfinite(num.zeta) else math.inf
+        self.mu_s = fem.Constant(mesh, float(num.mu0))
+        #: rho in kPa s^2 / m^2 of the convective term (None without inertia).
+        self.inertia = fem.Constant(mesh, scene.density / 1000.0) if scene.inertia else None
+        self.load_ufl = terms.body_force(kin, v, gravity) if load is None else load(v)
+        F = self.residual_form(self.mu)
         #: The viscosity in the stress, kPa s: the DG0 field here (the law at the points with
         #: the pointwise option, :mod:`silo_dolfinx.pointwise`).
         self.viscosity_ufl = self.mu
-        dw = ufl.TrialFunction(W)
+        dw = ufl.TrialFunction(self.W)
         self.F = fem.form(F)
         self.J = fem.form(ufl.derivative(F, self.w, dw))
-        self._load = fem.form(load)
-
-        # Eq. 52 at the reduced points: the law's kernels for the update (CellLaw), and a
-        # DG0-tested form whose derivative is H = dM/dw. Dividing by |det J| turns dx into the
-        # reference weights, which sum to 1 on the unit square: exactly the plain mean of eq. 52.
-        num_local = mesh.topology.index_map(tdim).size_local
-        self._dof_of_cell = Q.dofmap.list[:num_local, 0]
-        self._pressure = ReducedPointMean(p, self.p)
-        self.law = CellLaw(tagged, scene, kin.strain_rate(u), p)
-        psi, dmu = ufl.TestFunction(Q), ufl.TrialFunction(Q)
-        dx_tags = ufl.Measure(
-            "dx",
-            domain=mesh,
-            subdomain_data=tagged.cell_tags,
-            metadata={"quadrature_degree": penalty.REDUCED_DEGREE},
-        )
-        terms = [
-            mixed.cell_mean(psi, self.law.mean_integrand(g), dx_tags(g.tag))
-            for g in self.law.groups
-            if g.mu is not None
-        ]
-        mean_form = sum(terms[1:], terms[0]) if terms else None
+        self._load = fem.form(self.load_ufl)
+        Q = self.mu.function_space
+        self._pressure = CellMean(Q, [(None, p)])
+        self.law = CellLaw(self.tagged, scene, kin.strain_rate(u), p, Q)
         self.mu_bounds = self.law.bounds
         self.nonlinear = self.law.nonlinear
+        if self.nonlinear:
+            self.dF_dmu = fem.form(ufl.derivative(F, self.mu, ufl.TrialFunction(Q)))
+            self.dM_dw = fem.form(ufl.derivative(self.law.mean_form, self.w, dw))
 
-        # Linear algebra, created once: matrix, vectors, linear solver (MUMPS LU by default).
-        # An iterative field-split solver gets the velocity/pressure index sets and a
-        # preconditioning matrix whose pressure block is the 1/mu-weighted pressure mass
-        # matrix, the standard spectral match of the Schur complement for variable viscosity.
+    def residual_form(self, mu) -> ufl.Form:
+        """The mixed residual of the state at viscosity ``mu`` (the DG0 field, or the law)."""
+        u, p = ufl.split(self.w)
+        v, q = ufl.TestFunctions(self.W)
+        return mixed.residual(
+            self.kin, u, p, v, q, mu, self.zeta, self.mu_s, self.load_ufl, self.inertia
+        )
+
+    def _build_linear_algebra(self) -> None:
+        """Matrix, vectors and linear solver (MUMPS LU by default), created once.
+
+        An iterative field-split solver gets the velocity/pressure index sets and a
+        preconditioning matrix whose pressure block is the 1/mu-weighted pressure mass matrix,
+        the standard spectral match of the Schur complement for variable viscosity.
+        """
+        W = self.W
         self.R = dolfinx.fem.petsc.create_vector(W)
         self._dx = self.R.duplicate()
         self._fields = self._P_form = None
-        if num.petsc_options.get("pc_type") == "fieldsplit":
+        if self.scene.numerics.petsc_options.get("pc_type") == "fieldsplit":
             self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
             # GAMG on the velocity block needs its rigid-body modes: PCFieldSplit passes a
             # "nearnullspace" composed on the split's index set to the sub-matrix.
             self._fields["u"].compose("nearnullspace", self._rigid_body_modes())
             du, dp = ufl.TrialFunctions(W)
-            self._P_form = fem.form(mixed.schur_preconditioner(kin, du, dp, v, q, mu, zeta, mu_s))
+            v, q = ufl.TestFunctions(W)
+            self._P_form = fem.form(
+                mixed.schur_preconditioner(self.kin, du, dp, v, q, self.mu, self.zeta, self.mu_s)
+            )
         self.A = self.P = self.linear = None
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
         self._Hs = self._CH = self._scale = self._means = None
         if self.nonlinear:
-            self.dF_dmu = fem.form(ufl.derivative(F, self.mu, dmu))
-            self.dM_dw = fem.form(ufl.derivative(mean_form, self.w, dw))
             self.C = dolfinx.fem.petsc.create_matrix(self.dF_dmu)
             self.H = dolfinx.fem.petsc.create_matrix(self.dM_dw)
-        self.load_norm = self._load_norm()
 
     def _index_set(self, sub) -> PETSc.IS:
         """Global indices of the owned dofs of a subspace (or of a collapse map) in W."""
@@ -157,14 +174,24 @@ class MixedProblem:
     def _rigid_body_modes(self) -> PETSc.NullSpace:
         """Zero-energy velocity modes of the viscous block, in the ordering of the u split.
 
-        Plane: the two translations and the rotation (-y, x). Axisymmetric: the axial
-        translation, and the radial one (not zero-energy there: it strains the hoop, but it is
-        the smooth mode an aggregation coarse space must still contain).
+        The translations along each axis and, except in an axisymmetric scene, the rotations
+        (one in the plane, three in space). Axisymmetric: the radial translation is not
+        zero-energy there (it strains the hoop), but it is the smooth mode an aggregation
+        coarse space must still contain.
         """
-        modes = [lambda x: np.vstack([np.ones_like(x[0]), 0 * x[0]])]
-        modes.append(lambda x: np.vstack([0 * x[0], np.ones_like(x[0])]))
+        gdim = self.V.mesh.geometry.dim
+
+        def translation(i):
+            return lambda x: np.vstack([np.full_like(x[0], float(k == i)) for k in range(gdim)])
+
+        def rotation(i, j):  # the rotation in the (x_i, x_j) plane: u_i = -x_j, u_j = x_i
+            return lambda x: np.vstack(
+                [-x[j] if k == i else x[i] if k == j else 0 * x[0] for k in range(gdim)]
+            )
+
+        modes = [translation(i) for i in range(gdim)]
         if not self.kin.axisymmetric:
-            modes.append(lambda x: np.vstack([-x[1], x[0]]))
+            modes += [rotation(i, j) for i in range(gdim) for j in range(i + 1, gdim)]
         imap = self.V.dofmap.index_map
         owned = imap.size_local * self.V.dofmap.index_map_bs
         to_w = np.asarray(self._v_to_w).reshape(-1)[:owned]  # owned velocity dofs: owned in W
@@ -194,10 +221,27 @@ class MixedProblem:
             self.comm, self.A, self.scene.numerics.petsc_options, P=self.P, fields=self._fields
         )
 
-    @property
-    def ksp(self) -> PETSc.KSP:
-        """The KSP holding the current factorisation (back-substitutions reuse it)."""
-        return self.linear.ksp
+    # -- the Newton contract (silo_dolfinx.protocols.NewtonProblem) -----------------------------
+
+    def state_vector(self) -> PETSc.Vec:
+        """A new vector of the (u, p) state's layout."""
+        return self.R.duplicate()
+
+    def cell_vector(self) -> PETSc.Vec:
+        """A new vector of the cell viscosities' layout."""
+        return self.mu.x.petsc_vec.duplicate()
+
+    def apply_dF_dmu(self, dmu: PETSc.Vec, out: PETSc.Vec) -> None:
+        """Out <- C dmu, C = dF/dmu at the last :meth:`linearise`."""
+        self.C.mult(dmu, out)
+
+    def apply_dM_dw(self, dw: PETSc.Vec, out: PETSc.Vec) -> None:
+        """Out <- H dw, H = dM/dw at the last :meth:`linearise`."""
+        self.H.mult(dw, out)
+
+    def back_solve(self, rhs: PETSc.Vec, out: PETSc.Vec) -> None:
+        """Out <- J^-1 rhs with the factorisation of the last solve (no new factorisation)."""
+        self.linear.ksp.solve(rhs, out)
 
     def _assemble_operators(self) -> None:
         """A <- dF/dw at the current mu (the Picard matrix), and P if an iterative solver."""
@@ -256,12 +300,12 @@ class MixedProblem:
         """Fill the output fields u (Q2), p (DG0 mean at the reduced points) and mu = M(w)."""
         self.u.x.array[:] = self.w.x.array[self._v_to_w]
         self.u.x.scatter_forward()
-        self._pressure.update()
+        self._pressure.update(self.p)
         self.set_viscosity(self.viscosity_means())
 
     # -- residual, Picard solve and linearisation ------------------------------------------------
 
-    def residual(self, x: PETSc.Vec, F: PETSc.Vec) -> None:
+    def assemble_residual(self, x: PETSc.Vec, F: PETSc.Vec) -> None:
         """F(x; mu) at the current mu; Dirichlet rows hold x - g."""
         self.set_state(x)
         with self.times("residual"):
@@ -280,18 +324,31 @@ class MixedProblem:
         mu = self.cell_viscosities()
         self.set_state(x)
         self.set_viscosity(self.viscosity_means())
-        self.residual(x, self.R)
+        self.assemble_residual(x, self.R)
         self.set_viscosity(mu)
         return self.R.norm() / self.load_norm
 
-    def solve_frozen(self, x: PETSc.Vec) -> None:
-        """X <- S(mu): the (u, p) solution at the current mu, one factorisation (in place)."""
-        self.residual(x, self.R)
-        self._assemble_operators()
-        with self.times("solve"):
-            self.linear.solve(self.R, self._dx)
-        x.axpy(-1.0, self._dx)
-        self.set_state(x)
+    def solve_frozen(self, x: PETSc.Vec, rtol: float = 1e-10) -> int:
+        """X <- S(mu): the (u, p) solution at the current mu (in place); the factorisations made.
+
+        Without inertia F is linear in w at frozen mu: one Newton step from x is exact. With
+        inertia Newton steps (Jacobian dF/dw, convection included) continue from x until
+        ||F(x; mu)|| <= rtol ||f|| or :data:`FROZEN_MAX_STEPS`; the factorisation kept is that
+        of the last step (the fixed-point Jacobian of the solver uses it).
+        """
+        self.assemble_residual(x, self.R)
+        for step in range(1, FROZEN_MAX_STEPS + 1):
+            if step > 1 and self.R.norm() <= rtol * self.load_norm:
+                return step - 1
+            self._assemble_operators()
+            with self.times("solve"):
+                self.linear.solve(self.R, self._dx)
+            x.axpy(-1.0, self._dx)
+            self.set_state(x)
+            if self.inertia is None:
+                return 1
+            self.assemble_residual(x, self.R)
+        return FROZEN_MAX_STEPS
 
     def linearise(self, means: np.ndarray | None = None) -> None:
         """Assemble C = dF/dmu and H = dM/dw at the current state and mu.
@@ -355,7 +412,7 @@ class MixedProblem:
         The Jacobian is dF/dw at mu = M(w) plus C H, the viscosity's dependence on (u, p).
         """
         self.assemble_jacobian(x)
-        self.residual(x, self.R)
+        self.assemble_residual(x, self.R)
         with self.times("solve"):
             self.linear.solve(self.R, self._dx)
         x.axpy(-1.0, self._dx)

@@ -1,4 +1,4 @@
-"""A mini sweep over the MPI ranks writes its CSV rows, figures and report."""
+"""The paper reproduction on tiny meshes over the MPI ranks: CSV rows, figures and report."""
 
 import csv
 import runpy
@@ -8,7 +8,7 @@ from mpi4py import MPI
 
 import pytest
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "sweep.py"
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "paper.py"
 
 
 def test_mini_sweep(mpi_tmp_path):
@@ -40,11 +40,11 @@ def test_mini_sweep(mpi_tmp_path):
 def test_cell_estimate_is_the_mesh(case, params):
     # The time-left weights and the memory check count cells before meshing; the count must be
     # the mesh's (a bin forgotten, or the refinement applied twice, would miss it).
-    from silo_dolfinx.cases import paper_scene
+    from silo_dolfinx.cases import case_scene
     from silo_dolfinx.simulation import build_mesh
     from silo_dolfinx.sweep import run_cost
 
-    scene = paper_scene(case, **params)
+    scene = case_scene(case, **params)
     tagged = build_mesh(scene, MPI.COMM_WORLD)
     assert scene.geometry.profile().num_cells == tagged.num_cells
     run = type("R", (), {"scene": scene})()

@@ -3,7 +3,7 @@
 Each scene is solved with several families (mesh grading: the geometry's ``row_grading``,
 ``column_grading``, ``bin_grading``; viscosity: ``cell`` or ``pointwise``) at the same
 refinements. References: Richardson extrapolation of the three finest levels
-(:func:`silo_dolfinx.studies.rates.richardson`) of the reference family, or its finest level
+(:func:`silo_dolfinx.reports.rates.richardson`) of the reference family, or its finest level
 where the series is not asymptotic; the uncertainty of a reference is the larger of its
 distance to that finest level and its distance to the same extrapolation of the other graded
 family. Units: m, kPa, s.
@@ -16,9 +16,10 @@ import time
 
 from mpi4py import MPI
 
-from ..cases import paper_scene
+from ..cases import case_scene
+from ..companions import run_with_error_bar
 from ..errors import SolverError
-from ..simulation import run, run_row, run_with_error_bar
+from ..simulation import run, run_row
 from ..tables import markdown_table
 from .rates import difference_orders, richardson
 
@@ -40,7 +41,7 @@ def run_family(
     """One row per refinement of one mesh family.
 
     With ``three_grids`` each level is run with its two companions
-    (:func:`silo_dolfinx.simulation.run_with_error_bar`), its time includes theirs, and each
+    (:func:`silo_dolfinx.companions.run_with_error_bar`), its time includes theirs, and each
     qoi is the answer the user gets: the three-grid extrapolation where there is one (its key
     listed in ``extrapolated``; the run's own value in ``<qoi>_run``), else the run's value.
     """
@@ -49,7 +50,7 @@ def run_family(
         tic = time.perf_counter()
         row = dict(case=case, family=family, refinement=level, **grading)
         try:
-            scene = paper_scene(case, refinement=level, **grading)
+            scene = case_scene(case, refinement=level, **grading)
             r = run_with_error_bar(scene, comm) if three_grids else run(scene, comm)
             row.update(
                 cells=r.problem.tagged.num_cells,

@@ -7,14 +7,16 @@ the exact stress, L(v) = int sigma_ex : D(v) w dx, so that the exact traction ac
 top side (which fixes the pressure level that eq. 19 depends on) and no body force has to be
 differentiated by hand.
 
-The scheme users run is solved by the solver itself: :class:`~silo_dolfinx.mixed.MixedProblem`
-(the residual of :mod:`silo_dolfinx.forms.mixed`, the boundary conditions of
-:mod:`silo_dolfinx.boundary`, the DG0 viscosity of eq. 52 from
-:class:`~silo_dolfinx.cell_law.CellLaw`) and :func:`~silo_dolfinx.newton.solve_newton`, with
-the manufactured load in place of gravity. The DG0 viscosity is an O(h) approximation of mu, so
-the expected orders are u L2 2, u H1 1. The ``pointwise`` variant evaluates the law at the
-quadrature points instead: the solver's ``--viscosity pointwise`` option
-(:mod:`silo_dolfinx.pointwise`, started from the cell-mean solution): expected u L2 3, u H1 2.
+The scheme users run is solved by the solver itself:
+:class:`~silo_dolfinx.mixed_problem.MixedProblem` (the residual of
+:mod:`silo_dolfinx.forms.mixed`, the boundary conditions of :mod:`silo_dolfinx.boundary`, the
+DG0 viscosity of eq. 52 from :class:`~silo_dolfinx.cell_law.CellLaw`) and
+:func:`~silo_dolfinx.newton.solve_newton`, with the manufactured load in place of gravity.
+The DG0 viscosity is an O(h) approximation of mu, so the expected orders are u L2 2, u H1 1.
+The ``pointwise`` variant evaluates the law at the quadrature points instead: the solver's
+``--viscosity pointwise`` option (:mod:`silo_dolfinx.pointwise`, started from the cell-mean
+solution): expected u L2 3, u H1 2. The load is built from the solver's own named terms
+(:mod:`silo_dolfinx.forms.terms`) evaluated at the exact solution.
 Units: m, kPa, s.
 """
 
@@ -32,19 +34,19 @@ import ufl
 from dolfinx import fem, mesh
 
 from ..boundary import velocity_bcs
-from ..forms import penalty
+from ..forms import penalty, terms
 from ..forms.kinematics import Kinematics
-from ..material import GrayStiles, Newtonian, Regularisation
+from ..materials import GrayStiles, Newtonian, Regularisation
 from ..meshes import ChannelGeometry
 from ..meshes.groups import TaggedMesh
-from ..mixed import MixedProblem
+from ..mixed_problem import MixedProblem
 from ..newton import solve_newton
 from ..pointwise import solve_pointwise
 from ..scene import Numerics, Scene
 
 #: Material of the manufactured solutions: friction, cohesion and m != 1 all active.
 MMS_MATERIAL = GrayStiles(
-    phi_deg=30.0,
+    phi=30.0,
     m=0.8,
     gamma=1.0,
     c=1.0,
@@ -153,15 +155,15 @@ def solve_mms(
     kin = Kinematics(kinematics)
     x = ufl.SpatialCoordinate(msh)
     u_ex, p_ex = exact(kin, x)
-    wt = kin.weight(msh)
     dx_hi = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 10})
 
     def law(u, p):
         return material.viscosity(kin.second_invariant(u), p, kinematics=kinematics)
 
-    def load(v):  # the exact stress tested with v
-        stress = 2 * law(u_ex, p_ex) * ufl.inner(kin.strain_rate(u_ex), kin.strain_rate(v))
-        return (stress - p_ex * kin.divergence(v)) * wt * dx_hi
+    def load(v):  # the exact stress tested with v: the solver's own terms, exact data
+        return terms.viscous(kin, u_ex, v, law(u_ex, p_ex), dx_hi) + terms.pressure(
+            kin, p_ex, v, dx_hi
+        )
 
     V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
@@ -248,7 +250,7 @@ def _solve_with_snes(
         snes.getIterationNumber(),
         seconds,
         dx_hi,
-        penalty.reduced_measure(msh),
+        terms.reduced_measure(msh),
     )
 
 

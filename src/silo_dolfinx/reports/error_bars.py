@@ -2,10 +2,10 @@
 
 Each case is a built-in scene at one refinement (default mesh grading) and one viscosity
 (``cell`` or ``pointwise``) solved with its two companions
-(:func:`silo_dolfinx.simulation.run_with_error_bar`). Two answers are checked: the run's own
+(:func:`silo_dolfinx.companions.run_with_error_bar`). Two answers are checked: the run's own
 value with its two-grid error bar, and the three-grid extrapolated value with its bar where
 there is one. The reference of each qoi is that of the mesh-family study
-(:func:`silo_dolfinx.studies.grading.references`: Richardson extrapolation of the finest
+(:func:`silo_dolfinx.reports.grading.references`: Richardson extrapolation of the finest
 graded, pointwise-viscosity levels, with its uncertainty). An answer brackets a qoi when
 |q - q_ref| <= estimate; the effectivity is estimate / |q - q_ref|. Units: those of each qoi.
 """
@@ -18,9 +18,10 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from ..cases import paper_scene
+from ..cases import case_scene
+from ..companions import run_with_error_bar
 from ..error_bar import SAFETY
-from ..simulation import error_bar_row, run, run_with_error_bar
+from ..simulation import error_bar_row, run
 from ..tables import markdown_table, read_rows
 from . import grading
 
@@ -41,7 +42,7 @@ def run_cases(cases: list[tuple[str, int, str]], comm: MPI.Comm = MPI.COMM_WORLD
     """
     rows = []
     for case, level, viscosity in cases:
-        scene = paper_scene(case, refinement=level, viscosity=viscosity)
+        scene = case_scene(case, refinement=level, viscosity=viscosity)
         tic = time.perf_counter()
         r = run_with_error_bar(scene, comm)
         total = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)

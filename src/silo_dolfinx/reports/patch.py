@@ -3,8 +3,9 @@
 A homogeneous flowing state (simple shear at rate gdot and pressure p; in an axisymmetric scene
 also the radial stretching u_r = a r, u_z = -2 a z, whose hoop rate is a) is set on a unit
 square of n x n cells, and the exact Jacobian dF/dw + C H of the solver's own mixed form
-(:meth:`~silo_dolfinx.mixed.MixedProblem.assemble_jacobian`: Q2 velocity, DQ1 pressure at the
-reduced points, eq. 52 cell means) is assembled there, with zero velocity on the whole boundary.
+(:meth:`~silo_dolfinx.mixed_problem.MixedProblem.assemble_jacobian`: Q2 velocity, DQ1
+pressure at the reduced points, eq. 52 cell means) is assembled there, with zero velocity on
+the whole boundary.
 Its smallest singular values are taken in the norms of the problem at the state's viscosity mu
 (the viscous energy 2 mu |D(u)|^2 of the velocity, |p|^2 / mu of the pressure; both r-weighted
 when axisymmetric), which makes them independent of the scale of mu.
@@ -28,10 +29,10 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from ..forms import penalty
-from ..material import Material
+from ..forms import terms
+from ..materials import Material
 from ..meshes import ChannelGeometry
-from ..mixed import MixedProblem
+from ..mixed_problem import MixedProblem
 from ..scene import Numerics, Scene
 from ..simulation import build_mesh
 from ..tables import markdown_table
@@ -131,15 +132,9 @@ def singular_values(
     v, q = ufl.TestFunctions(pb.W)
     du, dp = ufl.TrialFunctions(pb.W)
     mesh, kin = pb.W.mesh, pb.kin
-    wt = kin.weight(mesh)
     mu_c = fem.Constant(mesh, mu)
-    norm = fem.form(
-        2
-        * mu_c
-        * ufl.inner(kin.strain_rate(du), kin.strain_rate(v))
-        * wt
-        * penalty.full_measure(mesh)
-        + q * dp / mu_c * wt * penalty.reduced_measure(mesh)
+    norm = fem.form(  # the solver's viscous term and (positive) 1/mu pressure mass
+        terms.viscous(kin, du, v, mu_c) - terms.pressure_mass(kin, dp, q, mu_c, math.inf, 1.0)
     )
     N = dolfinx.fem.petsc.assemble_matrix(norm)
     N.assemble()

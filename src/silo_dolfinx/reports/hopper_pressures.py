@@ -1,6 +1,6 @@
 """Wall pressures against EN 1991-4: the paper's two cases and one designer case.
 
-Each case is solved with its error bar (:func:`silo_dolfinx.simulation.run_with_error_bar`)
+Each case is solved with its error bar (:func:`silo_dolfinx.companions.run_with_error_bar`)
 and drawn with the EN 1991-4 curves of :func:`silo_dolfinx.standards.reference_curves`: Janssen
 in a bin, the slice solution in the hopper for filling and discharge (one curve in a shallow
 hopper), a steep hopper's discharge curve starting from the switch peak F_e p_vft at a
@@ -15,9 +15,9 @@ from mpi4py import MPI
 
 import numpy as np
 
-from ..cases import paper_scene
+from ..cases import case_scene
+from ..companions import run_with_error_bar
 from ..io import wall_figure
-from ..simulation import run_with_error_bar
 from ..standards import HOPPER_DISCHARGE, SHALLOW_HOPPER, reference_curves
 from ..tables import markdown_table
 
@@ -45,7 +45,7 @@ def run_cases(out: Path, refinement: int = 4, comm: MPI.Comm = MPI.COMM_WORLD) -
     """Solve every case, write its figure into ``out``; one row per case (rank 0 writes)."""
     rows = []
     for name, (case, params) in CASES.items():
-        scene = paper_scene(case, refinement=refinement, **params)
+        scene = case_scene(case, refinement=refinement, **params)
         r = run_with_error_bar(scene, comm)
         refs, note = reference_curves(scene)
         q, e = r.qoi, r.qoi_error or {}

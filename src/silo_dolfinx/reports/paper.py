@@ -18,7 +18,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from .. import figures, quantities
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..errors import SolverError
 from ..simulation import run, run_row
 
@@ -135,7 +135,7 @@ def run_task(task: Task, comm: MPI.Comm, out: Path, small: dict | None = None) -
     }
     try:
         for proto, overrides in PROTOCOLS.items():
-            scene = paper_scene(task.case, **task.params(), **overrides, **extra)
+            scene = case_scene(task.case, **task.params(), **overrides, **extra)
             r, info = _solve(scene, comm)
             row.update({f"{proto}_{k}": v for k, v in info.items()})
             if r is None:

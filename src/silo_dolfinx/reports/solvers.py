@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from mpi4py import MPI
 
-from ..cases import paper_scene
+from ..cases import case_scene
 from ..simulation import run, run_row
 
 COLUMNS = [
@@ -33,7 +33,7 @@ COLUMNS = [
 
 def measure(case, refinement, solver, rtol, max_iterations, **params):
     """Run one scene and return its CSV row."""
-    scene = paper_scene(
+    scene = case_scene(
         case,
         refinement=refinement,
         solver=solver,

@@ -1,0 +1,138 @@
+"""What a solved run says about its own validity: well-posedness, rigidity, flow pattern.
+
+Each function is collective and returns plain data for ``summary.json``; :func:`warn` puts the
+findings that change how an answer may be read on the console (rank 0).
+"""
+
+from __future__ import annotations
+
+import logging
+
+from mpi4py import MPI
+
+import numpy as np
+from dolfinx import fem
+
+from . import cell_law, quantities
+from .meshes import HopperGeometry, SiloGeometry
+from .protocols import SolvedProblem
+from .scene import Scene
+
+logger = logging.getLogger(__name__)
+
+#: Above this share of cells at the viscosity cap a run is flagged as nearly rigid.
+RIGID_SHARE = 0.2
+#: Outlet Froude number above which dropping the convective acceleration is not justified.
+QUASI_STATIC_FROUDE = 0.1
+
+
+def froude(scene: Scene, problem: SolvedProblem, qoi: dict) -> dict:
+    """The outlet Froude number Fr = v^2 / (g D) and whether the slow-flow assumption holds.
+
+    v is the outlet axis velocity, D the outlet width (plane) or diameter (axisymmetric). The
+    paper drops the convective acceleration (Sec. 3); that is justified where Fr << 1, and
+    :data:`QUASI_STATIC_FROUDE` is the line drawn here (collective).
+    """
+    size = quantities.outlet_size(problem)
+    v = qoi["axis_velocity_outlet_m_s"]
+    fr = v**2 / (scene.gravity * size) if size > 0 else float("nan")
+    return {
+        "inertia": scene.inertia,
+        "outlet_froude": fr,
+        "outlet_size_m": size,
+        "quasi_static_violated": (not scene.inertia) and fr > QUASI_STATIC_FROUDE,
+    }
+
+
+def flow_pattern(scene: Scene, problem: SolvedProblem, axis: np.ndarray) -> dict | None:
+    """Mass or funnel flow in the hopper of a built-in scene (collective; None for a user mesh).
+
+    The hopper is the part below the bin-hopper junction, or without a bin the lower 90 % of
+    the cone (the top 10 % is left out: the free surface). See
+    :func:`silo_dolfinx.quantities.wall_speed_ratio`.
+    """
+    g = scene.geometry
+    if isinstance(g, SiloGeometry):
+        below = g.hopper_height
+    elif isinstance(g, HopperGeometry):
+        below = g.cone_height if g.bin_height > 0 else 0.9 * g.cone_height
+    else:
+        return None
+    out = quantities.wall_speed_ratio(problem, axis, below, problem.law.rigid_viscosity)
+    return {**out, "stagnant_fraction": quantities.STAGNANT_FRACTION}
+
+
+def rigidity(problem: SolvedProblem) -> dict:
+    """Share of the cells whose viscosity is at the cap (collective).
+
+    A cell counts as at the cap when mu >= the rigid viscosity of its law (mu_max / 2 with the
+    series cap). Above :data:`RIGID_SHARE` the run is flagged ``mostly_rigid``.
+    """
+    law = problem.law
+    n = law.num_cells
+    share = law.rigid_share(problem.mu.x.array[:n], problem.tagged.num_cells)
+    if share is None:
+        return {"cells_at_cap_share": 0.0, "mostly_rigid": False, "rigid_viscosity_kPa_s": None}
+    return {
+        "cells_at_cap_share": share,
+        "mostly_rigid": share > RIGID_SHARE,
+        "rigid_viscosity_kPa_s": law.rigid_viscosity,
+    }
+
+
+def wellposedness(problem: SolvedProblem) -> tuple[fem.Function, dict]:
+    """The per-cell ellipticity indicator of a solved problem and its summary (collective).
+
+    Returns:
+        (DG0 field ``ellipticity``, dict with ``law``, ``margin``, ``cell_mean``,
+        ``ill_posed_share`` per cell group, ``ill_posed_cells`` and ``max_indicator``).
+    """
+    law = problem.law
+    values = law.indicator()
+    indicator = fem.Function(problem.mu.function_space, name="ellipticity")
+    dofs = indicator.function_space.dofmap.list[: values.size, 0]
+    indicator.x.array[dofs] = cell_law.finite(values)
+    indicator.x.scatter_forward()
+    comm = problem.comm
+    report = {
+        **law.bulk.wellposedness_record(),
+        "cell_mean": law.cell_mean,
+        "ill_posed_share": law.ill_posed_shares(values),
+        "ill_posed_cells": comm.allreduce(int(np.count_nonzero(values >= 0)), op=MPI.SUM),
+        "max_indicator": float(
+            cell_law.finite(comm.allreduce(float(np.max(values, initial=-1.0)), op=MPI.MAX))
+        ),
+    }
+    return indicator, report
+
+
+def warn(problem: SolvedProblem, rigid: dict, report: dict, flow: dict) -> None:
+    """Console warnings (rank 0): nearly rigid, ill-posed cells, slow flow assumed but not slow."""
+    if problem.comm.rank != 0:
+        return
+    if flow["quasi_static_violated"]:
+        logger.warning(
+            "warning: the outlet Froude number v^2/(g D) is %.3g > %g with --inertia off: the "
+            "paper's quasi-static (slow flow) assumption does not hold here, and the discharge "
+            "is set by the fluidity, not by the flow; --inertia on keeps the convective term",
+            flow["outlet_froude"],
+            QUASI_STATIC_FROUDE,
+        )
+    if rigid["mostly_rigid"]:
+        logger.warning(
+            "warning: %.0f %% of the cells are at the viscosity cap (mu >= %g kPa s): the "
+            "material is nearly rigid there and the computed velocities are a creep set by "
+            "mu_max, not a flow of the model (refine the mesh, or check the parameters)",
+            100 * rigid["cells_at_cap_share"],
+            rigid["rigid_viscosity_kPa_s"],
+        )
+    if report["ill_posed_cells"]:
+        shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
+        logger.warning(
+            "warning: the steady equations are not elliptic in %d cells (%s) with law %r: there "
+            "the discrete solution depends on the mesh; %s (docs/wellposedness.md)",
+            report["ill_posed_cells"],
+            shares,
+            report["law"],
+            problem.law.bulk.ill_posed_advice,
+        )

@@ -1,0 +1,118 @@
+"""A run with its error bar: coarser companion meshes solved first, then the run itself.
+
+The companion (every element count halved: :func:`silo_dolfinx.error_bar.companion_geometry`)
+gives each qoi the two-grid estimate of :func:`silo_dolfinx.error_bar.estimate`. With the
+pointwise viscosity a second companion (counts quartered) is solved before it, each mesh is
+started from the solution of the one before (grid sequencing: the three solves then cost less
+than the run alone from scratch), and the three grids give the extrapolated flow rates of
+:func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+
+from mpi4py import MPI
+
+from . import error_bar
+from .errors import SolverError
+from .scene import Scene
+from .simulation import RunResult, quiet_progress, run
+
+logger = logging.getLogger(__name__)
+
+
+def run_with_error_bar(
+    scene: Scene, comm: MPI.Comm = MPI.COMM_WORLD, mode: str = "on"
+) -> RunResult:
+    """:func:`~silo_dolfinx.simulation.run`, plus companion meshes that give every qoi an error bar.
+
+    ``mode`` is ``--error-bar``: ``on``, ``off``, or ``auto``
+    (:func:`silo_dolfinx.error_bar.wanted`); without an error bar, ``error_bar["why"]`` says
+    why. A user mesh has no companion, and a companion that does not converge gives no error
+    bar: both are said in ``error_bar`` and on the console.
+    """
+    if not error_bar.wanted(scene.geometry, mode):
+        result = run(scene, comm)
+        result.error_bar = {"method": "none", "why": error_bar.why_not(mode)}
+        return result
+    half = error_bar.companion_geometry(scene.geometry)
+    if half is None:
+        result = run(scene, comm)
+        result.error_bar = {"method": "none", "why": "no companion mesh for a user mesh"}
+        return result
+    # Coarsest first, each started from the one before; a missing one says why in ``notes``.
+    chain, notes = {"half": half}, {}
+    if scene.numerics.viscosity in error_bar.EXTRAPOLATED_WITH:
+        chain = {"quarter": error_bar.companion_geometry(half), **chain}
+    else:
+        notes["quarter"] = f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
+    tic = time.perf_counter()
+    companions, start = _solve_chain(scene, comm, chain, notes)
+    companion_s = time.perf_counter() - tic
+    result = run(scene, comm, start)
+    _attach(result, companions, notes, companion_s)
+    return result
+
+
+def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
+    """Solve the companion geometries in order, each from the one before (progress silenced).
+
+    Returns the converged companions by name and the last solved problem (the run's start);
+    a failed companion's reason goes into ``notes``.
+    """
+    companions, start = {}, None
+    for name, geometry in chain.items():
+        try:
+            with quiet_progress():
+                coarse = run(dataclasses.replace(scene, geometry=geometry), comm, start)
+        except SolverError as exc:
+            notes[name] = str(exc)
+            continue
+        if coarse.solve.converged:
+            companions[name], start = coarse, coarse.problem
+        else:
+            notes[name] = coarse.solve.reason
+    return companions, start
+
+
+def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float) -> None:
+    """The error bar (and the extrapolated qoi, with a quarter companion) of the run."""
+    cells = {k: c.problem.tagged.num_cells for k, c in companions.items()}
+    info = {"companion_seconds": companion_s}
+    for name, prefix in (("half", "companion"), ("quarter", "quarter")):
+        if name in companions:
+            info[f"{prefix}_cells"] = cells[name]
+            info[f"{prefix}_qoi"] = dict(companions[name].qoi)
+    fine = result.problem.tagged.num_cells
+    if cells.get("half", fine) >= fine:
+        why = notes.get("half", "the companion mesh is not coarser")
+        result.error_bar = {"method": "none", "why": f"companion not usable: {why}", **info}
+        if result.problem.comm.rank == 0:
+            logger.warning("warning: no error bar: %s", result.error_bar["why"])
+        return
+    ratio = error_bar.size_ratio(fine, cells["half"])
+    result.qoi_error = error_bar.estimate(result.qoi, companions["half"].qoi, ratio)
+    result.error_bar = {
+        "method": "grid convergence index, two grids",
+        "safety_factor": error_bar.SAFETY,
+        "assumed_order": error_bar.ORDER,
+        "size_ratio": ratio,
+        **info,
+    }
+    if cells.get("quarter", cells["half"]) >= cells["half"]:
+        result.error_bar["why_not_extrapolated"] = notes.get(
+            "quarter", "the quartered mesh is not coarser"
+        )
+        return
+    result.qoi_extrapolated = error_bar.three_grid(
+        result.qoi,
+        companions["half"].qoi,
+        companions["quarter"].qoi,
+        ratio,
+        error_bar.size_ratio(cells["half"], cells["quarter"]),
+        result.qoi_error,
+    )
+    result.error_bar["extrapolation"] = "Richardson, three grids, observed order (Celik 2008)"
