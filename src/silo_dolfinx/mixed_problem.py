@@ -25,6 +25,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
+from . import field_split
 from .boundary import velocity_bcs
 from .cell_law import CellLaw, CellMean
 from .forms import mixed, terms
@@ -147,10 +148,13 @@ class MixedProblem:
         self._dx = self.R.duplicate()
         self._fields = self._P_form = None
         if self.scene.numerics.petsc_options.get("pc_type") == "fieldsplit":
-            self._fields = {"u": self._index_set(self._v_to_w), "p": self._index_set(W.sub(1))}
+            self._fields = field_split.velocity_pressure_sets(W, self._v_to_w)
             # GAMG on the velocity block needs its rigid-body modes: PCFieldSplit passes a
             # "nearnullspace" composed on the split's index set to the sub-matrix.
-            self._fields["u"].compose("nearnullspace", self._rigid_body_modes())
+            modes = field_split.rigid_body_modes(
+                W, self.V, self._v_to_w, self._fields["u"], self.kin.axisymmetric
+            )
+            self._fields["u"].compose("nearnullspace", modes)
             du, dp = ufl.TrialFunctions(W)
             v, q = ufl.TestFunctions(W)
             self._P_form = fem.form(
@@ -163,52 +167,6 @@ class MixedProblem:
         if self.nonlinear:
             self.C = dolfinx.fem.petsc.create_matrix(self.dF_dmu)
             self.H = dolfinx.fem.petsc.create_matrix(self.dM_dw)
-
-    def _index_set(self, sub) -> PETSc.IS:
-        """Global indices of the owned dofs of a subspace (or of a collapse map) in W."""
-        local = np.asarray(sub if isinstance(sub, list | np.ndarray) else sub.collapse()[1])
-        imap = self.W.dofmap.index_map
-        owned = local[local < imap.size_local] + imap.local_range[0]
-        return PETSc.IS().createGeneral(owned.astype(PETSc.IntType), comm=self.comm)
-
-    def _rigid_body_modes(self) -> PETSc.NullSpace:
-        """Zero-energy velocity modes of the viscous block, in the ordering of the u split.
-
-        The translations along each axis and, except in an axisymmetric scene, the rotations
-        (one in the plane, three in space). Axisymmetric: the radial translation is not
-        zero-energy there (it strains the hoop), but it is the smooth mode an aggregation
-        coarse space must still contain.
-        """
-        gdim = self.V.mesh.geometry.dim
-
-        def translation(i):
-            return lambda x: np.vstack([np.full_like(x[0], float(k == i)) for k in range(gdim)])
-
-        def rotation(i, j):  # the rotation in the (x_i, x_j) plane: u_i = -x_j, u_j = x_i
-            return lambda x: np.vstack(
-                [-x[j] if k == i else x[i] if k == j else 0 * x[0] for k in range(gdim)]
-            )
-
-        modes = [translation(i) for i in range(gdim)]
-        if not self.kin.axisymmetric:
-            modes += [rotation(i, j) for i in range(gdim) for j in range(i + 1, gdim)]
-        imap = self.V.dofmap.index_map
-        owned = imap.size_local * self.V.dofmap.index_map_bs
-        to_w = np.asarray(self._v_to_w).reshape(-1)[:owned]  # owned velocity dofs: owned in W
-        g, full, vectors = fem.Function(self.V), self.R.duplicate(), []
-        for mode in modes:
-            g.interpolate(mode)
-            full.set(0.0)
-            full.array[to_w] = g.x.array[:owned]
-            sub = full.getSubVector(self._fields["u"])
-            vectors.append(sub.copy())
-            full.restoreSubVector(self._fields["u"], sub)
-        for i, vec in enumerate(vectors):  # orthonormal, as PETSc requires
-            for prev in vectors[:i]:
-                vec.axpy(-vec.dot(prev), prev)
-            vec.normalize()
-        full.destroy()
-        return PETSc.NullSpace().create(vectors=vectors, comm=self.comm)
 
     def _new_linear_solver(self) -> None:
         """Create the matrices and the linear solver (once, or per solve on the plain path)."""

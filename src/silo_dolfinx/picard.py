@@ -72,22 +72,7 @@ def solve_picard(
             raise SolverError(f"viscosity is NaN/Inf after iteration {k} (Picard)")
         problem.assemble()
         residual = problem.relative_residual()
-        mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
-        mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
-        it = Iteration(
-            k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic, linear_solves=k
-        )
-        result.history.append(it)
-        if comm.rank == 0:
-            logger.info(
-                "picard %3d  change %.3e  residual %.3e  mu [%.3g, %.3g] kPa s  %.3f s",
-                k,
-                change,
-                residual,
-                mu_lo,
-                mu_hi,
-                it.seconds,
-            )
+        _record(result, comm, k, change, residual, mu, tic)
         if change <= epsilon:
             result.finish(
                 Stop.CONVERGED, f"relative velocity change {change:.3e} <= epsilon {epsilon:g}"
@@ -114,3 +99,21 @@ def solve_picard(
     result.linear_solves = result.iterations
     previous.destroy()
     return result
+
+
+def _record(result: SolveResult, comm, k: int, change: float, residual: float, mu, tic) -> None:
+    """Append iteration k to the history and log it (rank 0); the viscosity range is global."""
+    mu_lo = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
+    mu_hi = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
+    it = Iteration(k, change, residual, mu_lo, mu_hi, time.perf_counter() - tic, linear_solves=k)
+    result.history.append(it)
+    if comm.rank == 0:
+        logger.info(
+            "picard %3d  change %.3e  residual %.3e  mu [%.3g, %.3g] kPa s  %.3f s",
+            k,
+            change,
+            residual,
+            mu_lo,
+            mu_hi,
+            it.seconds,
+        )

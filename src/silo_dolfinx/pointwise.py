@@ -119,30 +119,7 @@ def _pointwise_newton(
         },
     )
     snes = nonlinear.solver
-    tic = [time.perf_counter()]
-    offset = record.iterations
-
-    def monitor(_snes, its, fnorm):
-        if its == 0 and offset > 0:  # the start is the last step of the record already
-            return
-        record.history.append(
-            Iteration(
-                offset + its,
-                math.nan,  # change and viscosity range: not evaluated inside SNES
-                fnorm / f,
-                math.nan,
-                math.nan,
-                time.perf_counter() - tic[0],
-                "pointwise" if its else "interpolated",
-                math.inf,
-                record.linear_solves + its,
-            )
-        )
-        tic[0] = time.perf_counter()
-        if comm.rank == 0:
-            logger.info("pointwise %3d  residual %.3e", offset + its, fnorm / f)
-
-    snes.setMonitor(monitor)
+    snes.setMonitor(_monitor(record, comm, f))
     nonlinear.solve()
     reason = snes.getConvergedReason()
     its = snes.getIterationNumber()
@@ -173,3 +150,31 @@ def _pointwise_newton(
         f"steps at residual {residual:.3e} ({origin})",
     )
     return False
+
+
+def _monitor(record: SolveResult, comm, f: float):
+    """A SNES monitor appending each pointwise Newton step to ``record`` (and the log)."""
+    tic = [time.perf_counter()]
+    offset = record.iterations
+
+    def monitor(_snes, its, fnorm):
+        if its == 0 and offset > 0:  # the start is the last step of the record already
+            return
+        record.history.append(
+            Iteration(
+                offset + its,
+                math.nan,  # change and viscosity range: not evaluated inside SNES
+                fnorm / f,
+                math.nan,
+                math.nan,
+                time.perf_counter() - tic[0],
+                "pointwise" if its else "interpolated",
+                math.inf,
+                record.linear_solves + its,
+            )
+        )
+        tic[0] = time.perf_counter()
+        if comm.rank == 0:
+            logger.info("pointwise %3d  residual %.3e", offset + its, fnorm / f)
+
+    return monitor

@@ -1,0 +1,67 @@
+"""What an iterative field-split solver needs of the mixed space: index sets and rigid modes.
+
+PCFieldSplit gets the owned velocity and pressure dofs of W as index sets, and GAMG on the
+velocity block its near-nullspace: the rigid-body modes composed on the velocity set.
+"""
+
+from __future__ import annotations
+
+from petsc4py import PETSc
+
+import dolfinx.fem.petsc
+import numpy as np
+from dolfinx import fem
+
+
+def index_set(W: fem.FunctionSpace, sub) -> PETSc.IS:
+    """Global indices of the owned dofs of a subspace (or of a collapse map) in W."""
+    local = np.asarray(sub if isinstance(sub, list | np.ndarray) else sub.collapse()[1])
+    imap = W.dofmap.index_map
+    owned = local[local < imap.size_local] + imap.local_range[0]
+    return PETSc.IS().createGeneral(owned.astype(PETSc.IntType), comm=W.mesh.comm)
+
+
+def velocity_pressure_sets(W: fem.FunctionSpace, v_to_w) -> dict[str, PETSc.IS]:
+    """The ``u`` and ``p`` splits of a mixed (velocity, pressure) space."""
+    return {"u": index_set(W, v_to_w), "p": index_set(W, W.sub(1))}
+
+
+def rigid_body_modes(W, V, v_to_w, velocity: PETSc.IS, axisymmetric: bool = False):
+    """Zero-energy velocity modes of the viscous block, in the ordering of the u split.
+
+    The translations along each axis and, except in an axisymmetric scene, the rotations
+    (one in the plane, three in space). Axisymmetric: the radial translation is not
+    zero-energy there (it strains the hoop), but it is the smooth mode an aggregation
+    coarse space must still contain.
+    """
+    gdim = V.mesh.geometry.dim
+
+    def translation(i):
+        return lambda x: np.vstack([np.full_like(x[0], float(k == i)) for k in range(gdim)])
+
+    def rotation(i, j):  # the rotation in the (x_i, x_j) plane: u_i = -x_j, u_j = x_i
+        return lambda x: np.vstack(
+            [-x[j] if k == i else x[i] if k == j else 0 * x[0] for k in range(gdim)]
+        )
+
+    modes = [translation(i) for i in range(gdim)]
+    if not axisymmetric:
+        modes += [rotation(i, j) for i in range(gdim) for j in range(i + 1, gdim)]
+    imap = V.dofmap.index_map
+    owned = imap.size_local * V.dofmap.index_map_bs
+    to_w = np.asarray(v_to_w).reshape(-1)[:owned]  # owned velocity dofs: owned in W
+    g, vectors = fem.Function(V), []
+    full = dolfinx.fem.petsc.create_vector(W)
+    for mode in modes:
+        g.interpolate(mode)
+        full.set(0.0)
+        full.array[to_w] = g.x.array[:owned]
+        sub = full.getSubVector(velocity)
+        vectors.append(sub.copy())
+        full.restoreSubVector(velocity, sub)
+    for i, vec in enumerate(vectors):  # orthonormal, as PETSc requires
+        for prev in vectors[:i]:
+            vec.axpy(-vec.dot(prev), prev)
+        vec.normalize()
+    full.destroy()
+    return PETSc.NullSpace().create(vectors=vectors, comm=W.mesh.comm)
