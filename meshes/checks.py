@@ -13,6 +13,12 @@ def positive(name: str, value: float, unit: str = "m") -> None:
         raise RangeError(name, value, f"{name} > 0 ({unit})")
 
 
+def non_negative(name: str, value: float, unit: str = "m") -> None:
+    """Require a finite value >= 0."""
+    if not (math.isfinite(value) and value >= 0):
+        raise RangeError(name, value, f"{name} >= 0 ({unit})")
+
+
 def count(name: str, value: int, low: int = 1) -> None:
     """Require an integer >= low."""
     if not (isinstance(value, int) and value >= low):

@@ -16,6 +16,9 @@ from dolfinx.io import gmsh as gmshio
 CELL_GROUPS = ("bulk", "wall_layer")
 #: Facet groups: symmetry axis, no-slip wall, free top surface and outlet.
 FACET_GROUPS = ("axis", "wall", "top", "outlet")
+#: Optional facet groups: a no-slip floor (flat-bottomed silos), apart from the wall so that the
+#: wall pressures are those of the side wall.
+OPTIONAL_FACET_GROUPS = ("floor",)
 
 
 def cell_nodes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:

@@ -79,6 +79,11 @@ class HopperGeometry(Grading):
         return Profile.of(self, self.outlet_radius, self.cone_height, self.top_radius)
 
     @property
+    def num_cells(self) -> int:
+        """Number of cells the mesh will have."""
+        return self.profile().num_cells
+
+    @property
     def height(self) -> float:
         """Total height, m."""
         return self.cone_height + self.bin_height

@@ -69,6 +69,11 @@ class SiloGeometry(Grading):
         return Profile.of(self, self.outlet_width / 2, self.hopper_height, self.bin_width / 2)
 
     @property
+    def num_cells(self) -> int:
+        """Number of cells the mesh will have."""
+        return self.profile().num_cells
+
+    @property
     def height(self) -> float:
         """Total height, m."""
         return self.bin_height + self.hopper_height

@@ -145,6 +145,7 @@ def test_every_numerics_field_is_a_flag():
     import dataclasses
 
     from silo_dolfinx.cli import parser, scene_from_args
+    from silo_dolfinx.materials import Regularisation
     from silo_dolfinx.scene import NewtonOptions
 
     args = parser().parse_args(
@@ -154,10 +155,13 @@ def test_every_numerics_field_is_a_flag():
     scene = scene_from_args(args)
     assert scene.numerics.newton == NewtonOptions(step="direct", exact_halvings=5, shift0=0.5)
     assert scene.bulk.reg.mu_max == 2000 and scene.numerics.cell_mean == "arithmetic"
-    dests = set(vars(args))
+    run = next(a for a in parser()._actions if a.dest == "command").choices["run"]
+    silo = next(a for a in run._actions if a.dest == "case").choices["silo"]
+    dests = {a.dest for a in silo._actions}
     for prefix, cls, skip in (
         ("num_", Numerics, {"petsc_options", "newton"}),
         ("newton_", NewtonOptions, set()),
+        ("reg_", Regularisation, set()),
     ):
         missing = (
             {f.name for f in dataclasses.fields(cls)}

@@ -1,7 +1,8 @@
 """Velocity boundary conditions of a scene, for the penalty and the mixed problem alike.
 
 Zero normal velocity on the axis, the scene's prescribed data on their facet groups, and no
-slip on the wall last, so that the wall wins at shared corners. Velocities in m/s.
+slip on the floor (if the mesh has one) and on the wall last, so that they win at shared
+corners. Velocities in m/s.
 """
 
 from __future__ import annotations
@@ -37,5 +38,6 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
 
     bcs = [condition(space.sub(0), "axis")]
     bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
+    bcs += [condition(space, name) for name in ("floor",) if tagged.has(name)]
     bcs.append(condition(space, "wall"))
     return bcs

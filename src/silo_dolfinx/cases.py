@@ -12,11 +12,13 @@ Units: m, kPa, s, degrees; density in kg/m^3.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 from .errors import RangeError
 from .materials import REGISTRY, GrayStiles, Material, Regularisation, law_class
-from .meshes import HopperGeometry, SiloGeometry
+from .materials.mu_i import GLASS_BEADS
+from .meshes import FlatSiloGeometry, HopperGeometry, SiloGeometry
 from .scene import NewtonOptions, Numerics, Scene
 
 
@@ -31,6 +33,7 @@ class Case:
         law: the default ``--law``.
         material: default parameters per law class (fields and ``<field>_wall``).
         description: one line for ``--help``.
+        inertia: the default of ``--inertia``.
     """
 
     geometry: type
@@ -39,9 +42,10 @@ class Case:
     law: str
     material: dict[type, dict] = field(default_factory=dict)
     description: str = ""
+    inertia: bool = False
 
 
-#: The paper's Sec. 5 cases (hopper density as printed in the paper).
+#: The paper's Sec. 5 cases (hopper density as printed in the paper), and a flat-bottomed silo.
 CASES = {
     "silo": Case(
         SiloGeometry,
@@ -58,6 +62,16 @@ CASES = {
         "wellposed",
         {GrayStiles: dict(phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0)},
         "the paper's axisymmetric conical hopper (Sec. 5.2)",
+    ),
+    "flat": Case(
+        FlatSiloGeometry,
+        "axisymmetric",
+        GLASS_BEADS["solid_fraction"] * GLASS_BEADS["rho_s"],
+        "mu-i",
+        # the Gray-Stiles law with the beads' static friction: tau = sin(phi) p for m = 1
+        {GrayStiles: dict(phi=math.degrees(math.asin(GLASS_BEADS["mu_s"])), m=1.0, gamma=1.0)},
+        "a flat-bottomed silo with the orifice in its floor (glass beads, mu(I), inertia)",
+        inertia=True,
     ),
 }
 #: Keys of the scene itself and the Scene field each sets.
@@ -112,27 +126,27 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
         if "density" in scene:
             raise ValueError(f"--rho cannot be given with --law {law}: the law fixes the density")
         scene["density"] = bulk.density
-    scene = {"kinematics": c.kinematics, "density": c.density, **scene}
-    return Scene(
-        case, geometry=geometry, bulk=bulk, wall=wall, numerics=_numerics(overrides), **scene
-    )
+    scene = {"kinematics": c.kinematics, "density": c.density, "inertia": c.inertia, **scene}
+    numerics = _numerics(overrides, cls.NEWTON_DEFAULTS)
+    return Scene(case, geometry=geometry, bulk=bulk, wall=wall, numerics=numerics, **scene)
 
 
 def _materials(cls, law: str, defaults: dict, overrides: dict) -> tuple[Material, Material]:
     """The bulk and wall-layer materials of a law from its defaults and the overrides."""
     params = {**defaults, **{k: v for k, v in overrides.items() if k in material_keys(cls)}}
     wall = {name: params.pop(f"{name}_wall", None) for name in cls.WALL_FIELDS}
-    reg = Regularisation(**{k: v for k, v in overrides.items() if k in REGULARISATION_KEYS})
+    guards = {k: v for k, v in overrides.items() if k in REGULARISATION_KEYS}
+    reg = Regularisation(**{**cls.GUARD_DEFAULTS, **guards})
     names = {f.name for f in dataclasses.fields(cls)}
     extra = {"law": law} if "law" in names else {}
     bulk = cls(**params, **extra, reg=reg) if "reg" in names else cls(**params, **extra)
     return bulk, bulk.for_wall(**wall)
 
 
-def _numerics(overrides: dict) -> Numerics:
-    """The numerics of the overrides (Newton options as ``newton_<field>``)."""
+def _numerics(overrides: dict, newton_defaults: dict) -> Numerics:
+    """The numerics of the overrides (Newton options as ``newton_<field>``, over the law's)."""
     num = {k: v for k, v in overrides.items() if k in NUMERICS_KEYS}
-    newton = {k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}
+    newton = {**newton_defaults, **{k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}}
     if newton:
         num["newton"] = dataclasses.replace(num.get("newton", NewtonOptions()), **newton)
     return Numerics(**num)

@@ -17,7 +17,7 @@ from mpi4py import MPI
 
 from .cases import CASES, SCENE_KEYS, case_scene
 from .errors import FLAGS, RangeError
-from .materials import Regularisation
+from .materials import REGISTRY, Regularisation
 from .options import add_dataclass_options, add_law_options
 from .outdir import check_out
 from .scene import NewtonOptions, Numerics, Scene, newton_flag
@@ -85,19 +85,35 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         "scene_",
         flag=flags.get,
         skip=tuple(f.name for f in dataclasses.fields(Scene) if f.name not in flags),
-        defaults={"kinematics": c.kinematics, "density": c.density},
+        defaults={"kinematics": c.kinematics, "density": c.density, "inertia": c.inertia},
         suppress=True,
     )
     add_law_options(p, c.law, c.material)
+    laws = [cls for cls in REGISTRY if cls.GUARD_DEFAULTS or cls.NEWTON_DEFAULTS]
+    note = "; ".join(
+        f"--law {cls.LAWS[0]}: " + ", ".join(f"{k} {v}" for k, v in d.items())
+        for cls in laws
+        for d in ({**cls.GUARD_DEFAULTS, **cls.NEWTON_DEFAULTS},)
+    )
     add_dataclass_options(
-        p.add_argument_group("guards of the laws (Regularisation)"), Regularisation, "reg_"
+        p.add_argument_group(
+            "guards of the laws (Regularisation)",
+            f"the defaults shown are the law's own where it has them ({note})" if note else None,
+        ),
+        Regularisation,
+        "reg_",
+        suppress=True,
     )
     n = p.add_argument_group("numerics")
     add_dataclass_options(
         n, Numerics, "num_", skip=("petsc_options", "newton"), defaults={"epsilon": None}
     )
     add_dataclass_options(
-        p.add_argument_group("Newton solver (NewtonOptions)"), NewtonOptions, "newton_", newton_flag
+        p.add_argument_group("Newton solver (NewtonOptions)"),
+        NewtonOptions,
+        "newton_",
+        newton_flag,
+        suppress=True,
     )
     n.add_argument(
         "--petsc",
@@ -146,8 +162,8 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         )
     keys = {field: key for key, field in SCENE_KEYS.items()}
     scene = {keys[k]: v for k, v in given("scene_").items()}
-    params = {**scene, **given("mat_"), **given("reg_"), **given("num_")}
-    params["newton"] = NewtonOptions(**given("newton_"))
+    newton = {f"newton_{k}": v for k, v in given("newton_").items()}
+    params = {**scene, **given("mat_"), **given("reg_"), **given("num_"), **newton}
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
         defaults = {f.name: f.default for f in dataclasses.fields(CASES[args.case].geometry)}
@@ -170,9 +186,9 @@ def check_size(geometry, allow_large: bool = False) -> None:
     The estimate: about 12 unknowns per cell and 4.5 kB per unknown over all ranks (measured).
     A user mesh (a path) is not estimated.
     """
-    if not hasattr(geometry, "profile"):
+    if not hasattr(geometry, "num_cells"):
         return
-    cells = geometry.profile().num_cells
+    cells = geometry.num_cells
     unknowns = UNKNOWNS_PER_CELL * cells
     need = BYTES_PER_UNKNOWN * unknowns
     have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")

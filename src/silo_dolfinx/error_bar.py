@@ -46,6 +46,7 @@ _COUNTS = {
     "SiloGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "HopperGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "ChannelGeometry": ("nx", "ny"),
+    "FlatSiloGeometry": ("n_orifice", "n_floor", "n_height", "n_jet", "layer_rows"),
 }
 
 

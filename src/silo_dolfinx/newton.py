@@ -272,6 +272,26 @@ class PseudoTransientNewton:
             raise SolverError(f"NaN caught in the linearisation at step {k}")
         return self.dy.array_r, krylov_its, used
 
+    def _limit(self, step_y: np.ndarray) -> tuple[np.ndarray, float]:
+        """The step limited to max_log_step per cell, and the largest change it asked for.
+
+        ``scale`` (NewtonOptions.step_limit): a longer step is scaled down as a whole.
+        ``clip``: each cell's change is limited on its own, after the bounds
+        [log mu_min, log mu_max] (a cell pushed past a bound moves only to it): a few cells
+        asking for huge changes (mu(I) cells falling to the floor near a free outlet) then do
+        not stall all the others.
+        """
+        opt = self.opt
+        if opt.step_limit == "clip":
+            step_y = np.clip(self.y + step_y, self.lo, self.hi) - self.y
+        big = self.comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
+        if big > opt.max_log_step:
+            if opt.step_limit == "clip":
+                step_y = np.clip(step_y, -opt.max_log_step, opt.max_log_step)
+            else:
+                step_y = step_y * (opt.max_log_step / big)
+        return step_y, big
+
     def pseudo_time_step(self) -> Stop | None:
         """One pseudo-time step on y, with its backtracking and rejection.
 
@@ -283,9 +303,7 @@ class PseudoTransientNewton:
             self._set_point(self.y, *self.evaluate(self.y))
             self.stale = False
         step_y, krylov_its, used = self._solve_step(k)
-        big = self.comm.allreduce(float(np.max(np.abs(step_y), initial=0.0)), op=MPI.MAX)
-        if big > opt.max_log_step:
-            step_y = step_y * (opt.max_log_step / big)
+        step_y, big = self._limit(step_y)
         for t in 0.5 ** np.arange(1 + opt.backtracks):
             y_new = np.clip(self.y + t * step_y, self.lo, self.hi)
             g_new, res_new, means_new = self.evaluate(y_new)

@@ -14,7 +14,7 @@ import re
 
 from .forms.kinematics import KINEMATICS
 from .materials import CAPS, REGISTRY, law_names
-from .scene import CELL_MEANS, SOLVERS, STEPS, VISCOSITIES
+from .scene import CELL_MEANS, SOLVERS, STEP_LIMITS, STEPS, VISCOSITIES
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
 CHOICES = {
@@ -22,6 +22,7 @@ CHOICES = {
     "solver": SOLVERS,
     "cell_mean": CELL_MEANS,
     "step": STEPS,
+    "step_limit": STEP_LIMITS,
     "viscosity": VISCOSITIES,
     "kinematics": KINEMATICS,
 }

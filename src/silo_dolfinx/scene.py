@@ -15,10 +15,10 @@ import numpy as np
 from .errors import RangeError
 from .forms.kinematics import KINEMATICS
 from .materials import Material
-from .meshes import ChannelGeometry, HopperGeometry, SiloGeometry
+from .meshes import ChannelGeometry, FlatSiloGeometry, HopperGeometry, SiloGeometry
 from .meshes.groups import FACET_GROUPS
 
-Geometry = SiloGeometry | HopperGeometry | ChannelGeometry
+Geometry = SiloGeometry | HopperGeometry | FlatSiloGeometry | ChannelGeometry
 SOLVERS = ("newton", "picard")
 #: The per-cell mean of the viscosity at the 4 reduced points (eq. 52 is the arithmetic one).
 CELL_MEANS = ("auto", "arithmetic", "geometric")
@@ -29,6 +29,8 @@ VelocityData = Callable[[np.ndarray], np.ndarray]
 
 #: How a pseudo-time step of the Newton solver is solved.
 STEPS = ("auto", "krylov", "direct")
+#: How a pseudo-time step longer than max_log_step is limited.
+STEP_LIMITS = ("scale", "clip")
 
 
 @dataclass(frozen=True)
@@ -46,8 +48,10 @@ class NewtonOptions:
             steps, >= 1.
         switch: true residual below which exact Newton steps in (u, p) are taken, >= 0.
         max_rejections: stop as diverged after this many rejected steps in a row, >= 0.
-        max_log_step: largest change of a log-viscosity in one step, > 0 (2: a factor 7.4); a
-            longer step is scaled down as a whole.
+        max_log_step: largest change of a log-viscosity in one step, > 0 (2: a factor 7.4).
+        step_limit: how a longer step is limited: scale (down as a whole) or clip (each cell
+            on its own, after the bounds of the viscosity; the default of the mu(I) law, whose
+            cells falling to the floor near a free outlet would stall a scaled step).
         step: how a pseudo-time step is solved: ``krylov`` (GMRES, one back-substitution per
             iteration), ``direct`` (Woodbury, one factorisation) or ``auto`` (Krylov until a
             step needs more than ``direct_above`` iterations, then direct).
@@ -65,6 +69,7 @@ class NewtonOptions:
     switch: float = 1e-2
     max_rejections: int = 6
     max_log_step: float = 2.0
+    step_limit: str = "scale"
     step: str = "auto"
     direct_above: int = 25
     backtracks: int = 1
@@ -99,6 +104,7 @@ class NewtonOptions:
         check("switch", real("switch") and self.switch >= 0, "switch >= 0")
         check("max_log_step", real("max_log_step") and self.max_log_step > 0, "max_log_step > 0")
         check("step", self.step in STEPS, f"one of {STEPS}")
+        check("step_limit", self.step_limit in STEP_LIMITS, f"one of {STEP_LIMITS}")
         for name, low in (
             ("krylov_max", 1),
             ("stall_window", 1),

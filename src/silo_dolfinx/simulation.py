@@ -20,10 +20,12 @@ from .errors import SolverError
 from .history import SolveResult
 from .meshes import (
     ChannelGeometry,
+    FlatSiloGeometry,
     HopperGeometry,
     SiloGeometry,
     TaggedMesh,
     build_channel,
+    build_flat,
     build_hopper,
     build_silo,
     read_msh,
@@ -97,6 +99,8 @@ def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
         return build_hopper(g, comm)
     if isinstance(g, ChannelGeometry):
         return build_channel(g, comm)
+    if isinstance(g, FlatSiloGeometry):
+        return build_flat(g, comm)
     return read_msh(Path(g), comm)
 
 

@@ -106,7 +106,7 @@ def run_cost(run: Run) -> float:
     coarse runs' pace.
     """
     g = run.scene.geometry
-    return float(g.profile().num_cells) ** 1.2 if hasattr(g, "profile") else 1.0
+    return float(g.num_cells) ** 1.2 if hasattr(g, "num_cells") else 1.0
 
 
 def _progress(done: int, total: int, skipped: int, start: float, spent: float, to_do: float):

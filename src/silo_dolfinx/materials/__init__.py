@@ -8,10 +8,11 @@ from __future__ import annotations
 
 from .base import CAPS, Material, Regularisation
 from .gray_stiles import GrayStiles
+from .mu_i import MuI
 from .newtonian import Newtonian
 
 #: The laws selectable with ``--law``: each class provides the names in its ``LAWS``.
-REGISTRY: list[type[Material]] = [GrayStiles]
+REGISTRY: list[type[Material]] = [GrayStiles, MuI]
 
 
 def law_names() -> tuple[str, ...]:
@@ -38,6 +39,7 @@ __all__ = [
     "REGISTRY",
     "GrayStiles",
     "Material",
+    "MuI",
     "Newtonian",
     "Regularisation",
     "law_class",

@@ -107,11 +107,17 @@ class Material(abc.ABC):
 
     - ``LAWS``: the ``--law`` names the class provides (a field ``law`` selects among several);
     - ``WALL_FIELDS``: fields the wall layer may set apart (flags ``--<field>-wall``); the
-      wall-layer material is the bulk one with those replaced (:meth:`for_wall`).
+      wall-layer material is the bulk one with those replaced (:meth:`for_wall`);
+    - ``GUARD_DEFAULTS``, ``NEWTON_DEFAULTS``: the law's own defaults of the shared guards and
+      Newton options.
     """
 
     LAWS: ClassVar[tuple[str, ...]] = ()
     WALL_FIELDS: ClassVar[tuple[str, ...]] = ()
+    #: Guards (Regularisation fields) whose defaults differ for this law.
+    GUARD_DEFAULTS: ClassVar[dict] = {}
+    #: Newton options (NewtonOptions fields) whose defaults differ for this law.
+    NEWTON_DEFAULTS: ClassVar[dict] = {}
 
     @property
     def law(self) -> str:
