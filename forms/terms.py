@@ -91,6 +91,12 @@ def body_force(kin: Kinematics, v, b) -> ufl.Form:
     return ufl.inner(b, v) * kin.weight(mesh) * full_measure(mesh)
 
 
+def surcharge(kin: Kinematics, v, q, ds: ufl.Measure) -> ufl.Form:
+    """-int q n . v w ds: a uniform pressure q (kPa) on a free surface, as a load (kPa m^2)."""
+    mesh = ufl.domain.extract_unique_domain(v)
+    return -q * ufl.inner(ufl.FacetNormal(mesh), v) * kin.weight(mesh) * ds
+
+
 def inertia(kin: Kinematics, rho, u, v, dx: ufl.Measure | None = None) -> ufl.Form:
     """Int rho ((u . grad) u) . v w dx: the convective acceleration, kPa m^2 (rho in kPa s^2/m^2).
 

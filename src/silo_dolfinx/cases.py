@@ -75,7 +75,13 @@ CASES = {
     ),
 }
 #: Keys of the scene itself and the Scene field each sets.
-SCENE_KEYS = {"kinematics": "kinematics", "rho": "density", "g": "gravity", "inertia": "inertia"}
+SCENE_KEYS = {
+    "kinematics": "kinematics",
+    "rho": "density",
+    "g": "gravity",
+    "inertia": "inertia",
+    "top_pressure": "top_pressure",
+}
 REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
 NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))
 #: Newton options as flat keys: ``newton_<field>`` (e.g. ``newton_step="direct"``).
@@ -118,6 +124,7 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
             )
     if unknown:
         raise ValueError(f"unknown parameter(s) {sorted(unknown)} for case {case!r}")
+    overrides = {**cls.OPTION_DEFAULTS, **overrides}
     bulk, wall = _materials(cls, law, c.material.get(cls, {}), overrides)
     if geometry is None:
         geometry = c.geometry(**{k: v for k, v in overrides.items() if k in geo_keys})
@@ -127,7 +134,7 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
             raise ValueError(f"--rho cannot be given with --law {law}: the law fixes the density")
         scene["density"] = bulk.density
     scene = {"kinematics": c.kinematics, "density": c.density, "inertia": c.inertia, **scene}
-    numerics = _numerics(overrides, cls.NEWTON_DEFAULTS)
+    numerics = _numerics(overrides)
     return Scene(case, geometry=geometry, bulk=bulk, wall=wall, numerics=numerics, **scene)
 
 
@@ -136,17 +143,17 @@ def _materials(cls, law: str, defaults: dict, overrides: dict) -> tuple[Material
     params = {**defaults, **{k: v for k, v in overrides.items() if k in material_keys(cls)}}
     wall = {name: params.pop(f"{name}_wall", None) for name in cls.WALL_FIELDS}
     guards = {k: v for k, v in overrides.items() if k in REGULARISATION_KEYS}
-    reg = Regularisation(**{**cls.GUARD_DEFAULTS, **guards})
+    reg = Regularisation(**guards)
     names = {f.name for f in dataclasses.fields(cls)}
     extra = {"law": law} if "law" in names else {}
     bulk = cls(**params, **extra, reg=reg) if "reg" in names else cls(**params, **extra)
     return bulk, bulk.for_wall(**wall)
 
 
-def _numerics(overrides: dict, newton_defaults: dict) -> Numerics:
-    """The numerics of the overrides (Newton options as ``newton_<field>``, over the law's)."""
+def _numerics(overrides: dict) -> Numerics:
+    """The numerics of the overrides (Newton options as ``newton_<field>``)."""
     num = {k: v for k, v in overrides.items() if k in NUMERICS_KEYS}
-    newton = {**newton_defaults, **{k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}}
+    newton = {k[7:]: v for k, v in overrides.items() if k in NEWTON_KEYS}
     if newton:
         num["newton"] = dataclasses.replace(num.get("newton", NewtonOptions()), **newton)
     return Numerics(**num)

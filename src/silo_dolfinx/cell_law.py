@@ -74,6 +74,8 @@ class Group:
         material: the group's law.
         mu: the viscosity as UFL (None for a constant viscosity).
         tangent_kernel: (r, beta', n_33) of the law at the reduced points (None if constant).
+        constants: the law's parameters as dolfinx Constants (forms compiled once serve new
+            values of them: a continuation changes them in place).
     """
 
     name: str
@@ -82,6 +84,7 @@ class Group:
     material: Material
     mu: ufl.core.expr.Expr | None
     tangent_kernel: fem.Expression | None = None
+    constants: object = None
 
 
 class CellLaw:
@@ -109,7 +112,7 @@ class CellLaw:
                 name, tagged.groups[name][1], cells[cells < self.num_cells], material, None
             )
             if material.nonlinear:
-                q = material.constants(mesh)
+                q = group.constants = material.constants(mesh)
                 group.mu = material.viscosity(dii, p, q, kind)
                 group.tangent_kernel = fem.Expression(
                     _tangents(material, q, dii, p, strain, kind), points, comm=self.comm

@@ -89,16 +89,16 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         suppress=True,
     )
     add_law_options(p, c.law, c.material)
-    laws = [cls for cls in REGISTRY if cls.GUARD_DEFAULTS or cls.NEWTON_DEFAULTS]
     note = "; ".join(
-        f"--law {cls.LAWS[0]}: " + ", ".join(f"{k} {v}" for k, v in d.items())
-        for cls in laws
-        for d in ({**cls.GUARD_DEFAULTS, **cls.NEWTON_DEFAULTS},)
+        f"--law {cls.LAWS[0]}: "
+        + ", ".join(f"--{k.replace('_', '-')} {v}" for k, v in cls.OPTION_DEFAULTS.items())
+        for cls in REGISTRY
+        if cls.OPTION_DEFAULTS
     )
     add_dataclass_options(
         p.add_argument_group(
             "guards of the laws (Regularisation)",
-            f"the defaults shown are the law's own where it has them ({note})" if note else None,
+            f"a law may have its own defaults of shared options: {note}" if note else None,
         ),
         Regularisation,
         "reg_",

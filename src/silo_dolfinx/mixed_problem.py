@@ -111,6 +111,10 @@ class MixedProblem:
         #: rho in kPa s^2 / m^2 of the convective term (None without inertia).
         self.inertia = fem.Constant(mesh, scene.density / 1000.0) if scene.inertia else None
         self.load_ufl = terms.body_force(kin, v, gravity) if load is None else load(v)
+        if scene.top_pressure > 0:  # a surcharge on the free top (none: no term)
+            ds = ufl.Measure("ds", domain=mesh, subdomain_data=self.tagged.facet_tags)
+            top = fem.Constant(mesh, float(scene.top_pressure))
+            self.load_ufl += terms.surcharge(kin, v, top, ds(self.tagged.groups["top"][1]))
         F = self.residual_form(self.mu)
         #: The viscosity in the stress, kPa s: the DG0 field here (the law at the points with
         #: the pointwise option, :mod:`silo_dolfinx.pointwise`).
@@ -184,6 +188,10 @@ class MixedProblem:
     def state_vector(self) -> PETSc.Vec:
         """A new vector of the (u, p) state's layout."""
         return self.R.duplicate()
+
+    def state_copy(self, x: PETSc.Vec) -> None:
+        """X <- the current state w."""
+        self.w.x.petsc_vec.copy(x)
 
     def cell_vector(self) -> PETSc.Vec:
         """A new vector of the cell viscosities' layout."""

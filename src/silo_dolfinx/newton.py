@@ -116,6 +116,8 @@ class PseudoTransientNewton:
         An inexact S only perturbs G by that much, well below the steps' own error; the final
         steps are exact Newton steps on the full residual anyway.
         """
+        if not self.pb.nonlinear:  # constant viscosity: S(mu) is the solution itself
+            return 0.1 * self.rtol
         return max(0.1 * self.rtol, 0.01 * min(self.best, default=0.1))
 
     def _set_point(self, y, g, res, means) -> None:
@@ -165,15 +167,22 @@ class PseudoTransientNewton:
 
     # -- the phases of a solve -------------------------------------------------------------
 
-    def start(self, mu0: float) -> None:
-        """The paper's first iteration (one solve at mu0, y = log M(w)), then G(y)."""
+    def start(self, mu0: float | None) -> None:
+        """The paper's first iteration (one solve at mu0, y = log M(w)), then G(y).
+
+        ``mu0 = None``: a warm start, y = log M(w) of the problem's current state w.
+        """
         pb = self.pb
         tic = time.perf_counter()
-        pb.set_viscosity(mu0)
-        self.solves += pb.solve_frozen(self.x, self._frozen_rtol())
+        if mu0 is None:
+            pb.state_copy(self.x)
+        else:
+            pb.set_viscosity(mu0)
+            self.solves += pb.solve_frozen(self.x, self._frozen_rtol())
         y = np.clip(np.log(pb.viscosity_means()), self.lo, self.hi)
-        self.res = pb.true_residual(self.x)
-        self.record("picard", 1.0, 0, tic)
+        if mu0 is not None:
+            self.res = pb.true_residual(self.x)
+            self.record("picard", 1.0, 0, tic)
         tic = time.perf_counter()
         self._set_point(y, *self.evaluate(y))
         self.record("picard", 1.0, 0, tic)
@@ -196,8 +205,13 @@ class PseudoTransientNewton:
     def check(self) -> tuple[Stop, str] | None:
         """The stop reached at the current point, with its reason; None to go on."""
         pb, res, opt = self.pb, self.res, self.opt
-        if not pb.nonlinear:  # constant viscosity: the second solve was already exact
-            return Stop.LINEAR, f"linear problem (constant viscosity): true residual {res:.3e}"
+        if not pb.nonlinear:  # constant viscosity: the solve at frozen mu is the whole problem
+            if res <= max(self.rtol, self.atol / pb.load_norm):
+                return Stop.LINEAR, f"constant viscosity: true residual {res:.3e}"
+            return Stop.DIVERGED, (
+                f"constant viscosity: the Newton steps at frozen mu (inertia) stopped at "
+                f"residual {res:.3e} > rtol {self.rtol:g}"
+            )
         if res <= self.rtol or res <= self.atol / pb.load_norm:
             return Stop.CONVERGED, f"true residual {res:.3e} <= rtol {self.rtol:g}"
         if self.result.iterations + 1 > self.max_iterations:
@@ -342,8 +356,8 @@ class PseudoTransientNewton:
         )
         return None
 
-    def solve(self, mu0: float) -> SolveResult:
-        """Run from a uniform viscosity mu0 (kPa s) to a stop; the record of the solve.
+    def solve(self, mu0: float | None) -> SolveResult:
+        """Run from a uniform viscosity mu0 (kPa s; None: the current state) to a stop.
 
         Raises:
             SolverError: NaN or Inf in the velocity, pressure or viscosity (on every rank).
@@ -384,7 +398,7 @@ class PseudoTransientNewton:
 
 def solve_newton(
     problem: NewtonProblem,
-    mu0: float,
+    mu0: float | None,
     rtol: float = 1e-8,
     atol: float = 0.0,
     max_iterations: int = 100,
@@ -394,7 +408,8 @@ def solve_newton(
 
     Args:
         problem: the mixed problem; its fields hold the result on return.
-        mu0: initial viscosity, kPa s (the first solve is the paper's first Picard step).
+        mu0: initial viscosity, kPa s (the first solve is the paper's first Picard step);
+            None: start from the problem's current state (a continuation's next stage).
         rtol: tolerance on ||F(w; M(w))|| / ||f||.
         atol: absolute floor on ||F(w; M(w))||.
         max_iterations: limit on the steps.

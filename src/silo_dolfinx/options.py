@@ -14,16 +14,19 @@ import re
 
 from .forms.kinematics import KINEMATICS
 from .materials import CAPS, REGISTRY, law_names
-from .scene import CELL_MEANS, SOLVERS, STEP_LIMITS, STEPS, VISCOSITIES
+from .materials.base import FLOORS
+from .scene import CELL_MEANS, CONTINUATIONS, SOLVERS, STEP_LIMITS, STEPS, VISCOSITIES
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
 CHOICES = {
     "cap": CAPS,
+    "floor": FLOORS,
     "solver": SOLVERS,
     "cell_mean": CELL_MEANS,
     "step": STEPS,
     "step_limit": STEP_LIMITS,
     "viscosity": VISCOSITIES,
+    "continuation": CONTINUATIONS,
     "kinematics": KINEMATICS,
 }
 

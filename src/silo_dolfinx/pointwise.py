@@ -21,11 +21,11 @@ import dolfinx.fem.petsc
 import ufl
 from dolfinx import fem
 
+from .continuation import solve_cell_mean
 from .errors import SolverError
 from .finite import all_finite
 from .history import Iteration, SolveResult, Stop
 from .mixed_problem import MixedProblem
-from .newton import solve_newton
 from .scene import Numerics
 from .transfer import interpolate_state
 
@@ -79,11 +79,12 @@ def solve_pointwise(
             note = f"; the start from a coarser mesh was abandoned: {exc}"
         if problem.comm.rank == 0:
             logger.info("pointwise: %s, starting again from the cell-mean solution", note[2:])
-    record = solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
-    if not record.converged:
-        record.reason = f"the cell-mean start did not converge: {record.reason}{note}"
-        return record
-    _pointwise_newton(problem, num, record, "from the cell-mean solution")
+    record = solve_cell_mean(problem, num)
+    if record.converged:
+        origin = "from the cell-mean solution"
+    else:  # the pointwise problem is often the better behaved: go on from where it stopped
+        origin = f"from the cell-mean state after {record.iterations} steps ({record.stop.value})"
+    _pointwise_newton(problem, num, record, origin)
     record.reason += note
     return record
 

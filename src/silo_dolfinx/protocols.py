@@ -97,6 +97,10 @@ class NewtonProblem(Protocol):
         """A new vector of the cell viscosities' layout."""
         ...
 
+    def state_copy(self, x: PETSc.Vec) -> None:
+        """X <- the problem's current state."""
+        ...
+
     def set_state(self, x: PETSc.Vec) -> None:
         """Make x the problem's state."""
         ...

@@ -24,6 +24,8 @@ SOLVERS = ("newton", "picard")
 CELL_MEANS = ("auto", "arithmetic", "geometric")
 #: Where the viscosity lives: one value per cell (eq. 52), or the law at the quadrature points.
 VISCOSITIES = ("cell", "pointwise")
+#: Continuations of the pointwise solve.
+CONTINUATIONS = ("off", "floor")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
@@ -144,6 +146,10 @@ class Numerics:
         viscosity: ``"cell"`` (default: one viscosity per cell, the cell mean of eq. 52) or
             ``"pointwise"`` (the law at the quadrature points, no mean: started from the cell
             solution, then Newton by PETSc SNES; newton solver only).
+        continuation: with the pointwise viscosity: off, or floor (the default of the mu(I)
+            law): the cell-mean start at a viscosity floor of 1e-2 kPa s, then pointwise Newton
+            stages lowering the floor to the law's, each from the one before (a continuation in
+            the Reynolds number of the near-inviscid flow at a free outlet).
         newton: knobs of the Newton solver.
         petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
@@ -160,6 +166,7 @@ class Numerics:
     atol: float = 0.0
     cell_mean: str = "auto"
     viscosity: str = "cell"
+    continuation: str = "off"
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
@@ -167,6 +174,8 @@ class Numerics:
             raise RangeError("cell_mean", self.cell_mean, f"one of {CELL_MEANS}")
         if self.viscosity not in VISCOSITIES:
             raise RangeError("viscosity", self.viscosity, f"one of {VISCOSITIES}")
+        if self.continuation not in CONTINUATIONS:
+            raise RangeError("continuation", self.continuation, f"one of {CONTINUATIONS}")
         if self.viscosity == "pointwise" and self.solver != "newton":
             raise RangeError("viscosity", self.viscosity, "'cell' with --solver picard")
         if self.solver not in SOLVERS:
@@ -204,6 +213,9 @@ class Scene:
         numerics: penalty and iteration parameters.
         prescribed: velocity data (m/s) on named facet groups, x -> (2, n) array; the ``wall``
             group is always no-slip and ``axis`` always has zero normal velocity.
+        top_pressure: a uniform pressure on the free top, kPa, >= 0 (a surcharge; 0: a free
+            surface). With the mu(I) law a small one keeps the law determinate where p and the
+            shear rate vanish together (the top of the fill).
         inertia: on: keep the convective acceleration rho (u . grad) u in the momentum balance;
             off (the paper, Sec. 3: slow flow) drops it. Every run reports the outlet Froude
             number v^2 / (g D) that says whether dropping it holds (it does for Fr << 1).
@@ -219,8 +231,11 @@ class Scene:
     numerics: Numerics = field(default_factory=Numerics)
     prescribed: dict[str, VelocityData] = field(default_factory=dict)
     inertia: bool = False
+    top_pressure: float = 0.0
 
     def __post_init__(self):
+        if not (math.isfinite(self.top_pressure) and self.top_pressure >= 0):
+            raise RangeError("top_pressure", self.top_pressure, "top_pressure >= 0 (kPa)")
         if not isinstance(self.inertia, bool):
             raise RangeError("inertia", self.inertia, "on or off")
         if self.inertia and self.numerics.solver == "picard":
@@ -280,7 +295,10 @@ class Scene:
                 return {k: plain(v) if not callable(v) else "callable" for k, v in obj.items()}
             return obj
 
-        out = {k: plain(getattr(self, k)) for k in ("kinematics", "density", "gravity", "inertia")}
+        out = {
+            k: plain(getattr(self, k))
+            for k in ("kinematics", "density", "gravity", "inertia", "top_pressure")
+        }
         out["rho_g_kPa_per_m"] = self.rho_g
         if isinstance(self.geometry, str | Path):
             out["geometry"] = {"type": "mesh file", "file": str(Path(self.geometry).resolve())}

@@ -16,6 +16,7 @@ import numpy as np
 from dolfinx import fem
 
 from . import assessment, quantities
+from .continuation import solve_cell_mean
 from .errors import SolverError
 from .history import SolveResult
 from .meshes import (
@@ -31,7 +32,6 @@ from .meshes import (
     read_msh,
 )
 from .mixed_problem import MixedProblem
-from .newton import solve_newton
 from .penalty_problem import PenaltyProblem
 from .picard import solve_picard
 from .pointwise import solve_pointwise
@@ -192,9 +192,7 @@ def _solve(tagged: TaggedMesh, scene: Scene, start) -> tuple[SolvedProblem, Solv
     if num.viscosity == "pointwise":
         coarse = start if isinstance(start, MixedProblem) else None
         return problem, solve_pointwise(problem, num, coarse)
-    return problem, solve_newton(
-        problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton
-    )
+    return problem, solve_cell_mean(problem, num)
 
 
 @contextlib.contextmanager

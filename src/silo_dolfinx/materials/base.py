@@ -45,6 +45,8 @@ NUMPY_OPS = SimpleNamespace(
 )
 #: How mu_max is applied: in series (smooth) or clipped (hard).
 CAPS = ("smooth", "hard")
+#: How mu_min is applied: clipped (hard) or added (smooth).
+FLOORS = ("hard", "smooth")
 
 
 def require(name: str, value: float, ok: bool, allowed: str) -> None:
@@ -71,12 +73,17 @@ class Regularisation:
             (silo r = 16, hopper r = 8, docs/solver_research.md). hard: min(mu_raw, mu_max), the
             earlier default. Both tend to the rigid-plastic limit as mu_max grows; the series
             form lowers mu by mu^2 / (mu + mu_max), i.e. 9 percent at mu = mu_max / 10.
+        floor: how mu_min is applied. hard (default): max(mu, mu_min); smooth: mu + mu_min,
+            without the kink where the law crosses the floor (the default of the mu(I) law,
+            whose viscosity falls to the floor over whole regions: the free outlet and the
+            free top, where p -> 0).
     """
 
     dii_floor: float = 1e-12
     mu_min: float = 1e-2
     mu_max: float = 1e4
     cap: str = "smooth"
+    floor: str = "hard"
 
     def __post_init__(self):
         require("dii_floor", self.dii_floor, self.dii_floor > 0, "dii_floor > 0 (1/s^2)")
@@ -84,6 +91,8 @@ class Regularisation:
         require("mu_max", self.mu_max, self.mu_max > self.mu_min, "mu_max > mu_min (kPa s)")
         if self.cap not in CAPS:
             raise RangeError("cap", self.cap, " or ".join(repr(c) for c in CAPS))
+        if self.floor not in FLOORS:
+            raise RangeError("floor", self.floor, " or ".join(repr(c) for c in FLOORS))
 
     @property
     def rigid_viscosity(self) -> float:
@@ -91,9 +100,9 @@ class Regularisation:
         return 0.5 * self.mu_max if self.cap == "smooth" else 0.999 * self.mu_max
 
     def bound(self, mu, mu_min, mu_max, ops):
-        """Mu_max (in series or clipped), then the floor mu_min; with UFL or numpy ``ops``."""
+        """Mu_max (in series or clipped), then the floor mu_min (clipped or added); UFL or numpy."""
         mu = mu * mu_max / (mu + mu_max) if self.cap == "smooth" else ops.minimum(mu, mu_max)
-        return ops.maximum(mu, mu_min)
+        return mu + mu_min if self.floor == "smooth" else ops.maximum(mu, mu_min)
 
     def numbers(self) -> dict[str, float]:
         """The numeric guards by name (for a law's Constants)."""
@@ -108,16 +117,14 @@ class Material(abc.ABC):
     - ``LAWS``: the ``--law`` names the class provides (a field ``law`` selects among several);
     - ``WALL_FIELDS``: fields the wall layer may set apart (flags ``--<field>-wall``); the
       wall-layer material is the bulk one with those replaced (:meth:`for_wall`);
-    - ``GUARD_DEFAULTS``, ``NEWTON_DEFAULTS``: the law's own defaults of the shared guards and
-      Newton options.
+    - ``OPTION_DEFAULTS``: the law's own defaults of shared options (guards, numerics, Newton
+      options as ``newton_<field>``), by their flat key (:func:`silo_dolfinx.cases.case_scene`).
     """
 
     LAWS: ClassVar[tuple[str, ...]] = ()
     WALL_FIELDS: ClassVar[tuple[str, ...]] = ()
-    #: Guards (Regularisation fields) whose defaults differ for this law.
-    GUARD_DEFAULTS: ClassVar[dict] = {}
-    #: Newton options (NewtonOptions fields) whose defaults differ for this law.
-    NEWTON_DEFAULTS: ClassVar[dict] = {}
+    #: Shared options whose defaults differ for this law, by flat key.
+    OPTION_DEFAULTS: ClassVar[dict] = {}
 
     @property
     def law(self) -> str:

@@ -124,10 +124,17 @@ class MuI(Material):
 
     LAWS: ClassVar[tuple[str, ...]] = ("mu-i",)
     WALL_FIELDS: ClassVar[tuple[str, ...]] = ("mu_s", "mu_2")
-    #: Guards of this law where they differ from Regularisation's defaults.
-    GUARD_DEFAULTS: ClassVar[dict] = {"mu_min": 1e-4}
-    #: Cells falling to the floor near the outlet would stall a step scaled as a whole.
-    NEWTON_DEFAULTS: ClassVar[dict] = {"step_limit": "clip"}
+    #: A smooth viscosity floor of 1e-5 kPa s reached by continuation (the discharge is then
+    #: within 0.3 % of its limit for a vanishing floor: docs/design/beverloo.md), a rate floor
+    #: that keeps the dead zones' creep determinate, and a per-cell step limit (cells falling to
+    #: the floor near the outlet would stall a step scaled as a whole).
+    OPTION_DEFAULTS: ClassVar[dict] = {
+        "mu_min": 1e-5,
+        "floor": "smooth",
+        "dii_floor": 1e-8,
+        "newton_step_limit": "clip",
+        "continuation": "floor",
+    }
 
     mu_s: float = GLASS_BEADS["mu_s"]
     mu_2: float = GLASS_BEADS["mu_2"]
@@ -137,7 +144,9 @@ class MuI(Material):
     solid_fraction: float = GLASS_BEADS["solid_fraction"]
     low_i: str = field(default="barker-gray", metadata={"choices": LOW_I})
     alpha_share: float = 0.95
-    reg: Regularisation = field(default_factory=lambda: Regularisation(**MuI.GUARD_DEFAULTS))
+    reg: Regularisation = field(
+        default_factory=lambda: Regularisation(dii_floor=1e-8, mu_min=1e-5, floor="smooth")
+    )
 
     def __post_init__(self):
         require("mu_s", self.mu_s, self.mu_s > 0, "mu_s > 0")

@@ -87,8 +87,38 @@ def domain(kinematics: str) -> tuple[float, float, float, float]:
     return (0.5, 1.5, 0.0, 1.0) if kinematics == "axisymmetric" else (0.0, 1.0, 0.0, 1.0)
 
 
-def exact(kin: Kinematics, x, amplitude: float = 0.15):
-    """Exact velocity and pressure (UFL) on the domain of ``kin``."""
+#: The exact solutions: the manufactured one (a body force makes it exact) and two flows of a
+#: Newtonian fluid with inertia that solve the Navier-Stokes equations without body force.
+SOLUTIONS = ("manufactured", "kovasznay", "stagnation")
+#: Reynolds number rho U L / mu of the Kovasznay flow (U = 1 m/s, L = 1 m).
+KOVASZNAY_RE = 20.0
+
+
+def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufactured", rho=1.0):
+    """Exact velocity (m/s) and pressure (kPa) as UFL on the domain of ``kin``.
+
+    ``manufactured``: a shear flow plus a vortex, divergence-free, with p = 3 + x y (any
+    material; the load carries the body force that makes it exact). ``kovasznay`` (plane,
+    Kovasznay 1948): u = 1 - e^(lx) cos 2 pi y, v = l / (2 pi) e^(lx) sin 2 pi y,
+    p = rho (1 - e^(2 l x)) / 2 with l = Re/2 - sqrt(Re^2/4 + 4 pi^2): a Navier-Stokes flow at
+    Re = rho / mu. ``stagnation``: the potential flow u = grad phi, phi = a (x^2 - y^2) / 2
+    (plane) or a (z^2 - r^2 / 2) (axisymmetric), whose viscous force vanishes, with the
+    Bernoulli pressure p = 3 - rho |u|^2 / 2. ``rho`` is in kPa s^2/m^2.
+    """
+    if solution == "kovasznay":
+        lam = KOVASZNAY_RE / 2 - math.sqrt(KOVASZNAY_RE**2 / 4 + 4 * math.pi**2)
+        e = ufl.exp(lam * x[0])
+        u = ufl.as_vector(
+            [
+                1 - e * ufl.cos(2 * ufl.pi * x[1]),
+                lam / (2 * math.pi) * e * ufl.sin(2 * ufl.pi * x[1]),
+            ]
+        )
+        return u, rho * (1 - ufl.exp(2 * lam * x[0])) / 2
+    if solution == "stagnation":
+        a = 0.5
+        u = ufl.as_vector([-a * x[0], 2 * a * x[1]] if kin.axisymmetric else [a * x[0], -a * x[1]])
+        return u, 3.0 - rho * ufl.inner(u, u) / 2
     if kin.axisymmetric:
         r, z = x[0], x[1]
         psi = -(r**3) / 3 + amplitude * r * ufl.sin(ufl.pi * (r - 0.5)) * ufl.sin(ufl.pi * z)
@@ -127,6 +157,8 @@ def solve_mms(
     material=MMS_MATERIAL,
     formulation: str = "mixed",
     viscosity: str = "arithmetic",
+    density: float | None = None,
+    solution: str = "manufactured",
 ) -> MMSResult:
     """Solve the manufactured problem on an n x n quadrilateral mesh and measure the errors.
 
@@ -140,7 +172,12 @@ def solve_mms(
             since the law with p = -zeta mu div u would be implicit in mu).
         viscosity: one of :data:`VISCOSITIES` (mixed form): ``arithmetic`` and ``geometric``
             run the solver itself with that cell mean; ``pointwise`` the law at the points.
+        density: with inertia (the solver's convective term, mixed form), the density in
+            kg/m^3; None: without.
+        solution: one of :data:`SOLUTIONS`.
     """
+    if solution not in SOLUTIONS:
+        raise ValueError(f"solution = {solution!r} is out of range: allowed {SOLUTIONS}")
     if viscosity not in VISCOSITIES:
         raise ValueError(f"viscosity = {viscosity!r} is out of range: allowed {VISCOSITIES}")
     if formulation not in ("mixed", "penalty") or (
@@ -154,16 +191,19 @@ def solve_mms(
     msh = tagged.mesh
     kin = Kinematics(kinematics)
     x = ufl.SpatialCoordinate(msh)
-    u_ex, p_ex = exact(kin, x)
+    rho = None if density is None else density / 1000.0  # kPa s^2 / m^2
+    u_ex, p_ex = exact(kin, x, solution=solution, rho=rho or 0.0)
     dx_hi = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": 10})
 
     def law(u, p):
         return material.viscosity(kin.second_invariant(u), p, kinematics=kinematics)
 
-    def load(v):  # the exact stress tested with v: the solver's own terms, exact data
-        return terms.viscous(kin, u_ex, v, law(u_ex, p_ex), dx_hi) + terms.pressure(
-            kin, p_ex, v, dx_hi
-        )
+    def load(v):  # the exact stress (and inertia) tested with v: the solver's own terms
+        if solution != "manufactured":  # no body force: only the traction on the free top
+            return _top_traction(tagged, kin, u_ex, p_ex, law(u_ex, p_ex), v)
+        form = terms.viscous(kin, u_ex, v, law(u_ex, p_ex), dx_hi)
+        form += terms.pressure(kin, p_ex, v, dx_hi)
+        return form if rho is None else form + terms.inertia(kin, rho, u_ex, v, dx_hi)
 
     V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
@@ -183,6 +223,8 @@ def solve_mms(
             material,
             numerics=numerics,
             prescribed={"outlet": exact_u},
+            density=density or 1.0,
+            inertia=density is not None,
         )
         pb = MixedProblem(tagged, scene, load=load)
         tic = time.perf_counter()
@@ -198,6 +240,23 @@ def solve_mms(
             n, tagged, kin, uh, ph, u_ex, p_ex, pb.ndofs_total, record.iterations, seconds, dx_hi
         )
     return _solve_with_snes(n, tagged, kin, V, exact_u, u_ex, p_ex, zeta, material, load, dx_hi)
+
+
+def _top_traction(tagged: TaggedMesh, kin: Kinematics, u, p, mu, v) -> ufl.Form:
+    """Int_top (sigma n) . v w ds with the exact in-plane stress sigma = -p I + 2 mu D(u).
+
+    For an exact solution of the balance without body force this is the whole load: it does not
+    use the solver's terms, so a wrong term (viscous, pressure or inertia) fails the test.
+    """
+    msh = tagged.mesh
+    d = kin.strain_rate(u)
+    sigma = -p * ufl.Identity(2) + 2 * mu * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
+    top = tagged.groups["top"][1]
+    ds = ufl.Measure(
+        "ds", domain=msh, subdomain_data=tagged.facet_tags, metadata={"quadrature_degree": 10}
+    )
+    n = ufl.FacetNormal(msh)
+    return ufl.inner(sigma * n, v) * kin.weight(msh) * ds(top)
 
 
 def _solve_with_snes(
@@ -278,4 +337,4 @@ def _errors(
     )
 
 
-__all__ = ["MMSResult", "MMS_MATERIAL", "VISCOSITIES", "solve_mms"]
+__all__ = ["MMSResult", "MMS_MATERIAL", "SOLUTIONS", "VISCOSITIES", "solve_mms"]

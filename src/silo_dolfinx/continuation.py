@@ -1,0 +1,112 @@
+"""Continuation in the viscosity floor: the solve of a law whose flow turns inviscid at an outlet.
+
+With the mu(I) law the viscosity mu(I) p / gdot vanishes with the pressure at a free outlet:
+there the floor mu_min is the material's only viscosity, and the free-falling jet above the
+orifice is a flow at a Reynolds number of order rho sqrt(g D) D / mu_min (~1e4 for glass beads
+at the default floor). Newton's method from a uniform viscosity does not reach such a flow
+reliably (measured: stalls in a third of the flat-silo runs at refinement 2). The continuation
+solves it first with a floor START_FLOOR at which the outlet flow is viscous, then lowers the
+floor by RATIO per stage to the scene's, each stage a warm-started solve of the default solver
+from the state of the one before (:func:`silo_dolfinx.newton.solve_newton` with ``mu0=None``);
+intermediate stages stop at STAGE_RTOL. A stage that fails is retried from the last converged
+state with the square root of the ratio. The floor lives in the laws' compiled Constants, so no
+form is compiled again. Units: kPa s.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+from .history import SolveResult
+from .mixed_problem import MixedProblem
+from .newton import solve_newton
+from .scene import Numerics
+
+logger = logging.getLogger(__name__)
+
+#: Viscosity floor of the first stage, kPa s: the flat silo's outlet flow is viscous there.
+START_FLOOR = 0.1
+#: Ratio between the floors of two stages (two decades: 3 stages from 0.1 to 1e-5 kPa s).
+RATIO = 100.0
+#: Relative residual at which an intermediate stage stops.
+STAGE_RTOL = 1e-4
+#: Smallest ratio between two stages before the continuation gives up.
+MIN_RATIO = 1.5
+
+
+def scene_floor(problem: MixedProblem) -> float:
+    """The smallest viscosity floor mu_min of the problem's laws, kPa s (inf: no floor)."""
+    floors = [g.material.guards.mu_min for g in problem.law.groups if g.constants is not None]
+    return min(floors, default=math.inf)
+
+
+def set_floor(problem: MixedProblem, value: float) -> None:
+    """Scale the floors of the problem's laws (compiled Constants) so the smallest is value."""
+    factor = value / scene_floor(problem)
+    for g in problem.law.groups:
+        if g.constants is not None:
+            g.constants.mu_min.value = g.material.guards.mu_min * factor
+
+
+def solve_cell_mean(problem: MixedProblem, num: Numerics) -> SolveResult:
+    """The default (cell-mean) solve of the scene's numerics: continued in the floor or not."""
+    if num.continuation == "floor" and scene_floor(problem) < START_FLOOR:
+        return solve_continued(problem, num)
+    return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+
+
+def solve_continued(problem: MixedProblem, num: Numerics) -> SolveResult:
+    """The default solver, continued in the floor from START_FLOOR to the scene's (collective).
+
+    Returns one record of all stages; its stop and reason are those of the last stage, with
+    the floors the continuation went through (and where it stopped, if it did).
+    """
+    target = scene_floor(problem)
+    floor = max(START_FLOOR, target)
+    set_floor(problem, floor)
+    record = _stage(problem, num, num.mu0, floor, target)
+    stages, ratio, done = [floor], RATIO, floor <= target
+    failed = not record.converged
+    saved = problem.w.x.array.copy()
+    while not (done or failed):
+        nxt = max(target, floor / ratio)
+        set_floor(problem, nxt)
+        stage = _stage(problem, num, None, nxt, target)
+        _append(record, stage)
+        if stage.converged:
+            floor, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
+            stages.append(floor)
+            continue
+        ratio = math.sqrt(ratio)
+        problem.w.x.array[:] = saved
+        problem.w.x.scatter_forward()
+        failed = ratio < MIN_RATIO
+        if problem.comm.rank == 0 and not failed:
+            logger.info("continuation: floor %.3g kPa s failed, ratio now %.3g", nxt, ratio)
+    done = done and record.converged
+    set_floor(problem, target)
+    path = " -> ".join(f"{f:.3g}" for f in stages)
+    if not done:
+        record.reason += f"; the floor continuation stopped at {floor:.3g} kPa s ({path})"
+        problem.finalise_fields()
+    else:
+        record.reason += f" (floor continuation {path} kPa s)"
+    return record
+
+
+def _stage(problem, num: Numerics, mu0, floor: float, target: float) -> SolveResult:
+    """One stage: the default solver at a floor (from mu0, or warm from the state: None)."""
+    rtol = num.rtol if floor <= target else max(STAGE_RTOL, num.rtol)
+    return solve_newton(problem, mu0, rtol, num.atol, num.max_iterations, num.newton)
+
+
+def _append(record: SolveResult, stage: SolveResult) -> None:
+    """Add a stage's steps to the continuation's record; its stop becomes the record's."""
+    offset = record.iterations
+    for it in stage.history:
+        it.iteration += offset
+        record.history.append(it)
+    record.linear_solves += stage.linear_solves
+    record.wall_time_s += stage.wall_time_s
+    record.finish(stage.stop, stage.reason)
