@@ -157,3 +157,14 @@ def test_every_repository_study_file_is_valid():
     fp = studies["flow_pattern"]
     assert len(fp.runs) == 3 * 2 * 6 * 9
     assert sorted({r.grid["refinement"] for r in fp.runs}) == [2, 4, 8]
+
+
+def test_zip_varies_parameters_together(mpi_tmp_path):
+    text = SMALL + '\n[zip]\nbin_height = [1.0, 2.0]\nn_bin = [3, 6]\n'
+    text = text.replace("n_bin = 3\n", "")
+    study = read_study(_write(mpi_tmp_path, "z.toml", text))
+    got = [(r.grid["m"], r.grid["bin_height"], r.scene.geometry.n_bin) for r in study.runs]
+    assert len(got) == 8 and (0.6, 2.0, 6) in got and (0.6, 2.0, 3) not in got
+    bad = SMALL + "\n[zip]\nbin_height = [1.0, 2.0]\nn_bin = [3]\n"
+    with pytest.raises(StudyFileError, match="one length"):
+        read_study(_write(mpi_tmp_path, "bad.toml", bad.replace("n_bin = 3\n", "")))

@@ -106,7 +106,7 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
     )
     n = p.add_argument_group("numerics")
     add_dataclass_options(
-        n, Numerics, "num_", skip=("petsc_options", "newton"), defaults={"epsilon": None}
+        n, Numerics, "num_", skip=("petsc_options", "newton"), suppress=True
     )
     add_dataclass_options(
         p.add_argument_group("Newton solver (NewtonOptions)"),
@@ -156,7 +156,8 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
         return {k[n:]: v for k, v in vars(args).items() if k.startswith(prefix) and v is not None}
 
     geo = given("geo_")
-    if args.num_epsilon is not None and args.num_solver != "picard":
+    epsilon, solver = getattr(args, "num_epsilon", None), getattr(args, "num_solver", "newton")
+    if epsilon is not None and solver != "picard":
         raise ValueError(
             "--epsilon applies to --solver picard only (the newton solver stops on --rtol)"
         )

@@ -33,6 +33,9 @@ RATIO = 100.0
 STAGE_RTOL = 1e-4
 #: Smallest ratio between two stages before the continuation gives up.
 MIN_RATIO = 1.5
+#: Step limit of a warm-started stage: one that has not converged by then is retried with a
+#: smaller ratio (a converging stage took 3-15 steps in the flat-silo runs).
+STAGE_STEPS = 25
 
 
 def scene_floor(problem: MixedProblem) -> float:
@@ -98,7 +101,8 @@ def solve_continued(problem: MixedProblem, num: Numerics) -> SolveResult:
 def _stage(problem, num: Numerics, mu0, floor: float, target: float) -> SolveResult:
     """One stage: the default solver at a floor (from mu0, or warm from the state: None)."""
     rtol = num.rtol if floor <= target else max(STAGE_RTOL, num.rtol)
-    return solve_newton(problem, mu0, rtol, num.atol, num.max_iterations, num.newton)
+    steps = num.max_iterations if mu0 is not None else min(num.max_iterations, STAGE_STEPS)
+    return solve_newton(problem, mu0, rtol, num.atol, steps, num.newton)
 
 
 def _append(record: SolveResult, stage: SolveResult) -> None:

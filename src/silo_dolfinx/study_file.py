@@ -16,6 +16,10 @@ A study file has three tables::
     phi_wall = [10.0, 20.0, 30.0]                          # a list
     outlet_radius = {start = 0.05, stop = 0.25, step = 0.05}  # stop included if on the step
 
+    [zip]                       # one more axis of the product: these vary together
+    fill_height = [0.06, 0.12, 0.24]                       # lists of one length
+    n_height = [6, 12, 24]
+
 Every run's scene is built (and so validated) when the file is read: a parameter out of range,
 an unknown name or a malformed range is an error naming the study file, the run and the flag.
 """
@@ -34,7 +38,7 @@ from .errors import RangeError
 from .outdir import OUTPUTS, check_outputs
 from .scene import Scene
 
-TABLES = ("study", "fixed", "grid")
+TABLES = ("study", "fixed", "grid", "zip")
 STUDY_KEYS = ("case", "outputs", "error_bar", "name")
 
 
@@ -104,6 +108,18 @@ def _values(path: Path, key: str, spec) -> list:
     return [start + i * step for i in range(count)]
 
 
+def _zipped(path: Path, table: dict, grid_keys: set) -> list[dict]:
+    """The [zip] table as one axis: the i-th values of every list, together."""
+    lengths = {k: len(v) if isinstance(v, list) else -1 for k, v in table.items()}
+    if min(lengths.values()) < 1 or len(set(lengths.values())) != 1:
+        raise StudyFileError(f"{path}: [zip] needs non-empty lists of one length, got {lengths}")
+    both = sorted(set(table) & grid_keys)
+    if both:
+        raise StudyFileError(f"{path}: {both} in both [grid] and [zip]")
+    n = next(iter(lengths.values()))
+    return [{k: v[i] for k, v in table.items()} for i in range(n)]
+
+
 def read_study(path: str | Path) -> Study:
     """Read, expand and validate a study file (no mesh is built).
 
@@ -123,7 +139,7 @@ def read_study(path: str | Path) -> Study:
     unknown = sorted(set(data) - set(TABLES))
     if unknown:
         raise StudyFileError(f"{path}: unknown table(s) {unknown}; allowed {list(TABLES)}")
-    study, fixed, grid = (data.get(t, {}) for t in TABLES)
+    study, fixed, grid, zipped = (data.get(t, {}) for t in TABLES)
     bad = sorted(set(study) - set(STUDY_KEYS))
     if bad:
         raise StudyFileError(f"{path}: unknown key(s) {bad} in [study]; allowed {STUDY_KEYS}")
@@ -141,12 +157,15 @@ def read_study(path: str | Path) -> Study:
             f"{path}: [study] error_bar = {error_bar!r} is out of range: allowed one of {MODES}"
         )
     axes = {k: _values(path, k, v) for k, v in grid.items()}
+    if zipped:
+        axes["__zip__"] = _zipped(path, zipped, set(axes))
     if "case" not in study and "case" not in axes and "case" not in fixed:
         raise StudyFileError(f'{path}: no case: set [study] case = "silo" or "hopper"')
     runs = []
     keys = list(axes)
     for index, combo in enumerate(itertools.product(*(axes[k] for k in keys))):
         point = dict(zip(keys, combo, strict=True))
+        point.update(point.pop("__zip__", {}))
         params = {**fixed, **point}
         case = params.pop("case", study.get("case"))
         where = f"{path}: run {index} ({', '.join(f'{k} = {_short(v)}' for k, v in point.items())})"

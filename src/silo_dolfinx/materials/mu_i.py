@@ -127,13 +127,15 @@ class MuI(Material):
     #: A smooth viscosity floor of 1e-5 kPa s reached by continuation (the discharge is then
     #: within 0.3 % of its limit for a vanishing floor: docs/design/beverloo.md), a rate floor
     #: that keeps the dead zones' creep determinate, and a per-cell step limit (cells falling to
-    #: the floor near the outlet would stall a step scaled as a whole).
+    #: the floor near the outlet would stall a step scaled as a whole); the first solve at
+    #: 10 kPa s (fewer steps than at the paper's 150 on the flat silo).
     OPTION_DEFAULTS: ClassVar[dict] = {
         "mu_min": 1e-5,
         "floor": "smooth",
         "dii_floor": 1e-8,
         "newton_step_limit": "clip",
         "continuation": "floor",
+        "mu0": 10.0,
     }
 
     mu_s: float = GLASS_BEADS["mu_s"]
