@@ -160,7 +160,7 @@ def test_every_repository_study_file_is_valid():
 
 
 def test_zip_varies_parameters_together(mpi_tmp_path):
-    text = SMALL + '\n[zip]\nbin_height = [1.0, 2.0]\nn_bin = [3, 6]\n'
+    text = SMALL + "\n[zip]\nbin_height = [1.0, 2.0]\nn_bin = [3, 6]\n"
     text = text.replace("n_bin = 3\n", "")
     study = read_study(_write(mpi_tmp_path, "z.toml", text))
     got = [(r.grid["m"], r.grid["bin_height"], r.scene.geometry.n_bin) for r in study.runs]

@@ -105,9 +105,7 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         suppress=True,
     )
     n = p.add_argument_group("numerics")
-    add_dataclass_options(
-        n, Numerics, "num_", skip=("petsc_options", "newton"), suppress=True
-    )
+    add_dataclass_options(n, Numerics, "num_", skip=("petsc_options", "newton"), suppress=True)
     add_dataclass_options(
         p.add_argument_group("Newton solver (NewtonOptions)"),
         NewtonOptions,

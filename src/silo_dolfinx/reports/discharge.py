@@ -33,20 +33,25 @@ def fit(sizes, discharges) -> float:
     return float(np.polyfit(x, y, 1)[0])
 
 
-def groups(rows: list[dict]) -> dict[tuple, list[dict]]:
-    """Converged rows by (kinematics, law, gamma), each sorted by outlet size."""
+def hopper_outlet(row: dict) -> float:
+    """The outlet diameter or width D of a hopper run, m."""
+    return 2 * row["outlet_radius"]
+
+
+def groups(rows: list[dict], keys=GROUP, size=hopper_outlet) -> dict[tuple, list[dict]]:
+    """Converged rows by ``keys`` (default (kinematics, law, gamma)), each sorted by size."""
     out: dict[tuple, list[dict]] = {}
     for r in rows:
         if r.get("converged"):
-            out.setdefault(tuple(r[k] for k in GROUP), []).append(r)
-    return {k: sorted(v, key=lambda r: r["outlet_radius"]) for k, v in sorted(out.items())}
+            out.setdefault(tuple(r.get(k) for k in keys), []).append(r)
+    return {k: sorted(v, key=size) for k, v in sorted(out.items(), key=lambda kv: str(kv[0]))}
 
 
-def exponents(rows: list[dict]) -> list[dict]:
+def exponents(rows: list[dict], keys=GROUP, size=hopper_outlet) -> list[dict]:
     """Per group: the fitted exponent, its spread from the error bars, the local exponents."""
     table = []
-    for key, mine in groups(rows).items():
-        d = [2 * r["outlet_radius"] for r in mine]
+    for key, mine in groups(rows, keys, size).items():
+        d = [size(r) for r in mine]
         q = [r["discharge"] for r in mine]
         e = [r.get("discharge_error", 0.0) for r in mine]
         n = fit(d, q)
@@ -55,7 +60,7 @@ def exponents(rows: list[dict]) -> list[dict]:
         hi = fit([d[0], d[-1]], [max(q[0] - e[0], 1e-300), q[-1] + e[-1]])
         local = [fit(d[i : i + 2], q[i : i + 2]) for i in range(len(d) - 1)]
         table.append(
-            dict(zip(GROUP, key, strict=True), n=n, n_low=lo, n_high=hi, local=local, runs=len(d))
+            dict(zip(keys, key, strict=True), n=n, n_low=lo, n_high=hi, local=local, runs=len(d))
         )
     return table
 
