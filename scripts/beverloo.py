@@ -3,8 +3,8 @@
 ``python scripts/beverloo.py --out DIR STUDY_DIR...``: each STUDY_DIR is the output of
 ``silo-dolfinx sweep scripts/studies/NAME.toml`` for NAME in beverloo_orifice,
 beverloo_gray_stiles, beverloo_fill, beverloo_fill_gray_stiles, beverloo_hopper, beverloo_floor,
-beverloo_extension and paper_inertia (named by its folder); writes ``beverloo.md`` and
-``beverloo.png`` into DIR.
+beverloo_extension and paper_inertia (named by its folder); writes ``beverloo.md``,
+``beverloo.png`` and ``beverloo_runs.csv`` (every run's row, with its study) into DIR.
 """
 
 import argparse
@@ -13,7 +13,7 @@ from pathlib import Path
 
 from silo_dolfinx.reports.beverloo import plot
 from silo_dolfinx.reports.beverloo_report import report
-from silo_dolfinx.tables import read_rows
+from silo_dolfinx.tables import read_rows, write_rows
 
 
 def main(argv=None) -> int:
@@ -28,6 +28,8 @@ def main(argv=None) -> int:
     plot(orifice, studies.get("beverloo_gray_stiles", []), args.out / "beverloo.png")
     refinement = int(orifice[0]["refinement"]) if orifice else 0
     (args.out / "beverloo.md").write_text(report(studies, "beverloo.png", refinement))
+    rows = [{"study": name, **r} for name, mine in studies.items() for r in mine]
+    write_rows(rows, args.out / "beverloo_runs.csv", ["study", "run"])
     print((args.out / "beverloo.md").read_text())
     return 0
 

@@ -82,12 +82,25 @@ def test_partial_regularisation_is_well_posed_below_the_upper_neutral_point(kine
 
     assert np.max(worst(reg)) < 1.0  # elliptic everywhere below I_2^N, in every direction
     assert np.all(worst(plain)[inertial < 0.9 * low] > 1.0)  # the plain law is not
-    # continuous at I_1^N, and the low branch is sqrt(alpha / ln(A / I))
-    assert reg.friction(low, kinematics) == pytest.approx(
-        float(jfp(low, reg.mu_s, reg.mu_2, reg.i0))
+    # the branch joins the JFP law with value and slope (C^1) just above I_1^N, and is
+    # sqrt(alpha / ln(A / I)) below
+    i_s, alpha, a = reg.branch(kinematics)
+    assert low < i_s < 1.2 * low
+    h = 1e-6
+    for side in (-1, 1):  # one-sided log-slopes nu on both sides of the switch
+        x = i_s * (1 + side * np.array([h, 2 * h]))
+        nu = np.diff(np.log(reg.friction(x, kinematics))) / np.diff(np.log(x))
+        assert float(nu[0]) == pytest.approx(_nu_jfp(reg, i_s), rel=1e-4)
+    assert reg.friction(i_s, kinematics) == pytest.approx(
+        float(jfp(i_s, reg.mu_s, reg.mu_2, reg.i0))
     )
-    i1, alpha, a = reg.branch(kinematics)
     assert reg.friction(1e-4, kinematics) == pytest.approx(math.sqrt(alpha / math.log(a / 1e-4)))
+
+
+def _nu_jfp(mat, i):
+    """nu = I mu'(I) / mu of the JFP law, by hand."""
+    mu = float(jfp(i, mat.mu_s, mat.mu_2, mat.i0))
+    return i * (mat.mu_2 - mat.mu_s) * mat.i0 / (mat.i0 + i) ** 2 / mu
 
 
 def test_barker_grays_plane_alpha_is_ill_posed_in_an_axisymmetric_scene():

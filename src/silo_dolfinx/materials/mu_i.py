@@ -15,9 +15,12 @@ kappa nu (1 - nu) > mu^2 (1 - nu / 2)^2 for well-posedness (plane, kappa = 4: Ba
 For glass beads that is I in (0.0194, 0.852) in a plane scene and (0.0292, 0.567) in an
 axisymmetric one.
 
-Partial regularisation (Barker & Gray 2017, J. Fluid Mech. 828): below the lower neutral point
-I_1^N of the scene's criterion, mu = sqrt(alpha / ln(A / I)), continuous at I_1^N
-(A = I_1^N exp[alpha (I_0 + I_1^N)^2 / (mu_s I_0 + mu_2 I_1^N)^2]). That branch has
+Partial regularisation (Barker & Gray 2017, J. Fluid Mech. 828): at low I, mu = sqrt(alpha /
+ln(A / I)). They join it to the JFP law at its lower neutral point I_1^N with the value only;
+here it joins at the point I_s just above it where the JFP's nu equals the branch's
+mu^2 / (2 alpha), with A = I_s exp(alpha / mu(I_s)^2): value and slope then both match (C^1,
+I_s = 0.0207 against I_1^N = 0.0194 for glass beads in the plane), so that Newton's method sees
+no kink in the law (a kink at I_1^N stalled the solver near convergence). That branch has
 nu = mu^2 / (2 alpha), so it is well-posed iff 2 alpha (1 - nu/2)^2 < kappa (1 - nu): alpha <
 kappa / 2, i.e. Barker & Gray's alpha < 2 in the plane but alpha < 3/2 in an axisymmetric scene
 (derived here; the option ``alpha_share`` is alpha / (kappa / 2)). No mu(I) cures the high-I
@@ -100,6 +103,28 @@ def neutral_points(mu_s: float, mu_2: float, i0: float, kp: float) -> tuple[floa
     return float(low), float(high)
 
 
+@lru_cache(maxsize=64)
+def switch_point(mu_s: float, mu_2: float, i0: float, alpha: float) -> float:
+    """The smallest I where the JFP law's nu reaches mu^2 / (2 alpha) (bisection to 1e-12)."""
+
+    def gap(i):  # mu^2 - 2 alpha nu: > 0 below the switch
+        mu = jfp(i, mu_s, mu_2, i0)
+        return mu**2 - 2 * alpha * i * (mu_2 - mu_s) * i0 / (i0 + i) ** 2 / mu
+
+    grid = np.logspace(-8, 2, 2001)
+    below = gap(grid) > 0
+    first = int(np.argmin(below))
+    if below.all() or first == 0:
+        raise ValueError(f"no switch point for alpha = {alpha:g}: nu never reaches mu^2/(2 alpha)")
+    lo, hi = grid[first - 1], grid[first]
+    for _ in range(200):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if gap(mid) > 0 else (lo, mid)
+        if hi / lo - 1 < 1e-12:
+            break
+    return float(math.sqrt(lo * hi))
+
+
 @dataclass(frozen=True)
 class MuI(Material):
     """The mu(I) rheology (Jop, Forterre & Pouliquen 2006), partially regularised at low I.
@@ -113,8 +138,9 @@ class MuI(Material):
         d: grain diameter, m, > 0.
         rho_s: grain (solid) density, kg/m^3, > 0.
         solid_fraction: solid volume fraction phi, in (0, 1): the bulk density is phi rho_s.
-        low_i: barker-gray (default): mu = sqrt(alpha / ln(A / I)) below the lower neutral
-            point I_1^N of the scene's ellipticity criterion (Barker & Gray 2017), well-posed;
+        low_i: barker-gray (default): mu = sqrt(alpha / ln(A / I)) below a point just above
+            the lower neutral point of the scene's ellipticity criterion, joined with value and
+            slope (after Barker & Gray 2017), well-posed;
             none: the JFP law at every I (ill-posed at low I: for comparison only).
         alpha_share: alpha of the low-I branch as a share of its well-posedness bound
             kappa / 2 (2 in a plane scene, 3/2 axisymmetric), in (0, 1); 0.95 gives Barker and
@@ -214,11 +240,11 @@ class MuI(Material):
         return neutral_points(self.mu_s, self.mu_2, self.i0, kappa(kinematics))
 
     def branch(self, kinematics: str) -> tuple[float, float, float]:
-        """(I_1^N, alpha, A) of the Barker-Gray low-I branch in a scene kind."""
-        i1 = self.neutral(kinematics)[0]
+        """(I_s, alpha, A) of the low-I branch in a scene kind: C^1 at the switch I_s."""
         alpha = self.alpha_share * kappa(kinematics) / 2
-        at = self.mu_s * self.i0 + self.mu_2 * i1
-        return i1, alpha, i1 * math.exp(alpha * (self.i0 + i1) ** 2 / at**2)
+        i_s = switch_point(self.mu_s, self.mu_2, self.i0, alpha)
+        mu = float(jfp(i_s, self.mu_s, self.mu_2, self.i0))
+        return i_s, alpha, i_s * math.exp(alpha / mu**2)
 
     def numbers(self) -> dict[str, float]:
         """The law's parameters, the guards and the low-I branch of both scene kinds."""

@@ -1,0 +1,52 @@
+"""Steps and time of the discharge scenes with and without inertia (reports/bench_discharge.py).
+
+``mpiexec -n 2 python scripts/bench_discharge.py --out DIR [--levels 1,2,4,8,16]
+[--scenes flat,hopper]``: writes ``bench_discharge.csv`` and ``bench_discharge.md``.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from mpi4py import MPI
+
+from silo_dolfinx.reports.bench_discharge import SCENES, measure, report
+from silo_dolfinx.tables import write_rows
+
+
+def main(argv=None) -> int:
+    """Entry point."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--levels", default="1,2,4,8,16")
+    ap.add_argument("--scenes", default=",".join(SCENES))
+    args = ap.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    rows = []
+    for scene in args.scenes.split(","):
+        for r in (int(v) for v in args.levels.split(",")):
+            for inertia in (True, False):
+                rows.append(measure(scene, r, inertia, comm))
+                if comm.rank == 0:
+                    print(
+                        {
+                            k: rows[-1].get(k)
+                            for k in (
+                                "scene",
+                                "refinement",
+                                "inertia",
+                                "converged",
+                                "steps",
+                                "seconds",
+                            )
+                        },
+                        flush=True,
+                    )
+                    args.out.mkdir(parents=True, exist_ok=True)
+                    write_rows(rows, args.out / "bench_discharge.csv")
+                    (args.out / "bench_discharge.md").write_text(report(rows, comm.size))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,119 @@
+"""Solver cost of the discharge scenes: steps and time with and without inertia, per mesh.
+
+[discharge] item 5: Newton with inertia to a true residual of 1e-8 on the flat-bottomed silo
+and the conical hopper with the mu(I) law, refinement 1 to 16, in at most 40 steps and at most
+twice the time of the same mesh without inertia. Every run is solved in this process (the
+communicator of the script), its progress log silenced. Units: s.
+"""
+
+from __future__ import annotations
+
+import time
+
+from mpi4py import MPI
+
+from ..cases import case_scene
+from ..errors import SolverError
+from ..simulation import quiet_progress, run
+from ..tables import markdown_table
+
+#: The scenes: the flat silo's default (circular orifice D = 30 mm) and a 30 deg cone of the
+#: same outlet under the same bin (beverloo_hopper.toml).
+SCENES = {
+    "flat": dict(case="flat"),
+    "hopper": dict(
+        case="hopper",
+        law="mu-i",
+        kinematics="axisymmetric",
+        outlet_radius=0.015,
+        bin_height=0.1,
+        layer_thickness=0.002,
+        half_angle_deg=30.0,
+        cone_height=0.14722,
+    ),
+}
+STEP_TARGET = 40
+TIME_TARGET = 2.0
+
+
+def measure(scene: str, refinement: int, inertia: bool, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
+    """One run: converged, steps, linear solves, residual, seconds, discharge (collective)."""
+    params = dict(SCENES[scene])
+    case = params.pop("case")
+    row = dict(scene=scene, refinement=refinement, inertia=inertia)
+    tic = time.perf_counter()
+    try:
+        with quiet_progress():
+            result = run(case_scene(case, refinement=refinement, inertia=inertia, **params), comm)
+    except SolverError as exc:
+        return {**row, "converged": False, "reason": str(exc), "seconds": time.perf_counter() - tic}
+    s = result.solve
+    return {
+        **row,
+        "converged": s.converged,
+        "steps": s.iterations,
+        "linear_solves": s.linear_solves,
+        "residual": s.residual,
+        "seconds": time.perf_counter() - tic,
+        "cells": result.problem.tagged.num_cells,
+        "unknowns": result.problem.ndofs_total,
+        "discharge": result.qoi["discharge"],
+        "outlet_froude": result.inertia["outlet_froude"],
+        "reason": s.reason,
+    }
+
+
+def report(rows: list[dict], ranks: int) -> str:
+    """Markdown: per scene and mesh, with and without inertia, against the targets."""
+    by = {(r["scene"], r["refinement"], r["inertia"]): r for r in rows}
+    head = [
+        "scene",
+        "r",
+        "cells",
+        "unknowns",
+        "inertia: steps",
+        "s",
+        "converged",
+        "without: steps",
+        "s",
+        "converged",
+        "time ratio",
+        f"<= {STEP_TARGET} steps",
+        f"<= {TIME_TARGET:g}x",
+    ]
+    body = []
+    for scene, r in sorted({(k[0], k[1]) for k in by}):
+        on, off = by.get((scene, r, True)), by.get((scene, r, False))
+        if on is None:
+            continue
+        ratio = on["seconds"] / off["seconds"] if off else float("nan")
+        body.append(
+            [
+                scene,
+                r,
+                on.get("cells", "-"),
+                on.get("unknowns", "-"),
+                on.get("steps", "-"),
+                f"{on['seconds']:.1f}",
+                on["converged"],
+                off.get("steps", "-") if off else "-",
+                f"{off['seconds']:.1f}" if off else "-",
+                off["converged"] if off else "-",
+                f"{ratio:.2f}",
+                "yes" if on.get("steps", 1e9) <= STEP_TARGET else "**no**",
+                "yes" if ratio <= TIME_TARGET else "**no**",
+            ]
+        )
+    lines = [
+        "# Solver cost of the discharge scenes (`scripts/bench_discharge.py`)",
+        "",
+        __doc__.split("\n\n")[1].replace("\n", " "),
+        f"Measured on {ranks} MPI rank(s) of this 2-core machine. 'steps': pseudo-time and exact "
+        "Newton steps of every stage of the floor continuation together. Without inertia the "
+        "mu(I) outlet free-falls against the floor viscosity alone (outlet Froude numbers of 1e3 "
+        "to 1e5): that run is the time reference the target names, not a flow.",
+        "",
+        *markdown_table(head, body),
+        "",
+    ]
+    return "\n".join(lines)
