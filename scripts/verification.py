@@ -5,7 +5,8 @@
 Writes ``verification.md``: errors and observed rates, plane and axisymmetric, for the solver
 itself (its mixed residual, boundary conditions, eq. 52 cell means and Newton solver) with the
 arithmetic (eq. 52) and geometric cell means, and for the law at the quadrature points as a
-separate row; then the error against zeta for the penalty and the mixed form.
+separate row; the same with inertia, and two exact Navier-Stokes flows; then the error against
+zeta for the penalty and the mixed form.
 """
 
 import argparse
@@ -71,6 +72,7 @@ def main(argv=None) -> int:
             head += ["order", "nonlinear its", "s"]
             body += [f"## {kin}: {LABELS[visc]}", "", *markdown_table(head, rows), ""]
     lines += ["", "Orders are those of the finest pair.", "", *body]
+    lines += inertia_section(levels, comm)
     lines += ["## Penalty consistency and round-off (Newtonian, plane, 32 x 32)", ""]
     rows = []
     for zeta in (1e0, 1e2, 1e4, 1e6, 1e8, 1e10, 1e12, 1e13, 1e14, 1e16):
@@ -91,6 +93,45 @@ def main(argv=None) -> int:
         (args.out / "verification.md").write_text("\n".join(lines) + "\n")
         print("\n".join(lines))
     return 0
+
+
+def inertia_section(levels: list[int], comm) -> list[str]:
+    """Orders with the convective term: the manufactured solution, and two exact flows."""
+    cases = [
+        (f"manufactured, {kin}, {visc}", kin, dict(viscosity=visc, density=1000.0))
+        for kin in ("plane", "axisymmetric")
+        for visc in ("geometric", "pointwise")
+    ]
+    newtonian = dict(material=Newtonian(1.0))
+    cases += [("Kovasznay, Re = 20", "plane", dict(density=2e4, solution="kovasznay", **newtonian))]
+    cases += [
+        (
+            f"stagnation (potential) flow, {kin}",
+            kin,
+            dict(density=1e3, solution="stagnation", **newtonian),
+        )
+        for kin in ("plane", "axisymmetric")
+    ]
+    rows = []
+    for label, kin, kw in cases:
+        res = [solve_mms(n, kin, comm, **kw) for n in levels]
+        rates = {k: observed_rates(res, k)[-1] for k in ("u_l2", "u_h1", "p_l2")}
+        rows.append([label, f"{res[-1].u_l2:.3e}", *(f"{rates[k]:.2f}" for k in rates)])
+    head = ["solution (with inertia)", f"u L2 at n = {levels[-1]}", "u L2 order", "u H1 order"]
+    head += ["p L2 order"]
+    return [
+        "## With inertia",
+        "",
+        "The convective term rho (u . grad) u in the solver's residual. The manufactured solution "
+        "(rho = 1000 kg/m^3, the convective term as large as the viscous one) carries that term "
+        "in its load: its orders check the discretisation. The Kovasznay flow (Newtonian, Re = "
+        "20) and the potential stagnation flow u = grad phi with the Bernoulli pressure (plane "
+        "and axisymmetric) solve the Navier-Stokes equations without body force and are loaded "
+        "only by their exact traction on the free top: a wrong convective term fails them.",
+        "",
+        *markdown_table(head, rows),
+        "",
+    ]
 
 
 if __name__ == "__main__":

@@ -55,7 +55,7 @@ def parser() -> argparse.ArgumentParser:
     )
     show = sub.add_parser("show", help="render a results folder's fields to PNG (off-screen)")
     show.add_argument("results", type=Path, help="a results folder written by 'run'")
-    run = sub.add_parser("run", help="solve a silo or hopper scene and write its results")
+    run = sub.add_parser("run", help="solve a silo, hopper or flat scene and write its results")
     cases = run.add_subparsers(dest="case", required=True)
     for case, c in CASES.items():
         _case_parser(

@@ -218,19 +218,43 @@ def _hopper_curves(scene, beta, outlet_half, height, top_pressure, conical):
     return out, slices
 
 
+def _bin_curves(scene, half: float, bottom: float, height: float) -> tuple[list, float, str]:
+    """Janssen's filling and discharge curves over a bin: (curves, p_v at its bottom, note)."""
+    phi = scene.bulk.friction_angle_deg
+    phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
+    conical = scene.kinematics == "axisymmetric"
+    # hydraulic radius A/U: half-width of a plane bin, D/4 = R/2 of a circular one
+    j = JanssenBin(scene.rho_g, phi, phi_wall, half / 2 if conical else half)
+    y = np.linspace(bottom, bottom + height, 60)
+    z = bottom + height - y
+    curves = [
+        ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
+        ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
+    ]
+    note = (
+        f"Bin: Janssen p_h = gamma R / mu_w (1 - exp(-z/z0)), K = 1.1(1 - sin phi) = "
+        f"{j.K:.3f}, R = A/U = {j.radius:.3g} m, discharge C_h = 1.15. "
+    )
+    return curves, float(j.vertical_filling(height)), note
+
+
 def reference_curves(scene) -> tuple[list, str]:
     """EN 1991-4 wall pressure curves for a scene's wall plot: (curves, note).
 
-    Built-in scenes get the Janssen bin curves (filling and discharge) over a bin, and the
+    Built-in scenes get the Janssen bin curves (filling and discharge) over a bin (the whole
+    fill of a flat-bottomed silo, which gets nothing more), and the
     slice solution along the hopper wall, conical (axisymmetric) or wedge (plane), starting
     from the bin's vertical stress at the transition or from a free surface: filling and
     discharge (with the switch peak) in a steep hopper, one curve in a shallow one (its
     discharge loads are its filling loads). A user mesh gets none. Curves are (label,
     heights m, kPa).
     """
-    from .meshes import HopperGeometry, SiloGeometry
+    from .meshes import FlatSiloGeometry, HopperGeometry, SiloGeometry
 
     g = scene.geometry
+    if isinstance(g, FlatSiloGeometry):  # a bin over its whole height, a flat floor
+        curves, _, note = _bin_curves(scene, g.width / 2, 0.0, g.fill_height)
+        return curves, note + "Flat bottom: no hopper curves."
     phi = scene.bulk.friction_angle_deg
     phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
     conical = scene.kinematics == "axisymmetric"
@@ -251,21 +275,7 @@ def reference_curves(scene) -> tuple[list, str]:
     else:
         return [], ""
     beta = math.degrees(math.atan((half - outlet_half) / hopper_h))
-    curves, p_vft, note = [], 0.0, ""
-    if bin_h > 0:
-        # hydraulic radius A/U: half-width of a plane bin, D/4 = R/2 of a circular one
-        j = JanssenBin(scene.rho_g, phi, phi_wall, half / 2 if conical else half)
-        y = np.linspace(hopper_h, hopper_h + bin_h, 60)
-        z = hopper_h + bin_h - y
-        curves += [
-            ("EN 1991-4 Janssen, filling", y, j.horizontal_filling(z)),
-            ("EN 1991-4 Janssen, discharge (x 1.15)", y, j.horizontal_discharge(z)),
-        ]
-        p_vft = float(j.vertical_filling(bin_h))
-        note = (
-            f"Bin: Janssen p_h = gamma R / mu_w (1 - exp(-z/z0)), K = 1.1(1 - sin phi) = "
-            f"{j.K:.3f}, R = A/U = {j.radius:.3g} m, discharge C_h = 1.15. "
-        )
+    curves, p_vft, note = _bin_curves(scene, half, hopper_h, bin_h) if bin_h > 0 else ([], 0.0, "")
     hopper, slices = _hopper_curves(scene, beta, outlet_half, hopper_h, p_vft, conical)
     curves += hopper
     f, e = slices["filling"], slices["discharge"]
