@@ -299,13 +299,18 @@ class MixedProblem:
 
         Without inertia F is linear in w at frozen mu: one Newton step from x is exact. With
         inertia Newton steps (Jacobian dF/dw, convection included) continue from x until
-        ||F(x; mu)|| <= rtol ||f|| or :data:`FROZEN_MAX_STEPS`; the factorisation kept is that
-        of the last step (the fixed-point Jacobian of the solver uses it).
+        ||F(x; mu)|| <= rtol ||f||, until a step fails to halve it (no Newton convergence at this
+        viscosity: the outer solver then goes on from the inexact state) or
+        :data:`FROZEN_MAX_STEPS`; the factorisation kept is that of the last step (the
+        fixed-point Jacobian of the solver uses it).
         """
         self.assemble_residual(x, self.R)
+        previous = math.inf
         for step in range(1, FROZEN_MAX_STEPS + 1):
-            if step > 1 and self.R.norm() <= rtol * self.load_norm:
+            norm = self.R.norm()
+            if step > 1 and (norm <= rtol * self.load_norm or norm > 0.5 * previous):
                 return step - 1
+            previous = norm
             self._assemble_operators()
             with self.times("solve"):
                 self.linear.solve(self.R, self._dx)
