@@ -8,24 +8,15 @@ solver applies Newton's method to R(y) = y - G(y), globalised by pseudo-transien
 
     (s_k I + I - G'(y_k)) dy = -R(y_k),   s_{k+1} = s_k ||R_{k+1}|| / ||R_k||  (SER),
 
-with G' dy = -U J^{-1} V dy exact, U = diag(1/M) H, V = C diag(mu) (C = dF/dmu, H = dM/dw)
-and J the Picard matrix at exp(y). A step is solved in one of two ways:
-
-- Krylov: GMRES on the shell operator; each iteration is a back-substitution with the
-  factorisation that computing S(exp y_k) already made (cheap on small meshes);
-- direct: by the Woodbury identity, with a = 1 + s,
-  ((a I + U J^{-1} V)^{-1} r = r / a - U (J + V U / a)^{-1} V r / a^2,
-  one factorisation of J + C diag(mu / (a M)) H (the pattern of J) and no iterations: cheaper
-  as soon as a step needs more back-substitutions than one factorisation costs (fine meshes,
-  small shifts, where the Krylov iteration counts grow to 100).
-
-The default switches from Krylov to direct when that happens. A step changes no
-log-viscosity by more than 2 (scaled down as a whole); a step that more than doubles
-||R|| is halved once (and the shift doubled), then rejected with a 4x larger shift. Close to
-the solution the solver takes exact Newton steps in (u, p) instead (J + C H at mu = M(w),
-quadratic). Newton in the velocity variables from far away overshoots badly, and PETSc's SNES
-(newtonls, newtontr, anderson, ngmres, NPC compositions) was measured slower or failing on
-refined meshes; see docs/solver_research.md.
+with G' exact (:mod:`silo_dolfinx.fixed_point`: a step by GMRES on that operator, one
+back-substitution per iteration, or directly by the Woodbury identity, one factorisation; the
+default switches to direct once a step needs more iterations than a factorisation costs). A
+step changes no log-viscosity by more than 2 (scaled as a whole, or per cell: ``step_limit``);
+a step that more than doubles ||R|| is halved once, then rejected with a 4x larger shift. Close
+to the solution the solver takes exact Newton steps in (u, p) (J + C H at mu = M(w),
+quadratic). A warm start (``mu0=None``) begins from the problem's current state: the stages of a
+continuation. Newton in the velocity variables from far away overshoots badly, and PETSc's SNES
+was measured slower or failing on refined meshes; see docs/solver_research.md.
 """
 
 from __future__ import annotations
@@ -136,33 +127,16 @@ class PseudoTransientNewton:
     def record(self, method: str, step: float, krylov: int, tic: float, note: str = "") -> None:
         """Append the accepted step to the history and log it (rank 0)."""
         comm, mu = self.comm, self.pb.cell_viscosities()
-        it = Iteration(
-            self.result.iterations + 1,
-            self._rel_change(),
-            self.res,
-            comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN),
-            comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX),
-            time.perf_counter() - tic,
-            method,
-            step,
-            self.solves,
-            krylov,
-        )
+        low = comm.allreduce(float(np.min(mu, initial=np.inf)), op=MPI.MIN)
+        high = comm.allreduce(float(np.max(mu, initial=-np.inf)), op=MPI.MAX)
+        k, seconds = self.result.iterations + 1, time.perf_counter() - tic
+        it = Iteration(k, self._rel_change(), self.res, low, high, seconds, method, step)
+        it.linear_solves, it.krylov = self.solves, krylov
         self.result.history.append(it)
         if comm.rank == 0:
             logger.info(
-                "%-6s %3d  residual %.3e  change %.3e  dt %.3g  krylov %3d  mu [%.3g, %.3g]  "
-                "%.3f s%s",
-                method,
-                it.iteration,
-                it.residual,
-                it.change,
-                step,
-                krylov,
-                it.viscosity_low,
-                it.viscosity_high,
-                it.seconds,
-                note,
+                f"{method:<6s} {k:3d}  residual {it.residual:.3e}  change {it.change:.3e}  dt "
+                f"{step:.3g}  krylov {krylov:3d}  mu [{low:.3g}, {high:.3g}]  {seconds:.3f} s{note}"
             )
 
     # -- the phases of a solve -------------------------------------------------------------

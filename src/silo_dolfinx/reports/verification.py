@@ -176,17 +176,7 @@ def solve_mms(
             kg/m^3; None: without.
         solution: one of :data:`SOLUTIONS`.
     """
-    if solution not in SOLUTIONS:
-        raise ValueError(f"solution = {solution!r} is out of range: allowed {SOLUTIONS}")
-    if viscosity not in VISCOSITIES:
-        raise ValueError(f"viscosity = {viscosity!r} is out of range: allowed {VISCOSITIES}")
-    if formulation not in ("mixed", "penalty") or (
-        formulation == "penalty" and not isinstance(material, Newtonian)
-    ):
-        raise ValueError(
-            f"formulation = {formulation!r} is out of range: allowed 'mixed', or "
-            f"'penalty' with a Newtonian material"
-        )
+    _check_choices(solution, viscosity, formulation, material)
     tagged = mms_mesh(n, kinematics, comm)
     msh = tagged.mesh
     kin = Kinematics(kinematics)
@@ -208,28 +198,20 @@ def solve_mms(
     V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
     if formulation == "mixed":
-        pointwise = viscosity == "pointwise"
-        numerics = Numerics(
-            zeta=zeta,
-            mu0=1.0,
-            cell_mean="geometric" if pointwise else viscosity,
-            viscosity="pointwise" if pointwise else "cell",
-            rtol=1e-11,
-        )
         scene = Scene(
             "mms",
             kinematics,
             ChannelGeometry(width=1.0, height=1.0),
             material,
-            numerics=numerics,
+            numerics=_numerics(zeta, viscosity),
             prescribed={"outlet": exact_u},
             density=density or 1.0,
             inertia=density is not None,
         )
         pb = MixedProblem(tagged, scene, load=load)
         tic = time.perf_counter()
-        if pointwise:
-            record = solve_pointwise(pb, numerics)
+        if viscosity == "pointwise":
+            record = solve_pointwise(pb, scene.numerics)
         else:
             record = solve_newton(pb, 1.0, rtol=1e-11)
         seconds = time.perf_counter() - tic
@@ -240,6 +222,33 @@ def solve_mms(
             n, tagged, kin, uh, ph, u_ex, p_ex, pb.ndofs_total, record.iterations, seconds, dx_hi
         )
     return _solve_with_snes(n, tagged, kin, V, exact_u, u_ex, p_ex, zeta, material, load, dx_hi)
+
+
+def _check_choices(solution: str, viscosity: str, formulation: str, material) -> None:
+    """Raise ValueError for a solution, viscosity or formulation out of range."""
+    if solution not in SOLUTIONS:
+        raise ValueError(f"solution = {solution!r} is out of range: allowed {SOLUTIONS}")
+    if viscosity not in VISCOSITIES:
+        raise ValueError(f"viscosity = {viscosity!r} is out of range: allowed {VISCOSITIES}")
+    if formulation not in ("mixed", "penalty") or (
+        formulation == "penalty" and not isinstance(material, Newtonian)
+    ):
+        raise ValueError(
+            f"formulation = {formulation!r} is out of range: allowed 'mixed', or "
+            f"'penalty' with a Newtonian material"
+        )
+
+
+def _numerics(zeta: float, viscosity: str) -> Numerics:
+    """The solver's numerics for a viscosity of :data:`VISCOSITIES`."""
+    pointwise = viscosity == "pointwise"
+    return Numerics(
+        zeta=zeta,
+        mu0=1.0,
+        cell_mean="geometric" if pointwise else viscosity,
+        viscosity="pointwise" if pointwise else "cell",
+        rtol=1e-11,
+    )
 
 
 def _top_traction(tagged: TaggedMesh, kin: Kinematics, u, p, mu, v) -> ufl.Form:
