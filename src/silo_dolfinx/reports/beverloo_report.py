@@ -299,6 +299,7 @@ def report(studies: dict[str, list[dict]], png: str, refinement: int) -> str:
     )
     lines += ["## Fill height: hour-glass or clepsydra", ""]
     lines += _fill_section(fill, "mu(I)")
+    lines += _fill_section(studies.get("beverloo_fill_r8", []), "mu(I), refinement 8")
     lines += _fill_section(
         studies.get("beverloo_fill_gray_stiles", []), "the paper's law, gamma 1e5"
     )
