@@ -90,3 +90,16 @@ def test_cli_runs_the_flat_case(mpi_tmp_path):
     assert summary["inertia"]["inertia"] is True
     assert summary["wellposedness"]["law"] == "mu-i"
     assert "floor continuation" in summary["reason"]
+
+
+def test_the_top_surcharge_enters_both_problems():
+    # a surcharge q on the free top adds q to the wall normal stress at the top of the bin, in
+    # the mixed (Newton) and in the penalty (Picard) problem alike
+    comm = MPI.COMM_WORLD
+    for solver in ("newton", "picard"):
+        kw = dict(solver=solver, epsilon=1e-3) if solver == "picard" else {}
+        low, high = (run(case_scene("silo", top_pressure=q, **kw), comm).wall for q in (0.0, 2.0))
+        top = np.argmax(low[:, 0])
+        assert high[top, 2] - low[top, 2] == pytest.approx(2.0, rel=0.25), solver
+    with pytest.raises(RangeError, match="top_pressure"):
+        case_scene("silo", top_pressure=-1.0)

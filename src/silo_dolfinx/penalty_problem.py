@@ -19,7 +19,7 @@ from dolfinx import fem
 
 from .boundary import velocity_bcs
 from .cell_law import CellLaw, CellMean
-from .forms import penalty
+from .forms import penalty, terms
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
@@ -62,7 +62,12 @@ class PenaltyProblem:
         w, v = ufl.TrialFunction(V), ufl.TestFunction(V)
         gravity = fem.Constant(mesh, scene.body_force(mesh.geometry.dim))
         self.a = fem.form(penalty.bilinear_form(self.kin, w, v, self.mu, self.alpha))
-        self.L = fem.form(penalty.linear_form(self.kin, v, gravity))
+        load = penalty.linear_form(self.kin, v, gravity)
+        if scene.top_pressure > 0:  # a surcharge on the free top (none: no term)
+            ds = ufl.Measure("ds", domain=mesh, subdomain_data=tagged.facet_tags)
+            top = fem.Constant(mesh, float(scene.top_pressure))
+            load += terms.surcharge(self.kin, v, top, ds(tagged.groups["top"][1]))
+        self.L = fem.form(load)
 
         # Viscosity (eq. 19) and pressure (eq. 46) at the 4 reduced Gauss points, one kernel
         # per material so that the wall layer uses the wall friction angle.

@@ -223,7 +223,7 @@ class Material(abc.ABC):
             raise ValueError(f"{type(self).__name__} has no wall parameter(s) {sorted(unknown)}")
         try:
             return dataclasses.replace(self, **changes)
-        except RangeError as exc:
-            if exc.name in changes:
+        except RangeError as exc:  # name the wall's own parameter (flag --<field>-wall)
+            if exc.name in self.WALL_FIELDS:
                 raise exc.renamed(f"{exc.name}_wall") from None
             raise
