@@ -1,7 +1,8 @@
 """Steps and time of the discharge scenes with and without inertia (reports/bench_discharge.py).
 
 ``mpiexec -n 2 python scripts/bench_discharge.py --out DIR [--levels 1,2,4,8,16]
-[--scenes flat,hopper]``: writes ``bench_discharge.csv`` and ``bench_discharge.md``.
+[--scenes flat,hopper] [--no-sequenced] [--rows OLD.csv]``: writes ``bench_discharge.csv`` and
+``bench_discharge.md``; ``--rows`` keeps the rows of an earlier run (e.g. other levels).
 """
 
 import argparse
@@ -11,7 +12,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from silo_dolfinx.reports.bench_discharge import SCENES, measure, report
-from silo_dolfinx.tables import write_rows
+from silo_dolfinx.tables import read_rows, write_rows
 
 
 def main(argv=None) -> int:
@@ -20,13 +21,17 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="1,2,4,8,16")
     ap.add_argument("--scenes", default=",".join(SCENES))
+    ap.add_argument("--no-sequenced", action="store_true", help="leave out the sequenced runs")
+    ap.add_argument("--rows", type=Path, help="a bench_discharge.csv whose rows to keep")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
-    rows = []
+    rows = read_rows(args.rows) if args.rows else []
     for scene in args.scenes.split(","):
         for r in (int(v) for v in args.levels.split(",")):
-            for inertia in (True, False):
-                rows.append(measure(scene, r, inertia, comm))
+            for inertia, sequenced in ((True, False), (False, False), (True, True)):
+                if sequenced and args.no_sequenced:
+                    continue
+                rows.append(measure(scene, r, inertia, comm, sequenced))
                 if comm.rank == 0:
                     print(
                         {

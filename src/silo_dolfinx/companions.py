@@ -45,9 +45,9 @@ def run_with_error_bar(
         return result
     # Coarsest first, each started from the one before; a missing one says why in ``notes``.
     chain, notes = {"half": half}, {}
-    if scene.numerics.viscosity in error_bar.EXTRAPOLATED_WITH:
+    if sequenced(scene):
         chain = {"quarter": error_bar.companion_geometry(half), **chain}
-    else:
+    if not extrapolated(scene):
         notes["quarter"] = f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
     tic = time.perf_counter()
     companions, start = _solve_chain(scene, comm, chain, notes)
@@ -55,6 +55,19 @@ def run_with_error_bar(
     result = run(scene, comm, start)
     _attach(result, companions, notes, companion_s)
     return result
+
+
+def extrapolated(scene: Scene) -> bool:
+    """Whether the run gets the three-grid extrapolated flow rates (measured to help)."""
+    return scene.numerics.viscosity in error_bar.EXTRAPOLATED_WITH
+
+
+def sequenced(scene: Scene) -> bool:
+    """Whether the companions include the quartered mesh (extrapolation, or sequenced starts).
+
+    The floor continuation starts each mesh from the solution of the one before.
+    """
+    return extrapolated(scene) or scene.numerics.continuation == "floor"
 
 
 def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
@@ -102,7 +115,7 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
         "size_ratio": ratio,
         **info,
     }
-    if cells.get("quarter", cells["half"]) >= cells["half"]:
+    if not extrapolated(result.scene) or cells.get("quarter", cells["half"]) >= cells["half"]:
         result.error_bar["why_not_extrapolated"] = notes.get(
             "quarter", "the quartered mesh is not coarser"
         )

@@ -22,6 +22,7 @@ from .history import SolveResult
 from .mixed_problem import MixedProblem
 from .newton import solve_newton
 from .scene import Numerics
+from .transfer import interpolate_state
 
 logger = logging.getLogger(__name__)
 
@@ -52,11 +53,33 @@ def set_floor(problem: MixedProblem, value: float) -> None:
             g.constants.mu_min.value = g.material.guards.mu_min * factor
 
 
-def solve_cell_mean(problem: MixedProblem, num: Numerics) -> SolveResult:
-    """The default (cell-mean) solve of the scene's numerics: continued in the floor or not."""
-    if num.continuation == "floor" and scene_floor(problem) < START_FLOOR:
+def solve_cell_mean(
+    problem: MixedProblem, num: Numerics, start: MixedProblem | None = None
+) -> SolveResult:
+    """The default (cell-mean) solve of the scene's numerics: continued in the floor or not.
+
+    With the continuation, ``start`` (a solved problem on a coarser mesh of the same domain)
+    replaces it: one warm-started solve at the scene's floor from its interpolated state (grid
+    sequencing); if that does not converge, the continuation from scratch, and the record says
+    so.
+    """
+    if not (num.continuation == "floor" and scene_floor(problem) < START_FLOOR):
+        return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+    if start is None:
         return solve_continued(problem, num)
-    return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+    interpolate_state(start, problem)
+    first = solve_newton(problem, None, num.rtol, num.atol, num.max_iterations, num.newton)
+    origin = f"from the interpolated solution of a coarser mesh ({start.tagged.num_cells} cells)"
+    if first.converged:
+        first.reason += f" ({origin})"
+        return first
+    problem.w.x.array[:] = 0.0
+    problem.w.x.scatter_forward()
+    record = solve_continued(problem, num)
+    note = f"; the start {origin} was abandoned: {first.reason}"
+    _append(first, record)
+    first.reason += note
+    return first
 
 
 def solve_continued(problem: MixedProblem, num: Numerics) -> SolveResult:

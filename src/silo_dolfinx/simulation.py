@@ -137,9 +137,10 @@ def run(
         scene: the validated scene.
         comm: the communicator of the run.
         start: a solved problem on a coarser mesh of the same domain; with
-            ``--viscosity pointwise`` the solve starts from its interpolated state
-            (:mod:`silo_dolfinx.transfer`). The other solvers start from mu0 regardless: for
-            them a coarse start was measured not to save steps (docs/solver_research.md).
+            ``--viscosity pointwise`` or ``--continuation floor`` the solve starts from its
+            interpolated state (:mod:`silo_dolfinx.transfer`). The other solvers start from mu0
+            regardless: for them a coarse start was measured not to save steps
+            (docs/solver_research.md).
 
     Raises:
         ValueError: the mesh lacks a required physical group (before any solve).
@@ -192,7 +193,8 @@ def _solve(tagged: TaggedMesh, scene: Scene, start) -> tuple[SolvedProblem, Solv
     if num.viscosity == "pointwise":
         coarse = start if isinstance(start, MixedProblem) else None
         return problem, solve_pointwise(problem, num, coarse)
-    return problem, solve_cell_mean(problem, num)
+    coarse = start if isinstance(start, MixedProblem) else None
+    return problem, solve_cell_mean(problem, num, coarse)
 
 
 @contextlib.contextmanager

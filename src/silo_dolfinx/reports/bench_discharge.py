@@ -13,6 +13,7 @@ import time
 from mpi4py import MPI
 
 from ..cases import case_scene
+from ..companions import run_with_error_bar
 from ..errors import SolverError
 from ..simulation import quiet_progress, run
 from ..tables import markdown_table
@@ -36,15 +37,22 @@ STEP_TARGET = 40
 TIME_TARGET = 2.0
 
 
-def measure(scene: str, refinement: int, inertia: bool, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
-    """One run: converged, steps, linear solves, residual, seconds, discharge (collective)."""
+def measure(
+    scene: str, refinement: int, inertia: bool, comm: MPI.Comm = MPI.COMM_WORLD, sequenced=False
+) -> dict:
+    """One run: converged, steps, linear solves, residual, seconds, discharge (collective).
+
+    ``sequenced``: with its error bar, each mesh (quartered, halved, the run's) started from the
+    one before; ``steps`` are then the run's own, ``seconds`` those of all three.
+    """
     params = dict(SCENES[scene])
     case = params.pop("case")
-    row = dict(scene=scene, refinement=refinement, inertia=inertia)
+    row = dict(scene=scene, refinement=refinement, inertia=inertia, sequenced=sequenced)
     tic = time.perf_counter()
     try:
         with quiet_progress():
-            result = run(case_scene(case, refinement=refinement, inertia=inertia, **params), comm)
+            s = case_scene(case, refinement=refinement, inertia=inertia, **params)
+            result = run_with_error_bar(s, comm, "on") if sequenced else run(s, comm)
     except SolverError as exc:
         return {**row, "converged": False, "reason": str(exc), "seconds": time.perf_counter() - tic}
     s = result.solve
@@ -64,8 +72,8 @@ def measure(scene: str, refinement: int, inertia: bool, comm: MPI.Comm = MPI.COM
 
 
 def report(rows: list[dict], ranks: int) -> str:
-    """Markdown: per scene and mesh, with and without inertia, against the targets."""
-    by = {(r["scene"], r["refinement"], r["inertia"]): r for r in rows}
+    """Markdown: per scene and mesh, with and without inertia and sequenced, against targets."""
+    by = {(r["scene"], r["refinement"], r["inertia"], r.get("sequenced", False)): r for r in rows}
     head = [
         "scene",
         "r",
@@ -73,45 +81,58 @@ def report(rows: list[dict], ranks: int) -> str:
         "unknowns",
         "inertia: steps",
         "s",
-        "converged",
         "without: steps",
         "s",
-        "converged",
         "time ratio",
-        f"<= {STEP_TARGET} steps",
         f"<= {TIME_TARGET:g}x",
+        "sequenced: steps",
+        "s (3 meshes)",
+        f"<= {STEP_TARGET} steps",
     ]
     body = []
-    for scene, r in sorted({(k[0], k[1]) for k in by}):
-        on, off = by.get((scene, r, True)), by.get((scene, r, False))
+
+    def cell(r, key, fmt="{}"):
+        if r is None:
+            return "-"
+        text = fmt.format(r[key]) if key in r else "-"
+        return text if r["converged"] else f"{text} (not converged)"
+
+    for scene, lvl in sorted({(k[0], k[1]) for k in by}):
+        on, off = by.get((scene, lvl, True, False)), by.get((scene, lvl, False, False))
+        seq = by.get((scene, lvl, True, True))
         if on is None:
             continue
         ratio = on["seconds"] / off["seconds"] if off else float("nan")
+        steps = [r["steps"] for r in (on, seq) if r is not None and r["converged"]]
         body.append(
             [
                 scene,
-                r,
+                lvl,
                 on.get("cells", "-"),
                 on.get("unknowns", "-"),
-                on.get("steps", "-"),
+                cell(on, "steps"),
                 f"{on['seconds']:.1f}",
-                on["converged"],
-                off.get("steps", "-") if off else "-",
+                cell(off, "steps"),
                 f"{off['seconds']:.1f}" if off else "-",
-                off["converged"] if off else "-",
                 f"{ratio:.2f}",
-                "yes" if on.get("steps", 1e9) <= STEP_TARGET else "**no**",
                 "yes" if ratio <= TIME_TARGET else "**no**",
+                cell(seq, "steps"),
+                f"{seq['seconds']:.1f}" if seq else "-",
+                "yes" if steps and min(steps) <= STEP_TARGET else "**no**",
             ]
         )
     lines = [
         "# Solver cost of the discharge scenes (`scripts/bench_discharge.py`)",
         "",
         __doc__.split("\n\n")[1].replace("\n", " "),
-        f"Measured on {ranks} MPI rank(s) of this 2-core machine. 'steps': pseudo-time and exact "
-        "Newton steps of every stage of the floor continuation together. Without inertia the "
-        "mu(I) outlet free-falls against the floor viscosity alone (outlet Froude numbers of 1e3 "
-        "to 1e5): that run is the time reference the target names, not a flow.",
+        "",
+        f"Measured on {ranks} MPI rank(s) of this 2-core machine, one run after the other. "
+        "'steps': pseudo-time and exact Newton steps of every stage of the floor continuation "
+        "together, cold (from mu0). 'sequenced': the run with its error bar, each of its three "
+        "meshes (counts quartered, halved, the run's) started from the one before: the steps of "
+        "the run's own mesh, the seconds of all three. '<= 40 steps': cold or sequenced. Without "
+        "inertia the mu(I) outlet free-falls against the floor viscosity alone (outlet Froude "
+        "numbers of 1e3 to 1e5): that run is the time reference the target names, not a flow.",
         "",
         *markdown_table(head, body),
         "",
