@@ -68,7 +68,8 @@ def solve_cell_mean(
     if start is None:
         return solve_continued(problem, num)
     interpolate_state(start, problem)
-    first = solve_newton(problem, None, num.rtol, num.atol, num.max_iterations, num.newton)
+    steps = min(num.max_iterations, 2 * STAGE_STEPS)  # 9-31 measured from a converged start
+    first = solve_newton(problem, None, num.rtol, num.atol, steps, num.newton)
     origin = f"from the interpolated solution of a coarser mesh ({start.tagged.num_cells} cells)"
     if first.converged:
         first.reason += f" ({origin})"
