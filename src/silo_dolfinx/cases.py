@@ -98,7 +98,8 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
     """The scene of ``case`` with parameters overridden (keys: see the module docstring).
 
     Args:
-        case: a key of :data:`CASES` (``"silo"``: plane, ``"hopper"``: axisymmetric).
+        case: a key of :data:`CASES` (``"silo"``: plane, ``"hopper"``: axisymmetric, ``"flat"``:
+            a flat-bottomed silo, mu(I) with inertia).
         geometry: a geometry (or .msh path) instead of the case's default geometry.
         **overrides: flat parameter keys and their values.
 
