@@ -12,6 +12,7 @@ from dolfinx import fem
 
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.companions import run_with_error_bar
 from silo_dolfinx.error_bar import companion_geometry
 from silo_dolfinx.errors import RangeError
 from silo_dolfinx.meshes import FlatSiloGeometry
@@ -58,8 +59,14 @@ def test_companion_and_range_errors():
         case_scene("flat", rho=1500.0)
 
 
-def test_mu_i_discharge_conserves_mass_and_sticks_to_the_floor():
-    result = run(case_scene("flat"), MPI.COMM_WORLD)
+@pytest.fixture(scope="module")
+def cold():
+    """The default flat silo (refinement 1), solved from mu0 by the floor continuation."""
+    return run(case_scene("flat"), MPI.COMM_WORLD)
+
+
+def test_mu_i_discharge_conserves_mass_and_sticks_to_the_floor(cold):
+    result = cold
     assert result.solve.converged and result.solve.residual < 1e-8
     q = result.qoi["discharge"]
     assert result.top_flux == pytest.approx(q, rel=1e-5)  # penalty: div u = -p / (zeta mu)
@@ -90,6 +97,20 @@ def test_cli_runs_the_flat_case(mpi_tmp_path):
     assert summary["inertia"]["inertia"] is True
     assert summary["wellposedness"]["law"] == "mu-i"
     assert "floor continuation" in summary["reason"]
+
+
+def test_a_run_without_error_bar_starts_from_the_coarser_mesh():
+    # refinement 2: the same converged flow as from scratch, in fewer steps on the run's mesh;
+    # a mutation that drops the start (or starts from a wrong state) fails here
+    scene = case_scene("flat", refinement=2)
+    cold = run(scene, MPI.COMM_WORLD)
+    assert "floor continuation" in cold.solve.reason
+    result = run_with_error_bar(scene, MPI.COMM_WORLD, "off")
+    assert result.solve.converged and "coarser mesh (195 cells)" in result.solve.reason
+    assert result.solve.iterations < cold.solve.iterations
+    assert result.qoi_error is None and set(result.error_bar["sequenced_from_cells"]) == {"half"}
+    for key, value in cold.qoi.items():
+        assert result.qoi[key] == pytest.approx(value, rel=1e-5, abs=1e-9), key
 
 
 def test_the_top_surcharge_enters_both_problems():

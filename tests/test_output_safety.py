@@ -4,6 +4,8 @@ Each case is refused (exit 2) before any mesh is built, with the flag named, and
 user's files as they were. Under ``mpiexec -n 2`` a hang here would hang the suite.
 """
 
+from pathlib import Path
+
 from mpi4py import MPI
 
 import pytest
@@ -12,6 +14,7 @@ from silo_dolfinx.cli import main as cli_main
 from silo_dolfinx.outdir import MARKER
 
 COMM = MPI.COMM_WORLD
+ROOT = Path(__file__).resolve().parents[1]
 SMALL = ["--n-across", "3", "--n-hopper", "2", "--n-bin", "3", "--outputs", "csv,summary"]
 
 
@@ -50,6 +53,41 @@ def test_an_unwritable_place_is_refused(mpi_tmp_path):
     blocker = mpi_tmp_path / "plain-file"
     _on_rank0(lambda: blocker.write_text("x"))
     assert cli_main(["run", "silo", "--out", str(blocker / "sub"), *SMALL]) == 2
+
+
+@pytest.mark.parametrize("kind", ["proc", "long-name", "symlink-loop"])
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_an_odd_path_ends_every_rank_with_one_line(mpi_tmp_path, capsys, kind, command):
+    # [robust-2] items 3-4: each was a hang under -n 2 (an OSError on rank 0) or a message
+    # naming an internal .partial folder after the solve; now exit 2 on every rank, the user's
+    # path named, nothing left behind (the probe folder of outdir.probe_writable is removed)
+    loop = mpi_tmp_path / "loop-a"
+    if kind == "symlink-loop":
+        _on_rank0(
+            lambda: (
+                loop.symlink_to(mpi_tmp_path / "loop-b"),
+                (mpi_tmp_path / "loop-b").symlink_to(loop),
+            )
+        )
+    out = {
+        "proc": "/proc/silo-dolfinx-test",
+        "long-name": str(mpi_tmp_path / ("x" * 300)),
+        "symlink-loop": str(loop / "r"),
+    }[kind]
+    args = (
+        ["sweep", "scripts/studies/beverloo_fill_r8.toml"]
+        if command == "sweep"
+        else ["run", "silo", *SMALL]
+    )
+    with pytest.MonkeyPatch.context() as mp:
+        mp.chdir(ROOT)
+        assert cli_main([*args, "--out", out]) == 2
+    before = {"loop-a", "loop-b"} if kind == "symlink-loop" else set()
+    assert {p.name for p in mpi_tmp_path.iterdir()} == before
+    if COMM.rank == 0:
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("silo-dolfinx: error: --out"), err
+        assert "partial" not in err[0]
 
 
 def test_unknown_outputs_are_refused_before_the_solve(mpi_tmp_path, capsys):

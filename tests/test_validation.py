@@ -6,6 +6,8 @@ import gmsh
 import numpy as np
 import pytest
 
+from silo_dolfinx import cli
+from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
 from silo_dolfinx.errors import SolverError
 from silo_dolfinx.materials import Newtonian
@@ -28,6 +30,11 @@ from silo_dolfinx.simulation import build_mesh, run
         (lambda: Numerics(epsilon=-1.0), "epsilon"),
         (lambda: Numerics(mu0=0.0), "mu0"),
         (lambda: Numerics(max_iterations=0), "max_iterations"),
+        (lambda: Numerics(rtol=2.0), "rtol"),  # [robust-2]: "converged" 65x off
+        (lambda: Numerics(rtol=1e-2), "rtol"),  # qoi 2.3e-3 off (scene.RTOL_MAX)
+        (lambda: Numerics(epsilon=0.03), "epsilon"),  # discharge 13-14 % off
+        (lambda: case_scene("silo", zeta=1e3), "zeta"),
+        (lambda: case_scene("silo", zeta=1e13), "zeta"),
         (lambda: Scene("x", "plane", ChannelGeometry(), Newtonian(1.0), density=-5.0), "density"),
         (lambda: Scene("x", "spherical", ChannelGeometry(), Newtonian(1.0)), "kinematics"),
     ],
@@ -35,6 +42,23 @@ from silo_dolfinx.simulation import build_mesh, run
 def test_out_of_range_names_parameter(make, name):
     with pytest.raises(ValueError, match=rf"^{name} = .*allowed"):
         make()
+
+
+def test_ranges_admit_their_ends():
+    Numerics(rtol=1e-3, epsilon=0.01)
+    case_scene("silo", zeta=1e4)
+    case_scene("silo", zeta=1e12)
+
+
+def test_a_loose_atol_cannot_end_a_run_early():
+    # an absolute floor of 1e5 kPa m^2 would accept the first iterate (discharge 65x off);
+    # the stop is at most 1e-3 ||f||, which leaves every qoi within 1e-5 of the converged one
+    loose = run(case_scene("silo", atol=1e5), MPI.COMM_WORLD)
+    tight = run(case_scene("silo"), MPI.COMM_WORLD)
+    assert loose.solve.converged and "atol" in loose.solve.reason
+    assert 1e-8 < loose.solve.residual <= 1e-3
+    for key, value in tight.qoi.items():
+        assert loose.qoi[key] == pytest.approx(value, rel=1e-5), key
 
 
 def test_prescribed_on_wall_rejected():
@@ -49,6 +73,10 @@ def test_prescribed_on_wall_rejected():
         (["--phi", "95"], "phi = 95"),
         (["--outlet-width", "1.5"], "outlet_width"),
         (["--gamma", "0"], "gamma = 0"),
+        (["--rtol", "2"], "--rtol = 2.0"),
+        (["--zeta=1e3"], "--zeta = 1000.0"),
+        (["--zeta", "-1e7"], "--zeta = -10000000.0"),  # not "expected one argument"
+        (["--mu0", "-.5"], "--mu0 = -0.5"),
     ],
 )
 def test_cli_bad_input_writes_nothing(mpi_tmp_path, capsys, args, word):
@@ -57,6 +85,21 @@ def test_cli_bad_input_writes_nothing(mpi_tmp_path, capsys, args, word):
     assert not out.exists()
     if MPI.COMM_WORLD.rank == 0:
         assert word in capsys.readouterr().err
+
+
+def test_a_mesh_folder_is_named_as_a_folder(mpi_tmp_path, capsys):
+    out = mpi_tmp_path / "m"
+    assert cli_main(["run", "silo", "--out", str(out), "--mesh", str(mpi_tmp_path)]) == 2
+    if MPI.COMM_WORLD.rank == 0:
+        assert "is a folder, not a gmsh .msh file" in capsys.readouterr().err
+
+
+def test_an_option_given_twice_with_different_values_is_refused(mpi_tmp_path, capsys):
+    out = mpi_tmp_path / "twice"
+    with pytest.raises(SystemExit) as stop:
+        cli_main(["run", "silo", "--out", str(out), "--zeta", "1e7", "--zeta=1e8"])
+    assert stop.value.code == 2 and not out.exists()
+    assert "--zeta given twice with different values" in capsys.readouterr().err
 
 
 def write_rectangle_msh(path, groups, x0=0.0, quads=True):
@@ -177,8 +220,11 @@ def test_interrupt_exits_130(monkeypatch, mpi_tmp_path):
     def interrupted(scene, comm):
         raise KeyboardInterrupt
 
+    aborted = []
     monkeypatch.setattr(companions, "run", interrupted)
+    monkeypatch.setattr(cli, "end_all_ranks", lambda code: aborted.append(code) or code)
     assert cli_main(["run", "silo", "--out", str(mpi_tmp_path / "r")]) == 130
+    assert aborted == [130]  # under MPI it aborts every rank (tests/test_interrupt.py)
 
 
 def test_mesh_file_geometry_is_recorded_as_a_path(mpi_tmp_path):

@@ -19,7 +19,7 @@ from .errors import RangeError
 from .materials import REGISTRY, GrayStiles, Material, Regularisation, law_class
 from .materials.mu_i import GLASS_BEADS
 from .meshes import FlatSiloGeometry, HopperGeometry, SiloGeometry
-from .scene import NewtonOptions, Numerics, Scene
+from .scene import ZETA_RANGE, NewtonOptions, Numerics, Scene
 
 
 @dataclass(frozen=True)
@@ -136,6 +136,9 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
         scene["density"] = bulk.density
     scene = {"kinematics": c.kinematics, "density": c.density, "inertia": c.inertia, **scene}
     numerics = _numerics(overrides)
+    low, high = ZETA_RANGE
+    if not low <= numerics.zeta <= high:
+        raise RangeError("zeta", numerics.zeta, f"{low:g} <= zeta <= {high:g}")
     return Scene(case, geometry=geometry, bulk=bulk, wall=wall, numerics=numerics, **scene)
 
 

@@ -15,11 +15,12 @@ from pathlib import Path
 
 from mpi4py import MPI
 
+from .arguments import Parser, join_negative_numbers
 from .cases import CASES, SCENE_KEYS, case_scene
 from .errors import FLAGS, RangeError
 from .materials import REGISTRY, Regularisation
 from .options import add_dataclass_options, add_law_options
-from .outdir import check_out
+from .outdir import check_out, remove_partials
 from .scene import NewtonOptions, Numerics, Scene, newton_flag
 
 logger = logging.getLogger(__name__)
@@ -43,7 +44,7 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``silo-dolfinx``."""
-    top = argparse.ArgumentParser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
+    top = Parser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
     sub = top.add_subparsers(dest="command", required=True)
     sweep = sub.add_parser(
         "sweep", help="run a study file: a grid of scenes, resumable (see study_file.py)"
@@ -78,7 +79,7 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         default=None,
         help="gmsh .msh file with the named groups, instead of the built-in geometry",
     )
-    flags = {field: FLAGS.get(field, "--" + field) for field in SCENE_KEYS.values()}
+    flags = {f: FLAGS.get(f, "--" + f.replace("_", "-")) for f in SCENE_KEYS.values()}
     add_dataclass_options(
         p.add_argument_group("scene"),
         Scene,
@@ -247,6 +248,8 @@ def _on_rank0(comm, check) -> str | None:
             check()
         except (ValueError, FileNotFoundError) as exc:
             problem = str(exc)
+        except Exception as exc:  # noqa: BLE001 - any error of the check ends every rank
+            problem = f"{type(exc).__name__}: {exc}"
     return comm.bcast(problem, root=0)
 
 
@@ -255,7 +258,20 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return _main(argv)
     except KeyboardInterrupt:
-        return 130
+        remove_partials()  # the unfinished results of this process
+        print("\nsilo-dolfinx: interrupted (Ctrl-C): unfinished results removed", file=sys.stderr)
+        sys.stderr.flush()
+        return end_all_ranks(130)
+
+
+def end_all_ranks(code: int) -> int:
+    """Under MPI, abort every rank with ``code``; serially, return it.
+
+    Another rank may wait in a collective call forever (the progress barrier of a sweep).
+    """
+    if MPI.COMM_WORLD.size > 1:
+        MPI.COMM_WORLD.Abort(code)
+    return code
 
 
 def _main(argv: list[str] | None = None) -> int:
@@ -263,7 +279,7 @@ def _main(argv: list[str] | None = None) -> int:
     logging.basicConfig(
         level=logging.INFO if comm.rank == 0 else logging.WARNING, format="%(message)s"
     )
-    args = parser().parse_args(argv)
+    args = parser().parse_args(join_negative_numbers(sys.argv[1:] if argv is None else argv))
     if args.command == "show":
         return _show(args.results, comm)
     if args.command == "sweep":

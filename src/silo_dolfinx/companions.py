@@ -5,7 +5,8 @@ gives each qoi the two-grid estimate of :func:`silo_dolfinx.error_bar.estimate`.
 pointwise viscosity a second companion (counts quartered) is solved before it, each mesh is
 started from the solution of the one before (grid sequencing: the three solves then cost less
 than the run alone from scratch), and the three grids give the extrapolated flow rates of
-:func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``).
+:func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``). With the floor continuation
+the companions are solved even without an error bar, as the run's start (:func:`starts_only`).
 """
 
 from __future__ import annotations
@@ -34,18 +35,16 @@ def run_with_error_bar(
     why. A user mesh has no companion, and a companion that does not converge gives no error
     bar: both are said in ``error_bar`` and on the console.
     """
-    if not error_bar.wanted(scene.geometry, mode):
-        result = run(scene, comm)
-        result.error_bar = {"method": "none", "why": error_bar.why_not(mode)}
-        return result
+    want = error_bar.wanted(scene.geometry, mode)
     half = error_bar.companion_geometry(scene.geometry)
-    if half is None:
+    if half is None or not (want or starts_only(scene)):
         result = run(scene, comm)
-        result.error_bar = {"method": "none", "why": "no companion mesh for a user mesh"}
+        why = error_bar.why_not(mode) if not want else "no companion mesh for a user mesh"
+        result.error_bar = {"method": "none", "why": why}
         return result
     # Coarsest first, each started from the one before; a missing one says why in ``notes``.
     chain, notes = {"half": half}, {}
-    if sequenced(scene):
+    if extrapolated(scene) or (sequenced(scene) and _refinement(scene) >= QUARTER_FROM):
         chain = {"quarter": error_bar.companion_geometry(half), **chain}
     if not extrapolated(scene):
         notes["quarter"] = f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
@@ -53,8 +52,40 @@ def run_with_error_bar(
     companions, start = _solve_chain(scene, comm, chain, notes)
     companion_s = time.perf_counter() - tic
     result = run(scene, comm, start)
-    _attach(result, companions, notes, companion_s)
+    if want:
+        _attach(result, companions, notes, companion_s)
+    else:  # the coarse solves were the run's start only
+        cells = {k: c.problem.tagged.num_cells for k, c in companions.items()}
+        result.error_bar = {
+            "method": "none",
+            "why": error_bar.why_not(mode),
+            "companion_seconds": companion_s,
+            "sequenced_from_cells": cells,
+        }
     return result
+
+
+#: Refinement from which a start-only chain includes the quartered mesh, and from which a run
+#: without an error bar is started from its companions: the halved and quartered meshes of
+#: refinement 1 (56 and 20 cells, plane flat silo) do not converge (measured).
+QUARTER_FROM = 4
+STARTS_FROM = 2
+
+
+def starts_only(scene: Scene) -> bool:
+    """Whether a run without an error bar still solves the companions, as its start.
+
+    The floor continuation from scratch takes 35-131 steps at refinement 1-16 (flat silo and
+    hopper, docs/bench/bench_discharge.md); started from the coarser meshes, 9-27 steps on the
+    run's mesh from refinement 2, and the three solves together take 8x less time at
+    refinement 16.
+    """
+    return scene.numerics.continuation == "floor" and _refinement(scene) >= STARTS_FROM
+
+
+def _refinement(scene: Scene) -> int:
+    """The refinement of the scene's built-in geometry (0 for a user mesh)."""
+    return getattr(scene.geometry, "refinement", 0)
 
 
 def extrapolated(scene: Scene) -> bool:

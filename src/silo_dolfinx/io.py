@@ -13,7 +13,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 from mpi4py import MPI
@@ -23,7 +22,7 @@ import dolfinx
 import numpy as np
 
 from . import __version__, plots, quantities, show
-from .outdir import MARKER, OUTPUTS, check_outputs, replaceable
+from .outdir import MARKER, OUTPUTS, PARTIAL, check_outputs, partial_folder, replaceable
 from .simulation import RunResult
 from .standards import reference_curves
 
@@ -115,7 +114,7 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
     if comm.rank == 0:
         try:
             out.parent.mkdir(parents=True, exist_ok=True)
-            tmp = tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent)
+            tmp = partial_folder(out)
             os.chmod(tmp, 0o755)
         except OSError as exc:
             problem = f"--out {str(out)!r} cannot be written: {exc}"
@@ -144,6 +143,7 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
             if out.exists():
                 shutil.rmtree(out)
             os.replace(tmp, out)
+        PARTIAL.discard(Path(tmp))
     refused = comm.bcast(refused, root=0)
     if failed:
         raise error if error is not None else RuntimeError("writing results failed on another rank")

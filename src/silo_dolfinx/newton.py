@@ -36,7 +36,7 @@ from .finite import all_finite
 from .fixed_point import FixedPointJacobian
 from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
 from .protocols import NewtonProblem
-from .scene import NewtonOptions
+from .scene import NewtonOptions, stop_tolerance
 
 logger = logging.getLogger(__name__)
 
@@ -180,14 +180,16 @@ class PseudoTransientNewton:
         """The stop reached at the current point, with its reason; None to go on."""
         pb, res, opt = self.pb, self.res, self.opt
         if not pb.nonlinear:  # constant viscosity: the solve at frozen mu is the whole problem
-            if res <= max(self.rtol, self.atol / pb.load_norm):
+            if res <= stop_tolerance(self.rtol, self.atol, pb.load_norm):
                 return Stop.LINEAR, f"constant viscosity: true residual {res:.3e}"
             return Stop.DIVERGED, (
                 f"constant viscosity: the Newton steps at frozen mu (inertia) stopped at "
                 f"residual {res:.3e} > rtol {self.rtol:g}"
             )
-        if res <= self.rtol or res <= self.atol / pb.load_norm:
-            return Stop.CONVERGED, f"true residual {res:.3e} <= rtol {self.rtol:g}"
+        tol = stop_tolerance(self.rtol, self.atol, pb.load_norm)
+        if res <= tol:
+            what = "rtol" if tol == self.rtol else "atol / ||f|| (at most 1e-3)"
+            return Stop.CONVERGED, f"true residual {res:.3e} <= {what} {tol:g}"
         if self.result.iterations + 1 > self.max_iterations:
             return Stop.ITERATION_LIMIT, (
                 f"iteration limit {self.max_iterations} reached at residual {res:.3e}"

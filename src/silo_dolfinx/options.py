@@ -48,7 +48,10 @@ def attribute_help(cls) -> dict[str, str]:
     found = re.findall(r"^\s{8}(\w+): (.+?)(?=^\s{8}\w+: |\Z)", text, re.M | re.S)
     out = {}
     for name, desc in found:  # plain text: no reST roles or literals; % is argparse's
-        desc = re.sub(r":\w+:`~?(?:[\w.]+\.)?(\w+)`", r"\1", " ".join(desc.split()))
+        desc = " ".join(desc.split())
+        # a cross-reference names code, not an option: dropped with its "(see ...)"
+        desc = re.sub(r"\s*\((?:see )?:\w+:`[^`]+`\)|;? see :\w+:`[^`]+`|:\w+:`[^`]+`", "", desc)
+        desc = re.sub(r",\s*\)", ")", desc)
         out[name] = desc.replace("``", "").replace('"', "").replace("%", "%%")
     return out
 

@@ -9,13 +9,30 @@ else is refused, so that a run never deletes what it did not create.
 from __future__ import annotations
 
 import json
-import os
+import shutil
+import tempfile
 from pathlib import Path
 
 #: What a run can write (``--outputs``).
 OUTPUTS = ("csv", "summary", "fields", "plots")
 #: The file that marks a folder as results of silo-dolfinx (written into every results folder).
 MARKER = ".silo-dolfinx-results"
+#: Hidden folders this process is writing (a run's results before they move into place): what
+#: an interrupt removes (:func:`remove_partials`).
+PARTIAL: set[Path] = set()
+
+
+def partial_folder(out: Path) -> Path:
+    """Make the hidden sibling ``.NAME.partial-XXXXXXXX`` a run writes into; it is recorded."""
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+    PARTIAL.add(tmp)
+    return tmp
+
+
+def remove_partials() -> None:
+    """Remove the partial folders this process made and has not moved into place."""
+    while PARTIAL:
+        shutil.rmtree(PARTIAL.pop(), ignore_errors=True)
 
 
 def replaceable(out: Path) -> bool:
@@ -55,22 +72,64 @@ def check_out(out: str | Path, outputs: tuple[str, ...], mesh: str | Path | None
         mesh: the input mesh, if any: it must not lie inside ``out``.
     """
     check_outputs(outputs)
-    out = Path(out).resolve()
+    given = str(out)
+    try:
+        out = Path(out).resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop: RuntimeError before Python 3.13
+        raise ValueError(f"--out {given!r} cannot be resolved: {exc}") from None
+    try:
+        _check_resolved(out, given, mesh)
+    except OSError as exc:  # e.g. a name longer than the file system allows
+        raise ValueError(f"--out {given!r} cannot be written: {exc.strerror}") from None
+
+
+def _check_resolved(out: Path, given: str, mesh) -> None:
+    """The checks of :func:`check_out` on the resolved path (OSError passes through)."""
     if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out)!r} is an existing file, not a folder: give a folder")
+        raise ValueError(f"--out {given!r} is an existing file, not a folder: give a folder")
     if mesh is not None and out in Path(mesh).resolve().parents:
         raise ValueError(
-            f"--out {str(out)!r} holds the input mesh --mesh {str(mesh)!r}; a run replaces its "
+            f"--out {given!r} holds the input mesh --mesh {str(mesh)!r}; a run replaces its "
             "output folder: give another --out"
         )
     if not replaceable(out):
         raise ValueError(
-            f"--out {str(out)!r} exists and is not a results folder of silo-dolfinx (it has no "
+            f"--out {given!r} exists and is not a results folder of silo-dolfinx (it has no "
             f"{MARKER} file): a run would replace it and everything in it; give a new or empty "
             "folder, or remove this one yourself"
         )
-    parent = out.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
-        raise ValueError(f"--out {str(out)!r} cannot be written: {str(parent)!r} is not writable")
+    probe_writable(out, given)
+
+
+def probe_writable(out: Path, given: str) -> None:
+    """Create, then remove, what a run creates: the missing parents, the hidden partial folder.
+
+    A run writes into ``.NAME.partial-XXXXXXXX`` beside ``out`` and renames it (see
+    :func:`silo_dolfinx.io.write_results`). The same names are made inside a probe folder in
+    the nearest existing ancestor, so a read-only or virtual file system (/proc), a missing
+    permission or a name too long is found before any mesh is built. Only the probe, which
+    this function created, is removed.
+
+    Raises:
+        ValueError: naming ``--out`` as the user gave it (``given``) and the reason.
+    """
+    anchor, missing = out.parent, []
+    while not anchor.exists():
+        missing.append(anchor.name)
+        anchor = anchor.parent
+    try:
+        probe = Path(tempfile.mkdtemp(prefix=".silo-dolfinx-probe-", dir=anchor))
+    except OSError as exc:
+        raise ValueError(
+            f"--out {given!r} cannot be written: no folder can be made in {str(anchor)!r} "
+            f"({exc.strerror})"
+        ) from None
+    try:
+        inner = probe.joinpath(*reversed(missing))
+        inner.mkdir(parents=True, exist_ok=True)
+        tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=inner)
+        (inner / out.name).mkdir()
+    except OSError as exc:
+        raise ValueError(f"--out {given!r} cannot be written: {exc.strerror}") from None
+    finally:
+        shutil.rmtree(probe, ignore_errors=True)

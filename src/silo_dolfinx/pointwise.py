@@ -26,7 +26,7 @@ from .errors import SolverError
 from .finite import all_finite
 from .history import Iteration, SolveResult, Stop
 from .mixed_problem import MixedProblem
-from .scene import Numerics
+from .scene import Numerics, stop_tolerance
 from .transfer import interpolate_state
 
 logger = logging.getLogger(__name__)
@@ -111,7 +111,7 @@ def _pointwise_newton(
             "snes_type": "newtonls",
             "snes_linesearch_type": "bt",
             "snes_rtol": 0.0,
-            "snes_atol": max(num.rtol * f, num.atol),
+            "snes_atol": stop_tolerance(num.rtol, num.atol, f) * f,
             "snes_stol": 0.0,
             "snes_max_it": 50,
             "ksp_type": "preonly",

@@ -29,6 +29,23 @@ CONTINUATIONS = ("off", "floor")
 VelocityData = Callable[[np.ndarray], np.ndarray]
 
 
+#: Loosest relative residual accepted as converged (newton, and the atol floor): at 1e-3 every
+#: qoi of the silo, hopper and flat silo at r = 2 is within 2.2e-6 of its value at 1e-8, at 1e-2
+#: within 2.3e-3, at 1e-1 off by 8-82 % (measured).
+RTOL_MAX = 1e-3
+#: Loosest Picard velocity-change tolerance: the paper's 0.01 leaves the discharge 4-5 % and the
+#: peak wall stress 0.5-2 % from the fixed point, 0.03 13-14 %, 0.1 84-99 % (silo, hopper, r = 1).
+EPSILON_MAX = 0.01
+#: Penalty factor range of a run (eq. 53): the paper's 1e4-1e10, measured to 1e12
+#: (docs/stability.md); below 1e4 the penalty's volume change p / (zeta mu) shows in the qoi.
+ZETA_RANGE = (1e4, 1e12)
+
+
+def _real(value) -> bool:
+    """A finite int or float (not a bool)."""
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
 #: How a pseudo-time step of the Newton solver is solved.
 STEPS = ("auto", "krylov", "direct")
 #: How a pseudo-time step longer than max_log_step is limited.
@@ -118,6 +135,11 @@ class NewtonOptions:
             check(name, integer(name, low), f"an integer >= {low}")
 
 
+def stop_tolerance(rtol: float, atol: float, load_norm: float) -> float:
+    """The relative residual at which a solve stops: rtol or atol / ||f||, at most RTOL_MAX."""
+    return min(max(rtol, atol / load_norm if load_norm > 0 else 0.0), RTOL_MAX)
+
+
 def newton_flag(name: str) -> str:
     """The command-line flag of a :class:`NewtonOptions` field."""
     return "--newton-" + name.replace("_", "-")
@@ -131,12 +153,18 @@ class Numerics:
         solver: ``"newton"`` (default: Newton with pseudo-transient continuation on the
             mixed form, stops on the true residual) or ``"picard"`` (the paper's direct
             iteration on the penalty form, stops on the velocity change epsilon).
-        zeta: penalty factor of eq. 53, alpha_e = zeta mu_e; > 0 (paper: 1e4 to 1e10).
+        zeta: penalty factor of eq. 53, alpha_e = zeta mu_e (paper: 1e4 to 1e10); a run of a
+            case (command line, study file, :func:`~silo_dolfinx.cases.case_scene`) takes
+            1e4 <= zeta <= 1e12, a Numerics of the Python API any zeta > 0 (the verification
+            studies measure the penalty error over a wider range).
         epsilon: Picard stopping tolerance on the relative change of the velocity vector,
-            0 < epsilon < 1 (a relative change of 1 or more is met by any first iterate).
+            0 < epsilon <= 0.01 (the paper's value; looser stops leave the discharge more than
+            10 % off the fixed point).
         rtol: tolerance on the true relative residual ||K(mu(a)) a - f|| / ||f|| (newton; for
-            picard an additional stop, 0 = off), >= 0.
-        atol: absolute floor on the true residual, kPa m^2 (newton), >= 0.
+            picard an additional stop, 0 = off), 0 <= rtol <= 1e-3 (:data:`RTOL_MAX`).
+        atol: absolute floor on the true residual, kPa m^2 (newton), >= 0; a floor above
+            1e-3 ||f|| is lowered to it (:func:`stop_tolerance`), so no run ends "converged"
+            at a residual that changes its qoi.
         mu0: initial viscosity everywhere, kPa s, > 0.
         max_iterations: iteration limit, >= 1; reaching it is reported as not converged.
         cell_mean: the mean of mu over a cell's 4 reduced points: ``"arithmetic"`` (eq. 52),
@@ -180,16 +208,15 @@ class Numerics:
             raise RangeError("viscosity", self.viscosity, "'cell' with --solver picard")
         if self.solver not in SOLVERS:
             raise RangeError("solver", self.solver, f"one of {SOLVERS}")
-        for name in ("rtol", "atol"):
+        for name, high in (("rtol", RTOL_MAX), ("atol", math.inf)):
             value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise RangeError(name, value, f"{name} >= 0")
-        if not (isinstance(self.epsilon, int | float) and 0 < self.epsilon < 1):
-            raise RangeError("epsilon", self.epsilon, "0 < epsilon < 1")
-        for name in ("zeta", "mu0"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise RangeError(name, value, f"{name} > 0")
+            if not (_real(value) and 0 <= value <= high):
+                raise RangeError(name, value, f"0 <= {name} <= {high:g}" if high < 1 else ">= 0")
+        if not (_real(self.epsilon) and 0 < self.epsilon <= EPSILON_MAX):
+            raise RangeError("epsilon", self.epsilon, f"0 < epsilon <= {EPSILON_MAX:g}")
+        for name in ("zeta", "mu0"):  # a run's zeta range: cases.case_scene (ZETA_RANGE)
+            if not (_real(getattr(self, name)) and getattr(self, name) > 0):
+                raise RangeError(name, getattr(self, name), f"{name} > 0")
         if not isinstance(self.newton, NewtonOptions):
             raise TypeError(f"newton must be NewtonOptions, got {self.newton!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
@@ -260,7 +287,9 @@ class Scene:
             allowed = sorted(set(FACET_GROUPS) - {"wall"})
             raise ValueError(f"prescribed velocity on {bad}: allowed groups {allowed}")
         if isinstance(self.geometry, str | Path) and not Path(self.geometry).is_file():
-            raise FileNotFoundError(f"mesh file {str(self.geometry)!r} (--mesh) does not exist")
+            path = Path(self.geometry)
+            what = "is a folder, not a gmsh .msh file" if path.is_dir() else "does not exist"
+            raise FileNotFoundError(f"mesh file {str(path)!r} (--mesh) {what}")
 
     @property
     def rho_g(self) -> float:

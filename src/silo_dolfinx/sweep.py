@@ -10,6 +10,7 @@ something else, or another study, is refused before any mesh is built. Units: m,
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import sys
 import time
@@ -54,6 +55,17 @@ def check_sweep_out(out: Path, study: Study) -> None:
         )
 
 
+def remove_stale_partials(runs: Path) -> None:
+    """Remove the hidden partial folders an interrupted sweep left in its own runs/ folder.
+
+    ``runs`` is inside a sweep folder of this program (checked: :func:`check_sweep_out`), and
+    only names this program gives a run's unfinished results are removed.
+    """
+    for stale in runs.glob(".*.partial-*"):
+        if stale.is_dir() and not stale.is_symlink():
+            shutil.rmtree(stale, ignore_errors=True)
+
+
 def _finished(out: Path, study: Study) -> set[int]:
     return {r.index for r in study.runs if (out / "runs" / r.name / ROW).is_file()}
 
@@ -92,9 +104,11 @@ def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
             "reason": f"{type(exc).__name__}: {exc}",
             "seconds": time.perf_counter() - tic,
         }
-    if comm.rank == 0:
+    if comm.rank == 0:  # the row last, whole or not at all: it marks the run as finished
         folder.mkdir(parents=True, exist_ok=True)
-        (folder / ROW).write_text(json.dumps(row, indent=1))
+        tmp = folder / f".{ROW}.partial"
+        tmp.write_text(json.dumps(row, indent=1))
+        os.replace(tmp, folder / ROW)
     return row
 
 
@@ -129,8 +143,11 @@ def run_study(study: Study, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, ranks_pe
     Returns:
         On rank 0 the rows of all runs (finished before or now), in run order; None elsewhere.
     """
-    out = Path(out).resolve()
-    try:  # bad input before anything is written
+    try:  # bad input before anything is written; the same view of the path on every rank
+        out = Path(out).resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop: RuntimeError before Python 3.13
+        raise StudyFileError(f"--out {str(out)!r} cannot be resolved: {exc}") from None
+    try:
         check_ranks_per_run(comm, ranks_per_run)
     except ValueError as exc:
         raise StudyFileError(str(exc)) from None
@@ -139,10 +156,15 @@ def run_study(study: Study, out: Path, comm: MPI.Comm = MPI.COMM_WORLD, ranks_pe
         try:
             check_sweep_out(out, study)
             (out / "runs").mkdir(parents=True, exist_ok=True)
+            remove_stale_partials(out / "runs")
             (out / MARKER).write_text(study.text)
             shutil.copyfile(study.path, out / "study.toml")
-        except (StudyFileError, OSError) as exc:
+        except StudyFileError as exc:
             problem = str(exc)
+        except OSError as exc:
+            problem = f"--out {str(out)!r} cannot be written: {exc.strerror or exc}"
+        except Exception as exc:  # noqa: BLE001 - any error here must end every rank
+            problem = f"--out {str(out)!r}: {type(exc).__name__}: {exc}"
     problem = comm.bcast(problem, root=0)
     if problem is not None:
         raise StudyFileError(problem)

@@ -37,13 +37,13 @@ class GrayStiles(Material):
         c: cohesion, kPa, >= 0. With c = 0 the cohesion terms are not built (eq. 10).
         law: wellposed (default) or paper. The paper's eq. 19 is not elliptic at slow shear,
             where its stress is nearly rate-independent but pressure-dependent
-            (beta'^2 >= KAPPA r (1 - r), silo_dolfinx.ellipticity); on fine meshes the steady
+            (beta'^2 >= kappa r (1 - r), :mod:`silo_dolfinx.ellipticity`); on fine meshes the steady
             problem then has no well-behaved solution. wellposed keeps eq. 19 wherever it is
             elliptic with the margin below, and replaces it where it is not by a creep law
             tau ~ gdot^rho_1 that continues it with value and slope (C^1) from the rate where
             it loses the margin, and takes Y = 0 below p = c with cohesion
             (docs/wellposedness.md, eqs. W0-W5).
-        margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) KAPPA r (1 - r),
+        margin: delta in [0, 1): the well-posed law keeps beta'^2 <= (1 - delta) kappa r (1 - r),
             i.e. its pressure sensitivity could grow by 1/sqrt(1 - delta) before the steady
             equations lost ellipticity. Kept on grids of (p, D_II) for 0.02 <= m <= 2 and
             c = 0 to 20 kPa (tests; docs/wellposedness.md), with the pivot margin where the

@@ -86,7 +86,7 @@ def report(rows: list[dict], ranks: int) -> str:
         "time ratio",
         f"<= {TIME_TARGET:g}x",
         "sequenced: steps",
-        "s (3 meshes)",
+        "s (all meshes)",
         f"<= {STEP_TARGET} steps",
     ]
     body = []
@@ -128,9 +128,11 @@ def report(rows: list[dict], ranks: int) -> str:
         "",
         f"Measured on {ranks} MPI rank(s) of this 2-core machine, one run after the other. "
         "'steps': pseudo-time and exact Newton steps of every stage of the floor continuation "
-        "together, cold (from mu0). 'sequenced': the run with its error bar, each of its three "
-        "meshes (counts quartered, halved, the run's) started from the one before: the steps of "
-        "the run's own mesh, the seconds of all three. '<= 40 steps': cold or sequenced. Without "
+        "together, cold (from mu0: `simulation.run`). 'sequenced': the run with its error bar, "
+        "each of its meshes (counts quartered from refinement 4, halved, the run's) started from "
+        "the one before: the steps of the run's own mesh, the seconds of all of them; what the "
+        "command line does from refinement 2, with or without the error bar "
+        "(`companions.starts_only`). '<= 40 steps': cold or sequenced. Without "
         "inertia the mu(I) outlet free-falls against the floor viscosity alone (outlet Froude "
         "numbers of 1e3 to 1e5): that run is the time reference the target names, not a flow.",
         "",

@@ -16,6 +16,7 @@ from .beverloo import (
     orifice_table,
     rose_tanaka,
 )
+from .rates import richardson
 
 #: Target of [discharge] item 4: exponent within this of Beverloo's, fill-height change below.
 EXPONENT_TOLERANCE = 0.15
@@ -122,6 +123,35 @@ def _fill_section(rows: list[dict], label: str) -> list[str]:
             + f" (largest {100 * worst:.2f} %; below 3 %: {_ok(worst < FILL_TOLERANCE)})"
         )
     return lines
+
+
+def _fill_limit(levels: dict[int, list[dict]]) -> list[str]:
+    """The change H/D 2 -> 4 (circular) on three meshes and its Richardson extrapolation."""
+    change = {}
+    for r, rows in sorted(levels.items()):
+        q = {
+            round(x["fill_height"] / orifice(x)): x["discharge"]
+            for x in rows
+            if x["kinematics"] == "axisymmetric" and x.get("converged")
+        }
+        if 2 in q and 4 in q:
+            change[r] = q[4] / q[2] - 1.0
+    if len(change) < 3:
+        return []
+    values = [change[r] for r in sorted(change)]
+    text = ", ".join(f"r = {r}: {100 * c:+.2f} %" for r, c in sorted(change.items()))
+    try:
+        limit, order = richardson(values)
+    except ValueError as exc:
+        return [f"- the change H/D 2 -> 4, circular, against the mesh: {text}; {exc}"]
+    bar = abs(limit - values[-1])
+    return [
+        f"- the change H/D 2 -> 4, circular, against the mesh: {text}; extrapolated "
+        f"{100 * limit:+.2f} % (observed order {order:.2f}; +- {100 * bar:.2f} %, the distance "
+        f"to the finest mesh): below 3 %: {_ok(abs(limit) + bar < FILL_TOLERANCE)} "
+        "(at the threshold; at H/D 2 the fill, 0.06 m, is shallower than the bin's radius, "
+        "0.1 m)"
+    ]
 
 
 def _hopper_section(hopper: list[dict], flat: dict | None) -> list[str]:
@@ -300,6 +330,14 @@ def report(studies: dict[str, list[dict]], png: str, refinement: int) -> str:
     lines += ["## Fill height: hour-glass or clepsydra", ""]
     lines += _fill_section(fill, "mu(I)")
     lines += _fill_section(studies.get("beverloo_fill_r8", []), "mu(I), refinement 8")
+    lines += _fill_section(studies.get("beverloo_fill_r16", []), "mu(I), refinement 16")
+    lines += _fill_limit(
+        {
+            4: fill,
+            8: studies.get("beverloo_fill_r8", []),
+            16: studies.get("beverloo_fill_r16", []),
+        }
+    )
     lines += _fill_section(
         studies.get("beverloo_fill_gray_stiles", []), "the paper's law, gamma 1e5"
     )
