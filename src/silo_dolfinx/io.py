@@ -243,13 +243,30 @@ def _error_caption(result: RunResult) -> str:
     """Second caption line: the peak wall stress and the discharge with their error bars."""
     err = result.qoi_error
     if not err:
-        return "\nno error bar (summary.json: error_bar)"
+        return "\nno error bar (summary.json: error_bar)" + _warning_caption(result)
     q = result.qoi
     unit = quantities.discharge_unit(result.problem.kin.axisymmetric)
+    ext = (result.qoi_extrapolated or {}).get("discharge")
+    extrapolated = f", extrapolated {ext['value']:.3g} ± {ext['error']:.2g}" if ext else ""
     return (
         f"\npeak {q['max_wall_stress_kPa']:.4g} ± {err['max_wall_stress_kPa']:.2g} kPa, "
-        f"discharge {q['discharge']:.3g} ± {err['discharge']:.2g} {unit} (± est. error)"
-    )
+        f"discharge {q['discharge']:.3g} ± {err['discharge']:.2g} {unit}{extrapolated} "
+        "(± est. error)"
+    ) + _warning_caption(result)
+
+
+def _warning_caption(result: RunResult) -> str:
+    """The console's warnings in a word each: rigid, ill-posed, quasi-static violated, funnel."""
+    words = []
+    if result.rigidity.get("mostly_rigid"):
+        words.append(f"{100 * result.rigidity['cells_at_cap_share']:.0f} % of cells rigid")
+    if result.wellposedness.get("ill_posed_cells"):
+        words.append(f"{result.wellposedness['ill_posed_cells']} ill-posed cells")
+    if result.inertia.get("quasi_static_violated"):
+        words.append(f"outlet Froude {result.inertia['outlet_froude']:.2g} with inertia off")
+    if result.flow_pattern and result.flow_pattern.get("pattern") == "funnel flow":
+        words.append("funnel flow")
+    return "\nwarning: " + "; ".join(words) if words else ""
 
 
 def _json_default(obj):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -18,7 +19,7 @@ def wall_plot(
     junction_height: float | None = None,
     references: list | None = None,
     peak: tuple[float, float, float, float] | None = None,
-) -> None:
+) -> bool:
     """Wall normal stress and shear traction (kPa) against height (m), with reference curves.
 
     Args:
@@ -29,6 +30,9 @@ def wall_plot(
         references: (label, heights m, kPa) curves, e.g. EN 1991-4's.
         peak: (sigma_n kPa, height m, their estimated errors) of the peak, drawn as an error
             bar, or None.
+
+    Returns:
+        Whether the caption lies inside the figure.
     """
     fig, ax = plt.subplots(figsize=(5.5, 6.0), layout="constrained")
     if junction_height is not None:
@@ -52,20 +56,33 @@ def wall_plot(
         ax.plot(value, y, ls=(0, (4, 2)), color=f"C{i + 2}", label=label)
     ax.set_xlabel("wall traction (kPa)")
     ax.set_ylabel("height above outlet (m)")
-    ax.set_title(title, fontsize="small")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return _save(fig, ax, title, path)
 
 
-def axis_plot(axis: np.ndarray, path: Path, title: str = "") -> None:
+def axis_plot(axis: np.ndarray, path: Path, title: str = "") -> bool:
     """Downward velocity on the symmetry axis (m/s) against height (m)."""
     fig, ax = plt.subplots(figsize=(4.5, 5.5), layout="constrained")
     ax.plot(-axis[:, 1], axis[:, 0], "o-", ms=3)
     ax.set_xlabel("downward velocity on the axis (m/s)")
     ax.set_ylabel("height above outlet (m)")
-    ax.set_title(title, fontsize="small")
     ax.grid(alpha=0.3)
+    return _save(fig, ax, title, path)
+
+
+def _save(fig, ax, title: str, path: Path) -> bool:
+    """Set the caption wrapped to the figure's width, save; True if it lies inside the figure.
+
+    Each caption line is wrapped at the characters a line of the small font holds across the
+    figure (about 13 per inch), so a long scene label or warning is not clipped at its sides.
+    """
+    width = max(20, int(13 * fig.get_figwidth()))
+    lines = [textwrap.fill(line, width) for line in title.split("\n")] if title else []
+    text = ax.set_title("\n".join(lines), fontsize="small")
+    fig.canvas.draw()  # the layout, then the caption's extent in it
+    box, frame = text.get_window_extent(), fig.bbox
+    inside = box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1
     fig.savefig(path, dpi=120)
     plt.close(fig)
+    return bool(inside)
