@@ -44,7 +44,7 @@ def run_with_error_bar(
         return result
     # Coarsest first, each started from the one before; a missing one says why in ``notes``.
     chain, notes = {"half": half}, {}
-    if extrapolated(scene) or (sequenced(scene) and _refinement(scene) >= QUARTER_FROM):
+    if with_quarter(scene):
         chain = {"quarter": error_bar.companion_geometry(half), **chain}
     if not extrapolated(scene):
         notes["quarter"] = f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
@@ -93,12 +93,14 @@ def extrapolated(scene: Scene) -> bool:
     return scene.numerics.viscosity in error_bar.EXTRAPOLATED_WITH
 
 
-def sequenced(scene: Scene) -> bool:
-    """Whether the companions include the quartered mesh (extrapolation, or sequenced starts).
+def with_quarter(scene: Scene) -> bool:
+    """Whether the chain includes the quartered mesh: for the extrapolation, or as a start.
 
-    The floor continuation starts each mesh from the solution of the one before.
+    The floor continuation starts each mesh from the solution of the one before, from
+    refinement QUARTER_FROM.
     """
-    return extrapolated(scene) or scene.numerics.continuation == "floor"
+    floor = scene.numerics.continuation == "floor"
+    return extrapolated(scene) or (floor and _refinement(scene) >= QUARTER_FROM)
 
 
 def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
