@@ -12,7 +12,7 @@ from silo_dolfinx.cli import main as cli_main
 COMM = MPI.COMM_WORLD
 
 
-def test_cells_vtu_holds_the_mesh_and_renders(mpi_tmp_path):
+def test_cells_vtu_holds_the_mesh_and_renders(mpi_tmp_path, capfd):
     pv = pytest.importorskip("pyvista")
     out = mpi_tmp_path / "r"
     args = ["run", "silo", "--out", str(out), "--outputs", "fields,summary"]
@@ -26,7 +26,10 @@ def test_cells_vtu_holds_the_mesh_and_renders(mpi_tmp_path):
         assert area == pytest.approx(0.5 * 1.75 + 0.5 * (0.5 + 0.1) * 0.8, rel=1e-12)
         assert np.all(grid.cell_data["mu"] > 0) and grid.cell_data["speed"].max() > 0.1
     COMM.Barrier()
+    capfd.readouterr()
     assert cli_main(["show", str(out)]) == 0
+    err = capfd.readouterr().err  # VTK logs on the C-level stderr: capfd, not capsys
+    assert "WARN|" not in err and "ERR|" not in err, err  # [robust-2]: the X-server warning
     if COMM.rank == 0:
         for name in ("speed", "p", "log10_mu", "ellipticity"):
             assert (out / f"show_{name}.png").stat().st_size > 10_000, name

@@ -16,7 +16,7 @@ import numpy as np
 VTU = "cells.vtu"
 #: What ``show`` draws: array name -> (title, colour map).
 PICTURES = {
-    "speed": ("speed |u| (m/s)", "viridis"),
+    "speed": ("speed (m/s)", "viridis"),
     "p": ("pressure p (kPa)", "plasma"),
     "log10_mu": ("log10 viscosity (kPa s)", "cividis"),
     "ellipticity": ("ellipticity indicator (< 0: elliptic)", "coolwarm"),
@@ -50,6 +50,9 @@ def render(folder: Path) -> list[Path]:
     """
     import pyvista as pv
 
+    # Off-screen, VTK first tries an X server and logs a warning when there is none (the
+    # picture is made all the same): only its errors reach the user.
+    pv.vtk_verbosity("error")
     path = Path(folder) / VTU
     if not path.is_file():
         raise FileNotFoundError(
@@ -57,7 +60,7 @@ def render(folder: Path) -> list[Path]:
             "'fields' output"
         )
     grid = pv.read(str(path))
-    label = ""
+    label, info = "", {}
     summary = Path(folder) / "summary.json"
     if summary.is_file():
         info = json.loads(summary.read_text())
@@ -76,10 +79,24 @@ def render(folder: Path) -> list[Path]:
             cmap=cmap,
             clim=clim,
             lighting=False,
-            scalar_bar_args={"title": title},
+            scalar_bar_args={  # upright at the right: clear of the axes below the domain
+                "title": title,
+                "vertical": True,
+                "position_x": 0.8,
+                "position_y": 0.2,
+                "height": 0.6,
+            },
         )
         if label:
             plotter.add_text(label, position="upper_left", font_size=9)
+        axial = "r" if info.get("kinematics") == "axisymmetric" else "x"
+        plotter.show_bounds(
+            xtitle=f"{axial} (m)",
+            ytitle="y (m)",
+            show_zaxis=False,
+            show_zlabels=False,
+            font_size=10,
+        )
         plotter.view_xy()
         out = Path(folder) / f"show_{name}.png"
         plotter.screenshot(str(out))
