@@ -191,7 +191,11 @@ def test_every_run_reports_its_ellipticity(caplog):
     )
     if comm.rank == 0:
         assert any("not elliptic" in r.getMessage() for r in caplog.records)
+        # [trust] item 3: the start picks one of its discrete solutions (docs/wellposedness.md)
+        assert any("more than one solution" in r.getMessage() for r in caplog.records)
+    assert "more than one solution" in record["more_than_one_solution"]
     default = run(case_scene("silo"), comm).wellposedness
+    assert default["more_than_one_solution"] is None
     assert (default["law"], default["margin"], default["cell_mean"]) == (
         "wellposed",
         0.1,

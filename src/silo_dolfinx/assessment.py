@@ -96,6 +96,7 @@ def wellposedness(problem: SolvedProblem) -> tuple[fem.Function, dict]:
     comm = problem.comm
     report = {
         **law.bulk.wellposedness_record(),
+        "more_than_one_solution": law.bulk.uniqueness,
         "cell_mean": law.cell_mean,
         "ill_posed_share": law.ill_posed_shares(values),
         "ill_posed_cells": comm.allreduce(int(np.count_nonzero(values >= 0)), op=MPI.SUM),
@@ -126,6 +127,8 @@ def warn(problem: SolvedProblem, rigid: dict, report: dict, flow: dict) -> None:
             100 * rigid["cells_at_cap_share"],
             rigid["rigid_viscosity_kPa_s"],
         )
+    if report.get("more_than_one_solution"):
+        logger.warning("warning: %s", report["more_than_one_solution"])
     if report["ill_posed_cells"]:
         shares = ", ".join(f"{k} {100 * v:.1f} %" for k, v in report["ill_posed_share"].items())
         logger.warning(

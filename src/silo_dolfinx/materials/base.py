@@ -182,6 +182,11 @@ class Material(abc.ABC):
         """How the law treats ellipticity, for ``summary.json`` (``law`` and its margin)."""
         return {"law": self.law, "margin": None}
 
+    @property
+    def uniqueness(self) -> str | None:
+        """Why a solve may have reached one of several discrete solutions; None: none found."""
+        return None
+
     def constants(self, mesh) -> SimpleNamespace | None:
         """The numeric parameters as dolfinx Constants on ``mesh`` (forms compiled once)."""
         from dolfinx import fem

@@ -100,6 +100,25 @@ class GrayStiles(Material):
         return {"law": self.law, "margin": self.margin if self.law == "wellposed" else None}
 
     @property
+    def uniqueness(self) -> str | None:
+        """The paper's law: the start picks one of several discrete solutions (measured).
+
+        Silo r = 4, eq. 19 as printed: gamma = 1 / mu_max 1e3 from mu0 = 150, and gamma = 0.1
+        / mu_max 1e4 (the same problem: u(gamma, mu_max) = gamma u(1, gamma mu_max)) from
+        mu0 = 1500, agree to 10 digits; from the unscaled mu0 = 150 Newton converges (residual
+        1e-11) to another state, discharge 0.11 % and outlet velocity 0.46 % apart. The
+        well-posed law gives one answer from all three starts (docs/wellposedness.md).
+        """
+        if self.law != "paper":
+            return None
+        return (
+            "with --law paper the discrete problem can have more than one solution, and the "
+            "start (--mu0) picks one: measured on the silo at r = 4, 0.11 % apart in the "
+            "discharge and 0.46 % in the outlet velocity, both converged to 1e-11 "
+            "(docs/wellposedness.md); the default law gives one answer from every start"
+        )
+
+    @property
     def k2(self) -> float:
         """k^2 = sin^2(phi) of eq. 2."""
         return math.sin(math.radians(self.phi)) ** 2
