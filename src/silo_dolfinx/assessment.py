@@ -13,7 +13,7 @@ from mpi4py import MPI
 import numpy as np
 from dolfinx import fem
 
-from . import cell_law, quantities
+from . import cell_law, error_bar, quantities
 from .meshes import HopperGeometry, SiloGeometry
 from .protocols import SolvedProblem
 from .scene import Scene
@@ -60,6 +60,40 @@ def flow_pattern(scene: Scene, problem: SolvedProblem, axis: np.ndarray) -> dict
         return None
     out = quantities.wall_speed_ratio(problem, axis, below, problem.law.rigid_viscosity)
     return {**out, "stagnant_fraction": quantities.STAGNANT_FRACTION}
+
+
+def flow_verdict(flow: dict, companion: dict | None, ratio: float) -> dict:
+    """The flow pattern with the uncertainty of its wall/axis speed ratio ([trust] item 2).
+
+    The ratio's error bar is the two-grid estimate of its qoi (:func:`error_bar.estimate`)
+    against the companion mesh (cell-size ratio ``ratio``). ``verdict`` is ``"mass flow"`` when
+    the ratio minus its bar still reaches :data:`quantities.STAGNANT_FRACTION` and neither mesh
+    has a rigid wall-layer cell in the hopper, ``"funnel flow"`` when the ratio plus its bar
+    stays below it or both meshes have such cells, else ``"undecided"`` (the bar straddles
+    the threshold, or only one mesh has rigid cells).
+
+    Args:
+        flow: the run's :func:`flow_pattern`.
+        companion: the companion's :func:`flow_pattern` (None: no bar; the verdict is the
+            run's own pattern).
+        ratio: the cell-size ratio of the two meshes.
+
+    Returns:
+        ``flow`` with ``min_ratio_error`` and ``verdict`` added.
+    """
+    if companion is None:
+        return {**flow, "min_ratio_error": None, "verdict": flow["pattern"]}
+    bar = error_bar.estimate({"r": flow["min_ratio"]}, {"r": companion["min_ratio"]}, ratio)["r"]
+    low, high = flow["min_ratio"] - bar, flow["min_ratio"] + bar
+    rigid = [f["rigid_cells"] > 0 for f in (flow, companion)]
+    threshold = flow["stagnant_fraction"]
+    if all(rigid) or high < threshold:
+        verdict = "funnel flow"
+    elif low >= threshold and not any(rigid):
+        verdict = "mass flow"
+    else:
+        verdict = "undecided"
+    return {**flow, "min_ratio_error": bar, "verdict": verdict}
 
 
 def rigidity(problem: SolvedProblem) -> dict:

@@ -17,7 +17,7 @@ import time
 
 from mpi4py import MPI
 
-from . import error_bar
+from . import assessment, error_bar
 from .errors import SolverError
 from .scene import Scene
 from .simulation import RunResult, quiet_progress, run
@@ -141,6 +141,10 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
         return
     ratio = error_bar.size_ratio(fine, cells["half"])
     result.qoi_error = error_bar.estimate(result.qoi, companions["half"].qoi, ratio)
+    if result.flow_pattern and companions["half"].flow_pattern:
+        result.flow_pattern = assessment.flow_verdict(
+            result.flow_pattern, companions["half"].flow_pattern, ratio
+        )
     result.error_bar = {
         "method": "grid convergence index, two grids",
         "safety_factor": error_bar.SAFETY,

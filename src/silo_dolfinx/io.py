@@ -236,7 +236,20 @@ def qoi_lines(result: RunResult) -> list[str]:
         f"  {'outlet_froude':<28s} {flow['outlet_froude']:.3g}"
         f"   (v^2/(g D), inertia {'on' if flow['inertia'] else 'off'})"
     )
+    if result.flow_pattern:
+        lines.append(flow_pattern_line(result.flow_pattern))
     return lines
+
+
+def flow_pattern_line(flow: dict) -> str:
+    """The verdict with the wall/axis speed ratio, its bar and the threshold ([trust] item 2)."""
+    bar = flow.get("min_ratio_error")
+    ratio = f"{flow['min_ratio']:.3g}" + (f" +- {bar:.2g}" if bar is not None else " (no bar)")
+    rigid = f", {flow['rigid_cells']} rigid wall-layer cells" if flow["rigid_cells"] else ""
+    return (
+        f"  {'flow_pattern':<28s} {flow['verdict']}   (wall/axis speed ratio {ratio} in the "
+        f"hopper against {flow['stagnant_fraction']:g}{rigid})"
+    )
 
 
 def _error_caption(result: RunResult) -> str:
@@ -264,8 +277,8 @@ def _warning_caption(result: RunResult) -> str:
         words.append(f"{result.wellposedness['ill_posed_cells']} ill-posed cells")
     if result.inertia.get("quasi_static_violated"):
         words.append(f"outlet Froude {result.inertia['outlet_froude']:.2g} with inertia off")
-    if result.flow_pattern and result.flow_pattern.get("pattern") == "funnel flow":
-        words.append("funnel flow")
+    if result.flow_pattern and result.flow_pattern["verdict"] != "mass flow":
+        words.append(f"flow pattern: {result.flow_pattern['verdict']}")
     return "\nwarning: " + "; ".join(words) if words else ""
 
 

@@ -164,6 +164,7 @@ def run(
     indicator, report = assessment.wellposedness(problem)
     rigid = assessment.rigidity(problem)
     flow = assessment.flow_pattern(scene, problem, axis)
+    flow = assessment.flow_verdict(flow, None, 1.0) if flow else None  # a bar: companions
     inertia = assessment.froude(scene, problem, qoi)
     assessment.warn(problem, rigid, report, inertia)
     return RunResult(
@@ -234,7 +235,9 @@ def run_row(result: RunResult) -> dict:
         **(
             {
                 "flow_pattern": result.flow_pattern["pattern"],
+                "flow_verdict": result.flow_pattern["verdict"],
                 "wall_speed_ratio": result.flow_pattern["min_ratio"],
+                "wall_speed_ratio_error": result.flow_pattern["min_ratio_error"],
             }
             if result.flow_pattern
             else {}
