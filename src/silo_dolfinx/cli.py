@@ -133,6 +133,14 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         "than the run alone with pointwise)",
     )
     n.add_argument(
+        "--cap-check",
+        choices=("on", "off"),
+        default="off",
+        help="also solve the scene with every law's mu_max 10 times larger and report each "
+        "qoi's change: the error the viscosity cap puts into it, which no error bar shows "
+        "(measured: the default hopper's peak wall stress 8 %% high; cost: one more run)",
+    )
+    n.add_argument(
         "--allow-large",
         action="store_true",
         help="run even if the estimated memory exceeds 80 %% of this machine's",
@@ -299,6 +307,7 @@ def _main(argv: list[str] | None = None) -> int:
     problem = _on_rank0(comm, lambda: check_out(args.out, outputs, args.mesh))
     if problem is not None:
         return _error(comm, problem)
+    from .cap_check import check_cap
     from .companions import run_with_error_bar
     from .io import (
         qoi_lines,
@@ -307,6 +316,8 @@ def _main(argv: list[str] | None = None) -> int:
 
     try:
         result = run_with_error_bar(scene, comm, args.error_bar)
+        if args.cap_check == "on":
+            check_cap(result, comm)
     except ValueError as exc:  # e.g. a mesh without the needed groups
         return _error(comm, str(exc))
     try:

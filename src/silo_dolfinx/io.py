@@ -66,6 +66,7 @@ def summary(result: RunResult) -> dict:
         "rigidity": result.rigidity,
         "inertia": result.inertia,
         "flow_pattern": result.flow_pattern,
+        "cap_check": result.cap_check,
         "residual_history": [h.residual for h in sv.history],
     }
 
@@ -238,7 +239,20 @@ def qoi_lines(result: RunResult) -> list[str]:
     )
     if result.flow_pattern:
         lines.append(flow_pattern_line(result.flow_pattern))
+    if result.cap_check is not None:
+        lines.append(cap_line(result.cap_check, result.qoi))
     return lines
+
+
+def cap_line(check: dict, qoi: dict) -> str:
+    """The qoi's changes with mu_max x FACTOR, as % of each qoi (``--cap-check on``)."""
+    head = f"  {'cap_check':<28s} "
+    if check["change"] is None:
+        return head + f"no change measured: {check['why']}"
+    changes = ", ".join(
+        f"{k} {100 * v / abs(qoi[k]):.2g} %" for k, v in check["change"].items() if qoi[k]
+    )
+    return head + f"with mu_max x {check['factor']:g}: {changes}"
 
 
 def flow_pattern_line(flow: dict) -> str:

@@ -70,6 +70,8 @@ class RunResult:
         qoi_extrapolated: per smooth qoi, its three-grid extrapolated value, observed order
             and error bar (:func:`silo_dolfinx.error_bar.three_grid`), or None without an
             error bar.
+        cap_check: the change of each qoi when mu_max is 10 times larger
+            (:func:`silo_dolfinx.cap_check.check_cap`, ``--cap-check on``), or None.
     """
 
     scene: Scene
@@ -88,6 +90,7 @@ class RunResult:
     error_bar: dict = field(default_factory=lambda: {"method": "none"})
     flow_pattern: dict | None = None
     qoi_extrapolated: dict | None = None
+    cap_check: dict | None = None
 
 
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:

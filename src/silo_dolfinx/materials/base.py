@@ -216,6 +216,12 @@ class Material(abc.ABC):
     def viscosity_numpy(self, dii, p, kinematics: str = "plane") -> np.ndarray:
         """The same law in numpy, identical to :meth:`viscosity`."""
 
+    def with_guards(self, **changes) -> Material:
+        """This law with some of its guards replaced (e.g. ``mu_max``); itself if it has none."""
+        if self.guards is None:
+            return self
+        return dataclasses.replace(self, reg=dataclasses.replace(self.guards, **changes))
+
     def for_wall(self, **given) -> Material:
         """The wall-layer material: this one with the :attr:`WALL_FIELDS` given replaced.
 
