@@ -36,9 +36,9 @@ refinement = 3
 [grid]
 gamma = [0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6]
 """
-#: When SIGINT is sent: a second after the start, and once the first run has finished (its row
-#: is written: the groups are in their runs or in the progress barrier); the most an
-#: interrupted job may then take.
+#: When SIGINT is sent: once the sweep has started (its folder is made, the first runs begin),
+#: and once the first run has finished (its row is written: the groups are in their runs or in
+#: the progress barrier); the most an interrupted job may then take.
 MOMENTS = ("start", "amid the runs")
 ENDS_WITHIN = 15.0
 
@@ -63,14 +63,15 @@ def _partials(out: Path) -> list[Path]:
 
 
 def _wait_for(moment: str, out: Path, job: subprocess.Popen) -> None:
-    if moment == "start":
-        time.sleep(1.0)
-        return
+    """Until the sweep has started (its folder holds the study: the ranks are past their
+    imports, in the first runs) or, amid the runs, until the first run's row is written."""
+    marker = "study.toml" if moment == "start" else f"runs/*/{ROW}"
+    before = len(list(out.glob(marker)))  # rows of an earlier attempt do not count
     end = time.perf_counter() + 120
-    while not list(out.glob(f"runs/*/{ROW}")) and job.poll() is None:
+    while len(list(out.glob(marker))) <= before and job.poll() is None:
         if time.perf_counter() > end:
             return
-        time.sleep(0.05)
+        time.sleep(0.02)
 
 
 def _interrupt_then_resume(tmp: Path) -> list[str]:
