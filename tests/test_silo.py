@@ -135,7 +135,10 @@ def test_demo_outputs(mpi_tmp_path, capsys):
     }
     assert summary["discharge_unit"] == "m^2/s"
     wall = (out / "wall.csv").read_text().strip().splitlines()
-    assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa"
+    assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa,tau_over_sigma_n,K"
+    assert set(summary["wall_ratios"]) == {"bin", "hopper"}
+    for part in summary["wall_ratios"].values():  # resultant ratios of a rough wall
+        assert 0.1 < part["wall_friction"] < 1 and 0.3 < part["K"] < 3
     tau = [float(line.split(",")[4]) for line in wall[1:]]
     assert sorted(tau)[len(tau) // 2] > 0  # the wall holds the downward flow back
     history = (out / "history.csv").read_text().strip().splitlines()

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import datetime
 import json
+import math
 import os
 import shutil
 import subprocess
@@ -24,7 +25,7 @@ import numpy as np
 from . import __version__, plots, quantities, show
 from .outdir import MARKER, OUTPUTS, PARTIAL, check_outputs, partial_folder, replaceable
 from .simulation import RunResult
-from .standards import reference_curves
+from .standards import lateral_pressure_ratio, reference_curves
 
 
 def summary(result: RunResult) -> dict:
@@ -67,6 +68,7 @@ def summary(result: RunResult) -> dict:
         "inertia": result.inertia,
         "flow_pattern": result.flow_pattern,
         "cap_check": result.cap_check,
+        "wall_ratios": result.wall_ratios,
         "residual_history": [h.residual for h in sv.history],
     }
 
@@ -83,6 +85,16 @@ def _git_commit() -> str | None:
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+#: The wall.csv columns and the rows of :attr:`RunResult.wall` they hold (not the normal).
+WALL_COLUMNS = ["height_m", "x_m", "sigma_n_kPa", "p_kPa", "tau_kPa", "tau_over_sigma_n", "K"]
+WALL_KEPT = [0, 1, 2, 3, 4, 7, 8]
+
+
+def _blank_nan(rows: np.ndarray) -> list[list]:
+    """Rows for a CSV file with an empty cell where a value has no meaning (NaN)."""
+    return [["" if np.isnan(v) else float(v) for v in row] for row in rows]
 
 
 def _write_csv(path: Path, header: list[str], rows) -> None:
@@ -168,11 +180,7 @@ def _write_fields(result: RunResult, folder: Path) -> None:
 
 def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> None:
     if "csv" in outputs:
-        _write_csv(
-            folder / "wall.csv",
-            ["height_m", "x_m", "sigma_n_kPa", "p_kPa", "tau_kPa"],
-            result.wall,
-        )
+        _write_csv(folder / "wall.csv", WALL_COLUMNS, _blank_nan(result.wall[:, WALL_KEPT]))
         _write_csv(folder / "axis.csv", ["height_m", "u_y_m_s"], result.axis)
         _write_csv(
             folder / "history.csv",
@@ -207,7 +215,17 @@ def wall_figure(result: RunResult, path: Path, prefix: str = "") -> None:
     keys = ("max_wall_stress_kPa", "max_wall_stress_height_m")
     peak = (*(q[k] for k in keys), *(err[k] for k in keys)) if err else None
     title = prefix + run_label(result) + _error_caption(result)
-    plots.wall_plot(result.wall, path, title, junction, refs, peak)
+    plots.wall_plot(result.wall, path, title, junction, refs, peak, given_ratios(result.scene))
+
+
+def given_ratios(scene) -> tuple[float | None, float | None]:
+    """The wall friction tan(phi_w) the user gave and EN 1991-4's K of the bulk (None: no angle)."""
+    try:
+        phi = scene.bulk.friction_angle_deg
+        phi_w = (scene.wall or scene.bulk).friction_angle_deg
+    except ValueError:  # a law without a friction angle
+        return None, None
+    return math.tan(math.radians(phi_w)), lateral_pressure_ratio(phi)
 
 
 def run_label(result: RunResult) -> str:
@@ -241,6 +259,21 @@ def qoi_lines(result: RunResult) -> list[str]:
         lines.append(flow_pattern_line(result.flow_pattern))
     if result.cap_check is not None:
         lines.append(cap_line(result.cap_check, result.qoi))
+    lines += wall_ratio_lines(result)
+    return lines
+
+
+def wall_ratio_lines(result: RunResult) -> list[str]:
+    """The bin's and the hopper's mobilised wall friction and K against the law's tan(phi_w)."""
+    mu_w, _ = given_ratios(result.scene)
+    given = f", given tan(phi_w) = {mu_w:.3g}" if mu_w is not None else ""
+    lines = []
+    for name, part in (result.wall_ratios or {}).items():
+        if part is not None:
+            lines.append(
+                f"  {name + '_wall_friction':<28s} {part['wall_friction']:.3g}   (tau/sigma_n "
+                f"resultants{given}); K {part['K']:.3g}"
+            )
     return lines
 
 

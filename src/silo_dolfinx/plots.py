@@ -19,8 +19,12 @@ def wall_plot(
     junction_height: float | None = None,
     references: list | None = None,
     peak: tuple[float, float, float, float] | None = None,
+    ratios: tuple[float | None, float | None] = (None, None),
 ) -> bool:
     """Wall normal stress and shear traction (kPa) against height (m), with reference curves.
+
+    With the columns tau / sigma_n and K (:mod:`silo_dolfinx.wall_ratios`) a second panel shows
+    the mobilised wall friction and the lateral pressure ratio against height.
 
     Args:
         wall: rows (height, x, sigma_n, p, tau) of :func:`silo_dolfinx.quantities.wall_stress`.
@@ -30,11 +34,22 @@ def wall_plot(
         references: (label, heights m, kPa) curves, e.g. EN 1991-4's.
         peak: (sigma_n kPa, height m, their estimated errors) of the peak, drawn as an error
             bar, or None.
+        ratios: the given wall friction tan(phi_w) and EN 1991-4's K, drawn as vertical lines
+            in the second panel (None: not drawn).
 
     Returns:
         Whether the caption lies inside the figure.
     """
-    fig, ax = plt.subplots(figsize=(5.5, 6.0), layout="constrained")
+    panels = wall.shape[1] > 8
+    fig, axes = plt.subplots(
+        1,
+        2 if panels else 1,
+        figsize=(9.5 if panels else 5.5, 6.0),
+        layout="constrained",
+        squeeze=False,
+        sharey=True,
+    )
+    ax = axes[0, 0]
     if junction_height is not None:
         ax.axhline(junction_height, color="0.7", lw=0.8, ls=":", label="bin-hopper junction")
     ax.plot(wall[:, 2], wall[:, 0], "o-", label=r"$\sigma_n = p - n\cdot S\cdot n$")
@@ -58,7 +73,27 @@ def wall_plot(
     ax.set_ylabel("height above outlet (m)")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize="small")
+    if panels:
+        _ratio_panel(axes[0, 1], wall, junction_height, *ratios)
     return _save(fig, ax, title, path)
+
+
+def _ratio_panel(ax, wall, junction_height, friction_given, k_reference) -> None:
+    """Mobilised wall friction tau / sigma_n and lateral ratio K against height."""
+    if junction_height is not None:
+        ax.axhline(junction_height, color="0.7", lw=0.8, ls=":")
+    ax.plot(wall[:, 7], wall[:, 0], "o-", ms=3, color="C3", label=r"$\tau / \sigma_n$")
+    ax.plot(wall[:, 8], wall[:, 0], "s-", ms=3, color="C4", label=r"$K = \sigma_n / \bar\sigma_v$")
+    if friction_given is not None:
+        ax.axvline(friction_given, color="C3", ls="--", lw=1, label=r"given $\tan\phi_w$")
+    if k_reference is not None:
+        ax.axvline(k_reference, color="C4", ls="--", lw=1, label="EN 1991-4 K = 1.1(1 − sin φ)")
+    finite = wall[:, 7:9][np.isfinite(wall[:, 7:9])]
+    high = min(2.0, float(finite.max())) if finite.size else 1.0
+    ax.set_xlim(0.0, max(1.05 * high, 1.1 * (friction_given or 0), 1.1 * (k_reference or 0)))
+    ax.set_xlabel("mobilised wall friction, lateral pressure ratio")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
 
 
 def axis_plot(axis: np.ndarray, path: Path, title: str = "") -> bool:

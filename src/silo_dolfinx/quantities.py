@@ -36,10 +36,11 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     div u that the reduced rule does not see, times mu.
 
     Returns:
-        Array of rows (height y, distance x from the axis, sigma_n, p, tau) at the facet
-        midpoints, sorted by height; tau = t.S.n is the wall shear traction on the material
-        along the upward wall tangent t (kPa; positive where the wall holds back a downward
-        flow, at most about tan(phi_w) sigma_n where the wall layer yields).
+        Array of rows (height y, distance x from the axis, sigma_n, p, tau, n_y, D_II) at the
+        facet midpoints, sorted by height; tau = t.S.n is the wall shear traction on the
+        material along the upward wall tangent t (kPa; positive where the wall holds back a
+        downward flow), n_y the vertical component of the outward normal (0 on a vertical wall)
+        and D_II (1/s^2) the wall cell's, averaged as S.
     """
     mesh = problem.tagged.mesh
     tdim, gdim = mesh.topology.dim, mesh.geometry.dim
@@ -58,15 +59,19 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     )
     points = terms.reduced_points(mesh.basix_cell())
     expr = fem.Expression(s_space, points, comm=problem.comm)
+    rate = fem.Expression(problem.kin.second_invariant(problem.u), points, comm=problem.comm)
     s = (
         expr.eval(mesh, cells).reshape(cells.size, -1, gdim, gdim).mean(axis=1)
         if cells.size
         else np.empty((0, gdim, gdim))
     )
+    dii = rate.eval(mesh, cells).reshape(cells.size, -1).mean(axis=1) if cells.size else s[:, 0, 0]
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
     tau = np.einsum("fi,fij,fj->f", tangent, s, normal)
-    return _gather_sorted(problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau])
+    return _gather_sorted(
+        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii]
+    )
 
 
 def facet_frames(mesh, facets: np.ndarray, cells: np.ndarray):

@@ -15,7 +15,7 @@ import dolfinx.mesh
 import numpy as np
 from dolfinx import fem
 
-from . import assessment, quantities
+from . import assessment, quantities, wall_ratios
 from .continuation import solve_cell_mean
 from .errors import SolverError
 from .history import SolveResult
@@ -49,7 +49,9 @@ class RunResult:
         scene: the scene that was run.
         problem: the discrete problem holding the fields u, p, mu.
         solve: convergence record of the nonlinear solve.
-        wall: rows (height m, x m, sigma_n kPa, p kPa) along the wall, sorted by height.
+        wall: rows (height m, x m, sigma_n kPa, p kPa, tau kPa, n_y, D_II 1/s^2, tau / sigma_n,
+            K) along the wall, sorted by height (:func:`quantities.wall_stress`,
+            :func:`wall_ratios.wall_ratios`; NaN where a ratio has no meaning).
         axis: rows (height m, u_y m/s) on the symmetry axis, sorted by height.
         qoi: quantities of interest (see :func:`quantities.quantities_of_interest`).
         top_flux: inflow through the top (positive in), same units as the discharge.
@@ -70,6 +72,8 @@ class RunResult:
         qoi_extrapolated: per smooth qoi, its three-grid extrapolated value, observed order
             and error bar (:func:`silo_dolfinx.error_bar.three_grid`), or None without an
             error bar.
+        wall_ratios: the bin's and the hopper's mobilised wall friction and lateral pressure
+            ratio K as resultant ratios (:func:`wall_ratios.section_averages`).
         cap_check: the change of each qoi when mu_max is 10 times larger
             (:func:`silo_dolfinx.cap_check.check_cap`, ``--cap-check on``), or None.
     """
@@ -91,6 +95,7 @@ class RunResult:
     flow_pattern: dict | None = None
     qoi_extrapolated: dict | None = None
     cap_check: dict | None = None
+    wall_ratios: dict | None = None
 
 
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
@@ -157,6 +162,7 @@ def run(
         logger.info("building the forms (compiled on the first run only, then cached: ~6 s)")
     problem, solve = _solve(tagged, scene, start)
     wall = quantities.wall_stress(problem)
+    wall = np.column_stack([wall, wall_ratios.wall_ratios(problem, wall)])
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
@@ -184,6 +190,7 @@ def run(
         rigid,
         inertia,
         flow_pattern=flow,
+        wall_ratios=wall_ratios.section_averages(wall, wall[:, 7:], problem.kin.axisymmetric),
     )
 
 
