@@ -97,6 +97,32 @@ def surcharge(kin: Kinematics, v, q, ds: ufl.Measure) -> ufl.Form:
     return -q * ufl.inner(ufl.FacetNormal(mesh), v) * kin.weight(mesh) * ds
 
 
+def coulomb_slip(kin: Kinematics, u, p, v, mu, mu_w, slip, beta, ds: ufl.Measure) -> ufl.Form:
+    """Coulomb friction on a wall, imposed weakly (Nitsche): the boundary terms of the residual.
+
+    The wall is impermeable (u . n = 0, Nitsche's consistency term and a penalty beta mu / h)
+    and the material slides along it against the traction t = -mu_w <sigma_n> s, with sigma_n
+    = p - n . S . n the wall normal stress (compression positive) and s = u_t / sqrt(|u_t|^2 +
+    slip^2) the regularised slip direction: the Coulomb law wherever |u_t| >> slip (m/s).
+    From -int (sigma n) . v ds with sigma n = -sigma_n n + t:
+
+        int [sigma_n (v . n) + beta mu / h (u . n)(v . n) + mu_w <sigma_n> s . v_t] w ds.
+
+    Units: kPa m^2 (a residual), like the other terms.
+    """
+    mesh = ufl.domain.extract_unique_domain(v)
+    gdim = mesh.geometric_dimension
+    n, h = ufl.FacetNormal(mesh), ufl.CellDiameter(mesh)
+    d = kin.strain_rate(u)
+    stress = 2 * mu * ufl.as_matrix([[d[i, j] for j in range(gdim)] for i in range(gdim)])
+    sigma_n = p - ufl.dot(n, ufl.dot(stress, n))
+    u_n, v_n = ufl.dot(u, n), ufl.dot(v, n)
+    u_t, v_t = u - u_n * n, v - v_n * n
+    direction = u_t / ufl.sqrt(ufl.dot(u_t, u_t) + slip**2)
+    friction = mu_w * ufl.max_value(sigma_n, 0.0) * ufl.dot(direction, v_t)
+    return (sigma_n * v_n + beta * mu / h * u_n * v_n + friction) * kin.weight(mesh) * ds
+
+
 def inertia(kin: Kinematics, rho, u, v, dx: ufl.Measure | None = None) -> ufl.Form:
     """Int rho ((u . grad) u) . v w dx: the convective acceleration, kPa m^2 (rho in kPa s^2/m^2).
 

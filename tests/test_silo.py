@@ -135,7 +135,7 @@ def test_demo_outputs(mpi_tmp_path, capsys):
     }
     assert summary["discharge_unit"] == "m^2/s"
     wall = (out / "wall.csv").read_text().strip().splitlines()
-    assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa,tau_over_sigma_n,K"
+    assert wall[0] == "height_m,x_m,sigma_n_kPa,p_kPa,tau_kPa,slip_m_s,tau_over_sigma_n,K"
     assert set(summary["wall_ratios"]) == {"bin", "hopper"}
     for part in summary["wall_ratios"].values():  # resultant ratios of a rough wall
         assert 0.1 < part["wall_friction"] < 1 and 0.3 < part["K"] < 3

@@ -19,6 +19,7 @@ import pytest
 from silo_dolfinx import quantities
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.mixed_problem import MixedProblem
+from silo_dolfinx.quantities import WALL
 from silo_dolfinx.reports.wall_friction import CASES, analyse
 from silo_dolfinx.simulation import build_mesh, run
 from silo_dolfinx.wall_ratios import mean_vertical_stress, wall_ratios
@@ -54,8 +55,12 @@ def test_the_wall_layer_mobilises_its_simple_shear_ratio():
     a = analyse("phi_w = 20", result)
     b = a["rows"]
     upper = b[:, 0] > result.scene.geometry.junction_height + 0.4  # parallel shear
-    assert b[upper, 7] == pytest.approx(a["shear"][upper], rel=0.02)
-    assert np.all(b[upper, 7] > a["static"][upper])  # the rate term adds to sin(phi_w) p^..
+    assert b[upper, WALL.friction] == pytest.approx(a["shear"][upper], rel=0.02)
+    assert np.all(
+        b[upper, WALL.friction] > a["static"][upper]
+    )  # the rate term adds to sin(phi_w) p^..
     assert np.allclose(
-        wall_ratios(result.problem, result.wall[:, :7]), result.wall[:, 7:], equal_nan=True
+        wall_ratios(result.problem, result.wall[:, : WALL.friction]),
+        result.wall[:, WALL.friction :],
+        equal_nan=True,
     )

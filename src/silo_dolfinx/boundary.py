@@ -2,11 +2,13 @@
 
 Zero normal velocity on the axis, the scene's prescribed data on their facet groups, and no
 slip on the floor (if the mesh has one) and on the wall last, so that they win at shared
-corners. Velocities in m/s.
+corners; the Coulomb wall (``--wall-friction coulomb``) is imposed weakly instead (its terms
+here, its form in :mod:`silo_dolfinx.forms.terms`). Velocities in m/s.
 """
 
 from __future__ import annotations
 
+import ufl
 from dolfinx import fem
 
 from .meshes.groups import TaggedMesh
@@ -39,5 +41,28 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     bcs = [condition(space.sub(0), "axis")]
     bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
     bcs += [condition(space, name) for name in ("floor",) if tagged.has(name)]
-    bcs.append(condition(space, "wall"))
+    if scene.wall_friction != "coulomb":  # the Coulomb wall is a weak condition (forms)
+        bcs.append(condition(space, "wall"))
     return bcs
+
+
+#: Nitsche penalty of the Coulomb wall's u . n = 0, times mu / h (dimensionless).
+NITSCHE_PENALTY = 100.0
+
+
+def coulomb_wall(tagged: TaggedMesh, scene: Scene) -> tuple | None:
+    """(mu_w, slip velocity, Nitsche penalty, wall measure) of the Coulomb wall; None: no slip.
+
+    The arguments of :func:`silo_dolfinx.forms.terms.coulomb_slip` after (kin, u, p, v, mu),
+    as Constants so that the forms are compiled once.
+    """
+    if scene.wall_friction != "coulomb":
+        return None
+    mesh = tagged.mesh
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=tagged.facet_tags)
+    return (
+        fem.Constant(mesh, scene.wall_friction_coefficient),
+        fem.Constant(mesh, float(scene.slip_velocity)),
+        fem.Constant(mesh, NITSCHE_PENALTY),
+        ds(tagged.groups["wall"][1]),
+    )

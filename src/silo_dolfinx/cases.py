@@ -81,6 +81,8 @@ SCENE_KEYS = {
     "g": "gravity",
     "inertia": "inertia",
     "top_pressure": "top_pressure",
+    "wall_friction": "wall_friction",
+    "slip_velocity": "slip_velocity",
 }
 REGULARISATION_KEYS = tuple(f.name for f in dataclasses.fields(Regularisation))
 NUMERICS_KEYS = tuple(f.name for f in dataclasses.fields(Numerics))

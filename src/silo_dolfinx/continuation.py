@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from .history import SolveResult
 from .mixed_problem import MixedProblem
@@ -34,6 +36,9 @@ RATIO = 100.0
 STAGE_RTOL = 1e-4
 #: Smallest ratio between two stages before the continuation gives up.
 MIN_RATIO = 1.5
+#: Slip velocity of the first stage of a Coulomb wall, m/s, and the ratio between stages.
+START_SLIP = 0.01
+SLIP_RATIO = math.sqrt(10.0)
 #: Step limit of a warm-started stage: one that has not converged by then is retried with a
 #: smaller ratio (a converging stage took 3-15 steps in the flat-silo runs).
 STAGE_STEPS = 25
@@ -64,6 +69,8 @@ def solve_cell_mean(
     so.
     """
     if not (num.continuation == "floor" and scene_floor(problem) < START_FLOOR):
+        if slip_of(problem) < START_SLIP:
+            return solve_continued(problem, num, SLIP)
         return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
     if start is None:
         return solve_continued(problem, num)
@@ -83,48 +90,92 @@ def solve_cell_mean(
     return first
 
 
-def solve_continued(problem: MixedProblem, num: Numerics) -> SolveResult:
-    """The default solver, continued in the floor from START_FLOOR to the scene's (collective).
+@dataclass(frozen=True)
+class Parameter:
+    """A parameter a continuation lowers stage by stage to the scene's value.
+
+    Attributes:
+        name: its name in the record (``floor``, ``slip``).
+        unit: its unit.
+        start: the value of the first stage (if the scene's is below it).
+        ratio: the ratio between two stages.
+        value: the scene's value of a problem.
+        set: sets the value in the problem's compiled Constants.
+    """
+
+    name: str
+    unit: str
+    start: float
+    ratio: float
+    value: Callable[[MixedProblem], float]
+    set: Callable[[MixedProblem, float], None]
+
+
+def slip_of(problem: MixedProblem) -> float:
+    """The slip velocity of the problem's Coulomb wall, m/s (inf: no Coulomb wall)."""
+    return problem.scene.slip_velocity if problem.slip_constant is not None else math.inf
+
+
+def set_slip(problem: MixedProblem, value: float) -> None:
+    """Set the Coulomb wall's slip velocity (a compiled Constant), m/s."""
+    problem.slip_constant.value = value
+
+
+#: The viscosity floor (the mu(I) law's outlet flow).
+FLOOR = Parameter("floor", "kPa s", START_FLOOR, RATIO, scene_floor, set_floor)
+#: The Coulomb wall's slip velocity: a wall where the material nearly sticks (phi_w close to
+#: phi) is reached from a smoother slip law (measured: silo r = 8, phi_w = 33 deg, 1e-3 m/s
+#: direct diverges; 0.01 -> 0.003 -> 0.001 m/s converges in 30 + 9 + 8 steps).
+SLIP = Parameter("slip", "m/s", START_SLIP, SLIP_RATIO, slip_of, set_slip)
+
+
+def solve_continued(
+    problem: MixedProblem, num: Numerics, parameter: Parameter = FLOOR
+) -> SolveResult:
+    """The default solver, continued in a parameter from its start to the scene's (collective).
 
     Returns one record of all stages; its stop and reason are those of the last stage, with
-    the floors the continuation went through (and where it stopped, if it did).
+    the values the continuation went through (and where it stopped, if it did).
     """
-    target = scene_floor(problem)
-    floor = max(START_FLOOR, target)
-    set_floor(problem, floor)
-    record = _stage(problem, num, num.mu0, floor, target)
-    stages, ratio, done = [floor], RATIO, floor <= target
+    par = parameter
+    target = par.value(problem)
+    value = max(par.start, target)
+    par.set(problem, value)
+    record = _stage(problem, num, num.mu0, value, target)
+    stages, ratio, done = [value], par.ratio, value <= target
     failed = not record.converged
     saved = problem.w.x.array.copy()
     while not (done or failed):
-        nxt = max(target, floor / ratio)
-        set_floor(problem, nxt)
+        nxt = max(target, value / ratio)
+        par.set(problem, nxt)
         stage = _stage(problem, num, None, nxt, target)
         _append(record, stage)
         if stage.converged:
-            floor, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
-            stages.append(floor)
+            value, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
+            stages.append(value)
             continue
         ratio = math.sqrt(ratio)
         problem.w.x.array[:] = saved
         problem.w.x.scatter_forward()
         failed = ratio < MIN_RATIO
         if problem.comm.rank == 0 and not failed:
-            logger.info("continuation: floor %.3g kPa s failed, ratio now %.3g", nxt, ratio)
+            logger.info(
+                "continuation: %s %.3g %s failed, ratio now %.3g", par.name, nxt, par.unit, ratio
+            )
     done = done and record.converged
-    set_floor(problem, target)
+    par.set(problem, target)
     path = " -> ".join(f"{f:.3g}" for f in stages)
     if not done:
-        record.reason += f"; the floor continuation stopped at {floor:.3g} kPa s ({path})"
+        record.reason += f"; the {par.name} continuation stopped at {value:.3g} {par.unit} ({path})"
         problem.finalise_fields()
     else:
-        record.reason += f" (floor continuation {path} kPa s)"
+        record.reason += f" ({par.name} continuation {path} {par.unit})"
     return record
 
 
-def _stage(problem, num: Numerics, mu0, floor: float, target: float) -> SolveResult:
-    """One stage: the default solver at a floor (from mu0, or warm from the state: None)."""
-    rtol = num.rtol if floor <= target else max(STAGE_RTOL, num.rtol)
+def _stage(problem, num: Numerics, mu0, value: float, target: float) -> SolveResult:
+    """One stage: the default solver at a value (from mu0, or warm from the state: None)."""
+    rtol = num.rtol if value <= target else max(STAGE_RTOL, num.rtol)
     steps = num.max_iterations if mu0 is not None else min(num.max_iterations, STAGE_STEPS)
     return solve_newton(problem, mu0, rtol, num.atol, steps, num.newton)
 

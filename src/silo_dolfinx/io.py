@@ -88,8 +88,17 @@ def _git_commit() -> str | None:
 
 
 #: The wall.csv columns and the rows of :attr:`RunResult.wall` they hold (not the normal).
-WALL_COLUMNS = ["height_m", "x_m", "sigma_n_kPa", "p_kPa", "tau_kPa", "tau_over_sigma_n", "K"]
-WALL_KEPT = [0, 1, 2, 3, 4, 7, 8]
+WALL_COLUMNS = [
+    "height_m",
+    "x_m",
+    "sigma_n_kPa",
+    "p_kPa",
+    "tau_kPa",
+    "slip_m_s",
+    "tau_over_sigma_n",
+    "K",
+]
+WALL_KEPT = [0, 1, 2, 3, 4, quantities.WALL.slip, quantities.WALL.friction, quantities.WALL.K]
 
 
 def _blank_nan(rows: np.ndarray) -> list[list]:

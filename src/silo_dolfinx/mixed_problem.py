@@ -25,8 +25,8 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from . import field_split
-from .boundary import velocity_bcs
+from . import field_split, frozen
+from .boundary import coulomb_wall, velocity_bcs
 from .cell_law import CellLaw, CellMean
 from .forms import mixed, terms
 from .forms.kinematics import Kinematics
@@ -34,10 +34,6 @@ from .linear_solver import LinearSolver
 from .meshes.groups import FACET_GROUPS, TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
-
-#: Newton steps at frozen viscosity with inertia: a limit, not a stop (the outer solver's
-#: residual, which includes the convective term, decides convergence).
-FROZEN_MAX_STEPS = 12
 
 
 class MixedProblem:
@@ -115,6 +111,10 @@ class MixedProblem:
             ds = ufl.Measure("ds", domain=mesh, subdomain_data=self.tagged.facet_tags)
             top = fem.Constant(mesh, float(scene.top_pressure))
             self.load_ufl += terms.surcharge(kin, v, top, ds(self.tagged.groups["top"][1]))
+        #: Coulomb wall: (mu_w, slip velocity, penalty, wall measure); None: no-slip wall.
+        self._slip = coulomb_wall(self.tagged, scene)
+        #: F is nonlinear in w at frozen mu: with inertia, or with the Coulomb wall.
+        self.state_nonlinear = self.inertia is not None or self._slip is not None
         F = self.residual_form(self.mu)
         #: The viscosity in the stress, kPa s: the DG0 field here (the law at the points with
         #: the pointwise option, :mod:`silo_dolfinx.pointwise`).
@@ -132,13 +132,21 @@ class MixedProblem:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, ufl.TrialFunction(Q)))
             self.dM_dw = fem.form(ufl.derivative(self.law.mean_form, self.w, dw))
 
+    @property
+    def slip_constant(self) -> fem.Constant | None:
+        """The Coulomb wall's slip velocity as a compiled Constant, m/s (None: no-slip wall)."""
+        return None if self._slip is None else self._slip[1]
+
     def residual_form(self, mu) -> ufl.Form:
         """The mixed residual of the state at viscosity ``mu`` (the DG0 field, or the law)."""
         u, p = ufl.split(self.w)
         v, q = ufl.TestFunctions(self.W)
-        return mixed.residual(
+        form = mixed.residual(
             self.kin, u, p, v, q, mu, self.zeta, self.mu_s, self.load_ufl, self.inertia
         )
+        if self._slip is not None:
+            form += terms.coulomb_slip(self.kin, u, p, v, mu, *self._slip)
+        return form
 
     def _build_linear_algebra(self) -> None:
         """Matrix, vectors and linear solver (MUMPS LU by default), created once.
@@ -295,31 +303,8 @@ class MixedProblem:
         return self.R.norm() / self.load_norm
 
     def solve_frozen(self, x: PETSc.Vec, rtol: float = 1e-10) -> int:
-        """X <- S(mu): the (u, p) solution at the current mu (in place); the factorisations made.
-
-        Without inertia F is linear in w at frozen mu: one Newton step from x is exact. With
-        inertia Newton steps (Jacobian dF/dw, convection included) continue from x until
-        ||F(x; mu)|| <= rtol ||f||, until a step fails to halve it (no Newton convergence at this
-        viscosity: the outer solver then goes on from the inexact state) or
-        :data:`FROZEN_MAX_STEPS`; the factorisation kept is that of the last step (the
-        fixed-point Jacobian of the solver uses it).
-        """
-        self.assemble_residual(x, self.R)
-        previous = math.inf
-        for step in range(1, FROZEN_MAX_STEPS + 1):
-            norm = self.R.norm()
-            if step > 1 and (norm <= rtol * self.load_norm or norm > 0.5 * previous):
-                return step - 1
-            previous = norm
-            self._assemble_operators()
-            with self.times("solve"):
-                self.linear.solve(self.R, self._dx)
-            x.axpy(-1.0, self._dx)
-            self.set_state(x)
-            if self.inertia is None:
-                return 1
-            self.assemble_residual(x, self.R)
-        return FROZEN_MAX_STEPS
+        """X <- S(mu): the (u, p) solution at the current mu (:func:`frozen.solve_frozen`)."""
+        return frozen.solve_frozen(self, x, rtol)
 
     def linearise(self, means: np.ndarray | None = None) -> None:
         """Assemble C = dF/dmu and H = dM/dw at the current state and mu.

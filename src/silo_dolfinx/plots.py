@@ -11,6 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .quantities import WALL  # noqa: E402
+
 
 def wall_plot(
     wall: np.ndarray,
@@ -40,7 +42,7 @@ def wall_plot(
     Returns:
         Whether the caption lies inside the figure.
     """
-    panels = wall.shape[1] > 8
+    panels = wall.shape[1] > WALL.K
     fig, axes = plt.subplots(
         1,
         2 if panels else 1,
@@ -82,13 +84,16 @@ def _ratio_panel(ax, wall, junction_height, friction_given, k_reference) -> None
     """Mobilised wall friction tau / sigma_n and lateral ratio K against height."""
     if junction_height is not None:
         ax.axhline(junction_height, color="0.7", lw=0.8, ls=":")
-    ax.plot(wall[:, 7], wall[:, 0], "o-", ms=3, color="C3", label=r"$\tau / \sigma_n$")
-    ax.plot(wall[:, 8], wall[:, 0], "s-", ms=3, color="C4", label=r"$K = \sigma_n / \bar\sigma_v$")
+    ax.plot(wall[:, WALL.friction], wall[:, 0], "o-", ms=3, color="C3", label=r"$\tau / \sigma_n$")
+    ax.plot(
+        wall[:, WALL.K], wall[:, 0], "s-", ms=3, color="C4", label=r"$K = \sigma_n / \bar\sigma_v$"
+    )
     if friction_given is not None:
         ax.axvline(friction_given, color="C3", ls="--", lw=1, label=r"given $\tan\phi_w$")
     if k_reference is not None:
         ax.axvline(k_reference, color="C4", ls="--", lw=1, label="EN 1991-4 K = 1.1(1 − sin φ)")
-    finite = wall[:, 7:9][np.isfinite(wall[:, 7:9])]
+    ratios = wall[:, [WALL.friction, WALL.K]]
+    finite = ratios[np.isfinite(ratios)]
     high = min(2.0, float(finite.max())) if finite.size else 1.0
     ax.set_xlim(0.0, max(1.05 * high, 1.1 * (friction_given or 0), 1.1 * (k_reference or 0)))
     ax.set_xlabel("mobilised wall friction, lateral pressure ratio")

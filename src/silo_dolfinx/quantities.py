@@ -8,9 +8,11 @@ depth, full width) or m^3/s (axisymmetric).
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 from mpi4py import MPI
 
+import dolfinx.la
 import dolfinx.mesh
 import numpy as np
 import ufl
@@ -19,6 +21,10 @@ from dolfinx import fem
 from .forms import terms
 from .meshes.groups import cell_nodes
 from .protocols import SolvedProblem
+
+#: Columns of the wall rows: those of :func:`wall_stress`, then the two ratios of
+#: :func:`silo_dolfinx.wall_ratios.wall_ratios` (tau / sigma_n and K) that a run appends.
+WALL = SimpleNamespace(height=0, x=1, sigma_n=2, p=3, tau=4, n_y=5, dii=6, slip=7, friction=8, K=9)
 
 
 def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
@@ -33,14 +39,17 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     p (eq. 46) and S = 2 mu D(u) are the averages over the 4 reduced Gauss points of the cell
     on the wall (a wall-layer cell), the points where the penalty solution is accurate; n is the
     facet's outward normal. Pointwise values on the wall itself carry the checkerboard mode of
-    div u that the reduced rule does not see, times mu.
+    div u that the reduced rule does not see, times mu. With the Coulomb wall the wall cell is
+    bulk material, across which the shear varies: there p, sigma_n and tau are the means over
+    the wall facet itself (:func:`facet_tractions`), the traction the weak condition sets.
 
     Returns:
-        Array of rows (height y, distance x from the axis, sigma_n, p, tau, n_y, D_II) at the
-        facet midpoints, sorted by height; tau = t.S.n is the wall shear traction on the
-        material along the upward wall tangent t (kPa; positive where the wall holds back a
-        downward flow), n_y the vertical component of the outward normal (0 on a vertical wall)
-        and D_II (1/s^2) the wall cell's, averaged as S.
+        Array of rows (height y, distance x from the axis, sigma_n, p, tau, n_y, D_II, slip)
+        at the facet midpoints, sorted by height (columns :data:`WALL`); tau = t.S.n is the
+        wall shear traction on the material along the upward wall tangent t (kPa; positive
+        where the wall holds back a downward flow), n_y the vertical component of the outward
+        normal (0 on a vertical wall), D_II (1/s^2) the wall cell's, averaged as S, and slip
+        = t.u at the facet midpoint (m/s; 0 on a no-slip wall, < 0 sliding down).
     """
     mesh = problem.tagged.mesh
     tdim, gdim = mesh.topology.dim, mesh.geometry.dim
@@ -67,11 +76,50 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     )
     dii = rate.eval(mesh, cells).reshape(cells.size, -1).mean(axis=1) if cells.size else s[:, 0, 0]
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
+    at = np.zeros((cells.size, 3))
+    at[:, :gdim] = mid
+    u = problem.u.eval(at, cells) if cells.size else np.zeros((0, gdim))
+    slip = np.einsum("fi,fi->f", tangent, u)
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
     tau = np.einsum("fi,fij,fj->f", tangent, s, normal)
+    if problem.scene.wall_friction == "coulomb":
+        p, sigma_n, tau = facet_tractions(problem, cells)
     return _gather_sorted(
-        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii]
+        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii, slip]
     )
+
+
+def facet_tractions(problem: SolvedProblem, cells: np.ndarray):
+    """Means over each cell's wall facet of p, sigma_n = p - n.S.n and tau = t.S.n, kPa.
+
+    ``cells`` are the (local) cells of the wall facets, one facet each; t is the upward wall
+    tangent. Assembled as DG0-tested facet integrals (collective).
+    """
+    mesh = problem.tagged.mesh
+    gdim = mesh.geometry.dim
+    Q = problem.mu.function_space
+    psi = ufl.TestFunction(Q)
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=problem.tagged.facet_tags)
+    ds = ds(problem.tagged.groups["wall"][1])
+    n = ufl.FacetNormal(mesh)
+    t = ufl.sign(n[0]) * ufl.as_vector([-n[1], n[0]]) if gdim == 2 else None
+    d = problem.kin.strain_rate(problem.u)
+    stress = (
+        2
+        * problem.viscosity_ufl
+        * ufl.as_matrix([[d[i, j] for j in range(gdim)] for i in range(gdim)])
+    )
+    p = ufl.split(problem.w)[1]
+    sn = ufl.dot(stress, n)
+    out = []
+    for integrand in (1.0, p, p - ufl.dot(n, sn), ufl.dot(t, sn)):
+        f = fem.Function(Q)
+        fem.assemble_vector(f.x.array, fem.form(psi * integrand * ds))
+        f.x.scatter_reverse(dolfinx.la.InsertMode.add)
+        f.x.scatter_forward()
+        out.append(f.x.array[Q.dofmap.list[cells, 0]])
+    length = np.where(out[0] > 0, out[0], 1.0)
+    return tuple(v / length for v in out[1:])
 
 
 def facet_frames(mesh, facets: np.ndarray, cells: np.ndarray):

@@ -223,6 +223,10 @@ class Numerics:
             raise RangeError("max_iterations", self.max_iterations, "an integer >= 1")
 
 
+#: How the wall holds the material back (``--wall-friction``).
+WALL_FRICTIONS = ("layer", "coulomb")
+
+
 @dataclass(frozen=True)
 class Scene:
     """Everything that defines one run.
@@ -246,6 +250,16 @@ class Scene:
         inertia: on: keep the convective acceleration rho (u . grad) u in the momentum balance;
             off (the paper, Sec. 3: slow flow) drops it. Every run reports the outlet Froude
             number v^2 / (g D) that says whether dropping it holds (it does for Fr << 1).
+        wall_friction: layer (the paper): no slip on the wall and a layer of wall elements
+            with the wall friction angle, whose mobilised tau / sigma_n depends on the pressure
+            and the rate (the wall-friction report in docs/design); coulomb: the material
+            slides along the wall with tau = tan(phi_w) sigma_n (Coulomb friction imposed
+            weakly, Nitsche), and the wall-layer cells take the bulk law.
+        slip_velocity: the slip speed below which the Coulomb friction is regularised, m/s,
+            in (0, 1e-2]: the mobilised ratio is tan(phi_w) |u_t| / sqrt(|u_t|^2 + slip^2),
+            within 1 % of tan(phi_w) where the wall slip exceeds 7 times it.
+        wall_friction_angle: the Coulomb wall's phi_w, degrees, for a scene without a wall
+            layer (None: the wall layer's friction angle, else the bulk's).
     """
 
     name: str
@@ -259,8 +273,17 @@ class Scene:
     prescribed: dict[str, VelocityData] = field(default_factory=dict)
     inertia: bool = False
     top_pressure: float = 0.0
+    wall_friction: str = field(default="layer", metadata={"choices": WALL_FRICTIONS})
+    slip_velocity: float = 1e-3
+    wall_friction_angle: float | None = None
 
     def __post_init__(self):
+        if self.wall_friction not in WALL_FRICTIONS:
+            raise RangeError("wall_friction", self.wall_friction, " or ".join(WALL_FRICTIONS))
+        if not (math.isfinite(self.slip_velocity) and 0 < self.slip_velocity <= 1e-2):
+            raise RangeError("slip_velocity", self.slip_velocity, "0 < slip_velocity <= 0.01 m/s")
+        if self.wall_friction == "coulomb":
+            self._check_coulomb()
         if not (math.isfinite(self.top_pressure) and self.top_pressure >= 0):
             raise RangeError("top_pressure", self.top_pressure, "top_pressure >= 0 (kPa)")
         if not isinstance(self.inertia, bool):
@@ -291,6 +314,30 @@ class Scene:
             what = "is a folder, not a gmsh .msh file" if path.is_dir() else "does not exist"
             raise FileNotFoundError(f"mesh file {str(path)!r} (--mesh) {what}")
 
+    def _check_coulomb(self) -> None:
+        """The Coulomb wall needs the mixed problem and a wall friction angle."""
+        if self.numerics.solver == "picard":
+            raise RangeError(
+                "wall_friction", "coulomb", "layer with --solver picard (the paper's iteration)"
+            )
+        angle = self.wall_friction_angle
+        if angle is not None and not (math.isfinite(angle) and 0 < angle < 90):
+            raise RangeError("wall_friction_angle", angle, "0 < wall_friction_angle < 90 deg")
+        try:
+            self.wall_friction_coefficient
+        except ValueError:
+            raise RangeError(
+                "wall_friction", "coulomb", "layer for a law without a friction angle"
+            ) from None
+
+    @property
+    def wall_friction_coefficient(self) -> float:
+        """Mu_w = tan(phi_w) of the wall: its own angle, the wall layer's, else the bulk's."""
+        angle = self.wall_friction_angle
+        if angle is None:
+            angle = (self.wall or self.bulk).friction_angle_deg
+        return math.tan(math.radians(angle))
+
     @property
     def rho_g(self) -> float:
         """Unit weight rho g, kPa/m."""
@@ -304,8 +351,13 @@ class Scene:
 
     @property
     def materials(self) -> dict[str, Material]:
-        """The material of each cell group: ``bulk``, and ``wall_layer`` if there is one."""
-        return {"bulk": self.bulk, **({"wall_layer": self.wall} if self.wall else {})}
+        """The material of each cell group: ``bulk``, and ``wall_layer`` if there is one.
+
+        With the Coulomb wall the wall-layer cells are bulk material: the wall friction acts
+        on the wall itself.
+        """
+        layer = self.bulk if self.wall_friction == "coulomb" else self.wall
+        return {"bulk": self.bulk, **({"wall_layer": layer} if self.wall else {})}
 
     @property
     def cell_groups(self) -> tuple[str, ...]:
@@ -326,7 +378,15 @@ class Scene:
 
         out = {
             k: plain(getattr(self, k))
-            for k in ("kinematics", "density", "gravity", "inertia", "top_pressure")
+            for k in (
+                "kinematics",
+                "density",
+                "gravity",
+                "inertia",
+                "top_pressure",
+                "wall_friction",
+                "slip_velocity",
+            )
         }
         out["rho_g_kPa_per_m"] = self.rho_g
         if isinstance(self.geometry, str | Path):

@@ -49,8 +49,9 @@ class RunResult:
         scene: the scene that was run.
         problem: the discrete problem holding the fields u, p, mu.
         solve: convergence record of the nonlinear solve.
-        wall: rows (height m, x m, sigma_n kPa, p kPa, tau kPa, n_y, D_II 1/s^2, tau / sigma_n,
-            K) along the wall, sorted by height (:func:`quantities.wall_stress`,
+        wall: rows (height m, x m, sigma_n kPa, p kPa, tau kPa, n_y, D_II 1/s^2, slip m/s,
+            tau / sigma_n, K) along the wall, sorted by height (columns
+            :data:`quantities.WALL` (:func:`quantities.wall_stress`,
             :func:`wall_ratios.wall_ratios`; NaN where a ratio has no meaning).
         axis: rows (height m, u_y m/s) on the symmetry axis, sorted by height.
         qoi: quantities of interest (see :func:`quantities.quantities_of_interest`).
@@ -190,7 +191,9 @@ def run(
         rigid,
         inertia,
         flow_pattern=flow,
-        wall_ratios=wall_ratios.section_averages(wall, wall[:, 7:], problem.kin.axisymmetric),
+        wall_ratios=wall_ratios.section_averages(
+            wall, wall[:, quantities.WALL.friction :], problem.kin.axisymmetric
+        ),
     )
 
 

@@ -21,6 +21,7 @@ from dolfinx import fem
 
 from .forms import terms
 from .protocols import SolvedProblem
+from .quantities import WALL
 
 #: Sample points across a section for its mean vertical stress (midpoint rule; the DG0 cell
 #: values are piecewise constant, so the mean is exact to one cell width over this count).
@@ -84,7 +85,7 @@ def wall_ratios(problem: SolvedProblem, wall: np.ndarray) -> np.ndarray:
 
     Args:
         problem: the solved problem.
-        wall: rows (height, x, sigma_n, p, tau, n_y, D_II) of
+        wall: rows (height, x, sigma_n, p, tau, n_y, D_II, slip) of
             :func:`silo_dolfinx.quantities.wall_stress`.
 
     Returns:
@@ -92,7 +93,10 @@ def wall_ratios(problem: SolvedProblem, wall: np.ndarray) -> np.ndarray:
         K on a horizontal facet or where sigma_n or the section's mean vertical stress is not
         positive.
     """
-    heights, reaches, sigma_n, tau, n_y = (wall[:, i] for i in (0, 1, 2, 4, 5))
+    c = WALL
+    heights, reaches, sigma_n, tau, n_y = (
+        wall[:, i] for i in (c.height, c.x, c.sigma_n, c.tau, c.n_y)
+    )
     mean_v = mean_vertical_stress(problem, heights, np.abs(reaches))
     with np.errstate(divide="ignore", invalid="ignore"):
         friction = np.where(sigma_n > 0, tau / sigma_n, np.nan)
@@ -111,7 +115,8 @@ def section_averages(wall: np.ndarray, ratios: np.ndarray, axisymmetric: bool) -
     r in an axisymmetric scene (the ring's circumference). Keys ``bin`` and ``hopper``, each
     with ``wall_friction`` and ``K`` (None when the scene has no such wall).
     """
-    heights, x, sigma_n, tau, n_y = (wall[:, i] for i in (0, 1, 2, 4, 5))
+    c = WALL
+    heights, x, sigma_n, tau, n_y = (wall[:, i] for i in (c.height, c.x, c.sigma_n, c.tau, c.n_y))
     mean_v = sigma_n / ratios[:, 1]
     out = {}
     for name, part in (

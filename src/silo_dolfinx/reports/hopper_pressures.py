@@ -9,6 +9,7 @@ bin-hopper transition. Units: m, kPa.
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 from mpi4py import MPI
@@ -20,6 +21,9 @@ from ..companions import run_with_error_bar
 from ..io import wall_figure
 from ..standards import HOPPER_DISCHARGE, SHALLOW_HOPPER, reference_curves
 from ..tables import markdown_table
+
+#: The paper's wall layer and the Coulomb wall of [walls], each case with both.
+WALLS = ("layer", "coulomb")
 
 #: name -> (case, overrides): the paper's silo and hopper, and a designer's steel silo (a
 #: cylindrical bin over a 25 deg cone, phi = 30 deg, phi_w = 20 deg, rho = 1500 kg/m^3).
@@ -44,14 +48,14 @@ CASES = {
 def run_cases(out: Path, refinement: int = 4, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dict]:
     """Solve every case, write its figure into ``out``; one row per case (rank 0 writes)."""
     rows = []
-    for name, (case, params) in CASES.items():
-        scene = case_scene(case, refinement=refinement, **params)
+    for (name, (case, params)), wall in itertools.product(CASES.items(), WALLS):
+        scene = case_scene(case, refinement=refinement, wall_friction=wall, **params)
         r = run_with_error_bar(scene, comm)
         refs, note = reference_curves(scene)
         q, e = r.qoi, r.qoi_error or {}
-        png = name.replace(" ", "_") + ".png"
+        png = f"{name.replace(' ', '_')}_{wall}.png"
         if comm.rank == 0:
-            wall_figure(r, out / png, f"{name}: ")
+            wall_figure(r, out / png, f"{name}, {wall} wall: ")
         en = {label: (y, kpa) for label, y, kpa in refs}
         discharge = [v for k, v in en.items() if "discharge" in k]
         en_peak = max(float(np.max(kpa)) for _, kpa in discharge) if discharge else np.nan
@@ -59,6 +63,8 @@ def run_cases(out: Path, refinement: int = 4, comm: MPI.Comm = MPI.COMM_WORLD) -
         rows.append(
             dict(
                 case=name,
+                wall=wall,
+                friction={k: v["wall_friction"] if v else None for k, v in r.wall_ratios.items()},
                 png=png,
                 converged=r.solve.converged,
                 peak=q["max_wall_stress_kPa"],
@@ -78,25 +84,30 @@ def report(rows: list[dict], refinement: int) -> str:
     lines = [
         "# Wall pressures against EN 1991-4",
         "",
-        f"Refinement {refinement}, default law and mesh, converged to 1e-8, with the error bar "
-        "of the companion mesh (`scripts/hopper_pressures.py`). EN 1991-4 curves: Janssen in "
-        "the bin (filling, and discharge x 1.15) and the slice solution p_n = F p_v in the "
-        "hopper. A steep hopper (eq. 6.1, tan beta < (1 - K) / (2 mu_h)) gets filling, F_f = "
-        "1 - 0.2 / (1 + tan beta / mu_h), and discharge, F_e, the discharge curve starting at "
-        "the transition from the switch value F_e p_vft. A shallow one mobilises only mu_heff "
-        "= (1 - K) / (2 tan beta) (6.26), with F_f, and its discharge loads are its filling "
-        "loads: one curve. The exponent n of p_v is the slice balance S [F (1 + mu cot beta) - "
-        "1]: for a cone the S (F mu cot beta + F) - 2 of Sec. 6.3, with F_f eq. (6.28); in a "
-        "wedge the -2 form would put 1.9 to 5.8 times the weight on the walls (tested). I could "
-        "not consult the standard's text here: (6.1) and (6.28) are as Dlubal's worked example "
-        "states them (knowledge-base article 001450); (6.26), F_f, F_e and the shallow "
-        "discharge rule agree with two public implementations (sthanhe/engMan `Silo.m`, "
-        "keipalahniuk/silo-calcs); all forms are those stated in `silo_dolfinx.standards`.",
+        f"Refinement {refinement}, default law and mesh, converged to 1e-8, with the error bar"
+        " of the companion mesh (`scripts/hopper_pressures.py`), each case with the paper's "
+        "wall layer and with the Coulomb wall (`--wall-friction coulomb`, tau = tan(phi_w) "
+        "sigma_n where the wall slides; docs/design/wall_friction.md). EN 1991-4 curves: "
+        "Janssen in the bin (filling, and discharge x 1.15) and the slice solution p_n = F "
+        "p_v in the hopper. A steep hopper (eq. 6.1, tan beta < (1 - K) / (2 mu_h)) gets "
+        "filling, F_f = 1 - 0.2 / (1 + tan beta / mu_h), and discharge, F_e, the discharge "
+        "curve starting at the transition from the switch value F_e p_vft. A shallow one "
+        "mobilises only mu_heff = (1 - K) / (2 tan beta) (6.26), with F_f, and its discharge "
+        "loads are its filling loads: one curve. The exponent n of p_v is the slice balance S"
+        " [F (1 + mu cot beta) - 1]: for a cone the S (F mu cot beta + F) - 2 of Sec. 6.3, "
+        "with F_f eq. (6.28); in a wedge the -2 form would put 1.9 to 5.8 times the weight on"
+        " the walls (tested). I could not consult the standard's text here: (6.1) and (6.28) "
+        "are as Dlubal's worked example states them (knowledge-base article 001450); (6.26), "
+        "F_f, F_e and the shallow discharge rule agree with two public implementations "
+        "(sthanhe/engMan `Silo.m`, keipalahniuk/silo-calcs); all forms are those stated in "
+        "`silo_dolfinx.standards`.",
         "",
     ]
     body = [
         [
             r["case"],
+            r["wall"],
+            " / ".join(f"{v:.2f}" if v is not None else "-" for v in r["friction"].values()),
             f"{r['peak']:.3f} +- {r['peak_error']:.2g}",
             f"{r['height']:.2f}",
             f"{r['en_discharge_peak']:.3f}",
@@ -108,6 +119,8 @@ def report(rows: list[dict], refinement: int) -> str:
     lines += markdown_table(
         [
             "case",
+            "wall",
+            "mobilised tau/sigma_n bin / hopper",
             "model peak sigma_n kPa",
             "at m",
             "EN discharge peak kPa",
@@ -117,5 +130,6 @@ def report(rows: list[dict], refinement: int) -> str:
         body,
     )
     for r in rows:
-        lines += ["", f"## {r['case']}", "", r["note"], "", f"![{r['case']}]({r['png']})"]
+        title = f"{r['case']}, {r['wall']} wall"
+        lines += ["", f"## {title}", "", r["note"], "", f"![{title}]({r['png']})"]
     return "\n".join(lines) + "\n"

@@ -16,6 +16,7 @@ from mpi4py import MPI
 import numpy as np
 
 from ..cases import case_scene
+from ..quantities import WALL as C
 from ..simulation import run
 from ..standards import lateral_pressure_ratio
 from ..tables import markdown_table
@@ -51,7 +52,7 @@ def bin_rows(result) -> dict:
     mesh = result.problem.tagged.mesh
     top = result.problem.comm.allreduce(float(mesh.geometry.x[:, 1].max()), op=MPI.MAX)
     w = result.wall
-    part = (np.abs(w[:, 5]) < VERTICAL) & np.isfinite(w[:, 8])
+    part = (np.abs(w[:, C.n_y]) < VERTICAL) & np.isfinite(w[:, C.K])
     b = w[part][::-1]
     scene = result.scene
     reach = float(np.abs(b[0, 1]))
@@ -76,22 +77,27 @@ def analyse(name: str, result) -> dict:
     wall = scene.wall or scene.bulk
     mu_w = math.tan(math.radians(wall.friction_angle_deg))
     k_en = lateral_pressure_ratio(phi)
-    rate = 2 * np.sqrt(b[:, 6])  # gdot = 2 sqrt(D_II) in simple shear
-    shear = simple_shear_friction(wall, b[:, 3], rate, s["kinematics"])
+    rate = 2 * np.sqrt(b[:, C.dii])  # gdot = 2 sqrt(D_II) in simple shear
+    layer = scene.wall_friction == "layer"
+    shear = simple_shear_friction(wall, b[:, 3], rate, s["kinematics"]) if layer else None
     static = math.sin(math.radians(wall.friction_angle_deg)) * b[:, 3] ** ((wall.m - 1) / 2)
     args = (b[:, 0], s["top"])
     scales = (s["hydraulic_radius"], s["unit_weight"], s["top_pressure"])
     ones = np.ones(b.shape[0])
     closure = {
-        "model K, model mu": janssen_closure(*args, b[:, 7], b[:, 8], *scales),
+        "model K, model mu": janssen_closure(*args, b[:, C.friction], b[:, C.K], *scales),
         "EN K, EN mu": janssen_closure(*args, mu_w * ones, k_en * ones, *scales),
-        "model K, EN mu": janssen_closure(*args, mu_w * ones, b[:, 8], *scales),
-        "EN K, model mu": janssen_closure(*args, b[:, 7], k_en * ones, *scales),
+        "model K, EN mu": janssen_closure(*args, mu_w * ones, b[:, C.K], *scales),
+        "EN K, model mu": janssen_closure(*args, b[:, C.friction], k_en * ones, *scales),
     }
     judged = (s["top"] - b[:, 0]) > SURFACE_SHARE * (s["top"] - s["bottom"])
     error = closure["model K, model mu"] / b[:, 2] - 1
     return dict(
         name=name,
+        wall_friction=scene.wall_friction,
+        sliding=sliding_deviation(result),
+        iterations=result.solve.iterations,
+        seconds=result.wall_time_s,
         ncells=result.problem.tagged.num_cells,
         converged=result.solve.converged,
         mu_w=mu_w,
@@ -107,17 +113,121 @@ def analyse(name: str, result) -> dict:
         closure_max_error=float(np.max(np.abs(error[judged]))),
         judged_from=float(b[judged, 0].max()),
         averages=result.wall_ratios["bin"],
+        hopper=result.wall_ratios["hopper"],
+        qoi=result.qoi,
     )
 
 
+def sliding_deviation(result) -> dict:
+    """Where the wall slides (|slip| > 10 slip speeds, corner facets left out), tau/sigma_n.
+
+    Corner facets (at the outlet, at a bend of the wall, at the free surface) hold a change of
+    sigma_n's sign or of the wall's direction along the facet. Returns the share of the wall's
+    facets that slide and the largest |tau/sigma_n / tan(phi_w) - 1| over them (None where
+    nothing slides or the wall does not slip).
+    """
+    w, scene = result.wall, result.scene
+    if scene.wall_friction != "coulomb":
+        return {"share": 0.0, "max_deviation": None}
+    sliding = np.abs(w[:, C.slip]) > 10 * scene.slip_velocity
+    bend = np.flatnonzero(np.diff(np.abs(w[:, C.n_y]) < VERTICAL))
+    sliding[[0, -1, *bend, *(bend + 1)]] = False
+    dev = np.abs(w[sliding, C.friction] / scene.wall_friction_coefficient - 1)
+    return {
+        "share": float(np.count_nonzero(sliding) / w.shape[0]),
+        "max_deviation": float(dev.max()) if dev.size else None,
+    }
+
+
+#: The two walls: the paper's layer and the Coulomb wall ([walls] item 3).
+WALLS = ("layer", "coulomb")
+
+
 def run_cases(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[tuple[dict, tuple]]:
-    """Solve every case at ``refinement``; (analysis, table heights) per case."""
+    """Solve every case with both walls at ``refinement``; (analysis, table heights) each."""
     out = []
     for name, (case, params, heights) in CASES.items():
-        result = run(case_scene(case, refinement=refinement, **params), comm)
-        out.append((analyse(name, result), heights))
-        del result
+        for wall in WALLS:
+            scene = case_scene(case, refinement=refinement, wall_friction=wall, **params)
+            result = run(scene, comm)
+            out.append((analyse(f"{name}, {wall} wall", result), heights))
+            del result
     return out
+
+
+def solver_rows(levels: tuple[int, ...], comm: MPI.Comm = MPI.COMM_WORLD) -> list[dict]:
+    """Steps, time and the mobilised friction of both walls per case and refinement."""
+    rows = []
+    for name, (case, params, _) in CASES.items():
+        for r in levels:
+            for wall in WALLS:
+                result = run(case_scene(case, refinement=r, wall_friction=wall, **params), comm)
+                parts = result.wall_ratios
+                rows.append(
+                    dict(
+                        case=name,
+                        refinement=r,
+                        wall=wall,
+                        converged=result.solve.converged,
+                        iterations=result.solve.iterations,
+                        seconds=result.wall_time_s,
+                        bin=parts["bin"]["wall_friction"] if parts["bin"] else math.nan,
+                        hopper=parts["hopper"]["wall_friction"] if parts["hopper"] else math.nan,
+                        sliding=sliding_deviation(result),
+                        discharge=result.qoi["discharge"],
+                        peak=result.qoi["max_wall_stress_kPa"],
+                    )
+                )
+                del result
+    return rows
+
+
+def solver_section(rows: list[dict]) -> list[str]:
+    """Markdown: both walls side by side, per case and refinement."""
+
+    def dev(r):
+        d = r["sliding"]["max_deviation"]
+        return "-" if d is None else f"{100 * r['sliding']['share']:.0f} % / {100 * d:.1f} %"
+
+    lines = [
+        "## Both walls against refinement",
+        "",
+        "Steps and wall time of the run (default solver, to 1e-8), the mobilised tau/sigma_n "
+        "as resultants of the bin and the hopper wall, and for the Coulomb wall the share of "
+        "wall facets that slide (|slip| > 10 slip speeds, corner facets left out) with the "
+        "largest deviation of their tau/sigma_n from tan(phi_w).",
+        "",
+    ]
+    lines += markdown_table(
+        [
+            "case",
+            "r",
+            "wall",
+            "steps",
+            "s",
+            "bin tau/sigma_n",
+            "hopper tau/sigma_n",
+            "sliding / max deviation",
+            "discharge",
+            "peak sigma_n kPa",
+        ],
+        [
+            [
+                r["case"],
+                r["refinement"],
+                r["wall"],
+                f"{r['iterations']}{'' if r['converged'] else ' (NOT converged)'}",
+                f"{r['seconds']:.1f}",
+                f"{r['bin']:.3f}",
+                f"{r['hopper']:.3f}",
+                dev(r),
+                f"{r['discharge']:.4g}",
+                f"{r['peak']:.2f}",
+            ]
+            for r in rows
+        ],
+    )
+    return lines + [""]
 
 
 def _nearest(rows: np.ndarray, heights: tuple) -> list[int]:
@@ -131,8 +241,9 @@ def case_section(a: dict, heights: tuple) -> list[str]:
     lines = [
         f"## {a['name']}",
         "",
-        f"{a['ncells']} cells, {'converged' if a['converged'] else 'NOT converged'}; wall "
-        f"layer phi_w = {a['phi_w']:.3g} deg (tan = {a['mu_w']:.3f}), m = {a['m']:.3g}, "
+        f"{a['ncells']} cells, {'converged' if a['converged'] else 'NOT converged'} in "
+        f"{a['iterations']} steps; {a['wall_friction']} wall, "
+        f"phi_w = {a['phi_w']:.3g} deg (tan = {a['mu_w']:.3f}), m = {a['m']:.3g}, "
         f"gamma = {a['gamma']:.3g} 1/(kPa s); EN 1991-4 K = 1.1 (1 - sin phi) = "
         f"{a['k_en']:.3f}. Bin resultants: tau/sigma_n {a['averages']['wall_friction']:.3f}, K "
         f"{a['averages']['K']:.3f}.",
@@ -143,6 +254,7 @@ def case_section(a: dict, heights: tuple) -> list[str]:
             "height m",
             "p kPa",
             "shear rate 1/s",
+            "slip m/s",
             "tau/sigma_n",
             "simple shear",
             "static part",
@@ -158,10 +270,11 @@ def case_section(a: dict, heights: tuple) -> list[str]:
                 f"{b[i, 0]:.2f}",
                 f"{b[i, 3]:.2f}",
                 f"{a['rate'][i]:.3g}",
-                f"{b[i, 7]:.3f}",
-                f"{a['shear'][i]:.3f}",
+                f"{b[i, C.slip]:.3g}",
+                f"{b[i, C.friction]:.3f}",
+                f"{a['shear'][i]:.3f}" if a["shear"] is not None else "-",
                 f"{a['static'][i]:.3f}",
-                f"{b[i, 8]:.3f}",
+                f"{b[i, C.K]:.3f}",
                 f"{b[i, 2]:.2f}",
                 f"{c['model K, model mu'][i]:.2f}",
                 f"{c['EN K, EN mu'][i]:.2f}",
@@ -182,7 +295,7 @@ def case_section(a: dict, heights: tuple) -> list[str]:
     return lines
 
 
-def report(cases: list[tuple[dict, tuple]], refinement: int) -> str:
+def report(cases: list[tuple[dict, tuple]], refinement: int, solver: list[dict]) -> str:
     """The markdown report."""
     lines = [
         "# The wall layer's friction and the bin's pressure ratio",
@@ -200,4 +313,6 @@ def report(cases: list[tuple[dict, tuple]], refinement: int) -> str:
     ]
     for a, heights in cases:
         lines += case_section(a, heights)
+    if solver:
+        lines += solver_section(solver)
     return "\n".join(lines) + "\n"
