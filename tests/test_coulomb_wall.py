@@ -82,7 +82,8 @@ def test_a_smooth_silo_wall_mobilises_tan_phi_w_where_it_slides():
     result = run(scene, MPI.COMM_WORLD)
     assert result.solve.converged
     wall = result.wall
-    sliding = np.abs(wall[:, WALL.slip]) > 10 * scene.slip_velocity
+    sliding = np.abs(wall[:, WALL.slip]) > 10 * result.problem.slip_constant.value
+    sliding &= wall[:, WALL.sigma_n] >= 0.05 * wall[:, WALL.sigma_n].max()  # loaded
     # not the facets at the corners of the wall (the outlet, the junction, the free surface):
     # there sigma_n or the wall direction changes along the facet (facet means 1.11, 0.95 and
     # 0.91 at r = 2)

@@ -46,6 +46,8 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     return bcs
 
 
+#: The slip velocity a Coulomb wall starts from, m/s (the continuation lowers it).
+START_SLIP = 0.01
 #: Nitsche penalty of the Coulomb wall's u . n = 0, times mu / h (dimensionless).
 NITSCHE_PENALTY = 100.0
 
@@ -62,7 +64,7 @@ def coulomb_wall(tagged: TaggedMesh, scene: Scene) -> tuple | None:
     ds = ufl.Measure("ds", domain=mesh, subdomain_data=tagged.facet_tags)
     return (
         fem.Constant(mesh, scene.wall_friction_coefficient),
-        fem.Constant(mesh, float(scene.slip_velocity)),
+        fem.Constant(mesh, float(scene.slip_velocity or START_SLIP)),
         fem.Constant(mesh, NITSCHE_PENALTY),
         ds(tagged.groups["wall"][1]),
     )

@@ -20,6 +20,11 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mpi4py import MPI
+
+import numpy as np
+
+from .boundary import START_SLIP
 from .history import SolveResult
 from .mixed_problem import MixedProblem
 from .newton import solve_newton
@@ -36,9 +41,11 @@ RATIO = 100.0
 STAGE_RTOL = 1e-4
 #: Smallest ratio between two stages before the continuation gives up.
 MIN_RATIO = 1.5
-#: Slip velocity of the first stage of a Coulomb wall, m/s, and the ratio between stages.
-START_SLIP = 0.01
+#: The ratio between two stages of the slip continuation (from boundary.START_SLIP, m/s).
 SLIP_RATIO = math.sqrt(10.0)
+#: The automatic slip velocity as a share of the flow's largest speed: the wall's ratio is
+#: within 1 % of tan(phi_w) where it slides faster than 0.7 % of that speed.
+SLIP_SHARE = 1e-3
 #: Step limit of a warm-started stage: one that has not converged by then is retried with a
 #: smaller ratio (a converging stage took 3-15 steps in the flat-silo runs).
 STAGE_STEPS = 25
@@ -69,7 +76,7 @@ def solve_cell_mean(
     so.
     """
     if not (num.continuation == "floor" and scene_floor(problem) < START_FLOOR):
-        if slip_of(problem) < START_SLIP:
+        if slip_of(problem) <= START_SLIP:  # a Coulomb wall
             return solve_continued(problem, num, SLIP)
         return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
     if start is None:
@@ -109,11 +116,23 @@ class Parameter:
     ratio: float
     value: Callable[[MixedProblem], float]
     set: Callable[[MixedProblem, float], None]
+    adaptive: bool = False
 
 
 def slip_of(problem: MixedProblem) -> float:
-    """The slip velocity of the problem's Coulomb wall, m/s (inf: no Coulomb wall)."""
-    return problem.scene.slip_velocity if problem.slip_constant is not None else math.inf
+    """The slip velocity the Coulomb wall is solved with, m/s (inf: no Coulomb wall).
+
+    The scene's ``slip_velocity``, or (None, auto) SLIP_SHARE of the largest speed of the
+    current state: known once the first stage of the continuation is solved (collective).
+    """
+    if problem.slip_constant is None:
+        return math.inf
+    if problem.scene.slip_velocity is not None:
+        return problem.scene.slip_velocity
+    speed = problem.comm.allreduce(
+        float(np.abs(problem.w.x.array[problem.velocity_dofs]).max(initial=0.0)), op=MPI.MAX
+    )
+    return SLIP_SHARE * speed if speed > 0 else START_SLIP
 
 
 def set_slip(problem: MixedProblem, value: float) -> None:
@@ -126,7 +145,7 @@ FLOOR = Parameter("floor", "kPa s", START_FLOOR, RATIO, scene_floor, set_floor)
 #: The Coulomb wall's slip velocity: a wall where the material nearly sticks (phi_w close to
 #: phi) is reached from a smoother slip law (measured: silo r = 8, phi_w = 33 deg, 1e-3 m/s
 #: direct diverges; 0.01 -> 0.003 -> 0.001 m/s converges in 30 + 9 + 8 steps).
-SLIP = Parameter("slip", "m/s", START_SLIP, SLIP_RATIO, slip_of, set_slip)
+SLIP = Parameter("slip", "m/s", START_SLIP, SLIP_RATIO, slip_of, set_slip, adaptive=True)
 
 
 def solve_continued(
@@ -141,12 +160,18 @@ def solve_continued(
     target = par.value(problem)
     value = max(par.start, target)
     par.set(problem, value)
-    record = _stage(problem, num, num.mu0, value, target)
+    record = _stage(problem, num, num.mu0, value, 0.0 if par.adaptive else target)
+    if par.adaptive and record.converged:  # the target from the first stage's flow
+        target = min(value, par.value(problem))
+        if target >= value:  # the first stage was the target: finish it to the tolerance
+            _append(record, _stage(problem, num, None, value, target))
     stages, ratio, done = [value], par.ratio, value <= target
     failed = not record.converged
     saved = problem.w.x.array.copy()
+    jump = par.adaptive  # straight to 10 x the target, then by the ratio
     while not (done or failed):
-        nxt = max(target, value / ratio)
+        nxt = max(target, min(value / ratio, 10 * target) if jump else value / ratio)
+        jump = False
         par.set(problem, nxt)
         stage = _stage(problem, num, None, nxt, target)
         _append(record, stage)

@@ -133,6 +133,11 @@ class MixedProblem:
             self.dM_dw = fem.form(ufl.derivative(self.law.mean_form, self.w, dw))
 
     @property
+    def velocity_dofs(self) -> np.ndarray:
+        """The local indices of the velocity components in the state w."""
+        return self._v_to_w
+
+    @property
     def slip_constant(self) -> fem.Constant | None:
         """The Coulomb wall's slip velocity as a compiled Constant, m/s (None: no-slip wall)."""
         return None if self._slip is None else self._slip[1]

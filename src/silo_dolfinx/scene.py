@@ -225,6 +225,10 @@ class Numerics:
 
 #: How the wall holds the material back (``--wall-friction``).
 WALL_FRICTIONS = ("layer", "coulomb")
+#: The scene's own plain data, as summary.json records it.
+SCENE_DATA = tuple(
+    "kinematics density gravity inertia top_pressure wall_friction slip_velocity".split()
+)
 
 
 @dataclass(frozen=True)
@@ -257,7 +261,8 @@ class Scene:
             weakly, Nitsche), and the wall-layer cells take the bulk law.
         slip_velocity: the slip speed below which the Coulomb friction is regularised, m/s,
             in (0, 1e-2]: the mobilised ratio is tan(phi_w) |u_t| / sqrt(|u_t|^2 + slip^2),
-            within 1 % of tan(phi_w) where the wall slip exceeds 7 times it.
+            within 1 % of tan(phi_w) where the wall slip exceeds 7 times it. Default (None):
+            1e-3 of the flow's largest speed, found by continuation from 0.01 m/s.
         wall_friction_angle: the Coulomb wall's phi_w, degrees, for a scene without a wall
             layer (None: the wall layer's friction angle, else the bulk's).
     """
@@ -274,14 +279,15 @@ class Scene:
     inertia: bool = False
     top_pressure: float = 0.0
     wall_friction: str = field(default="layer", metadata={"choices": WALL_FRICTIONS})
-    slip_velocity: float = 1e-3
+    slip_velocity: float | None = None
     wall_friction_angle: float | None = None
 
     def __post_init__(self):
         if self.wall_friction not in WALL_FRICTIONS:
             raise RangeError("wall_friction", self.wall_friction, " or ".join(WALL_FRICTIONS))
-        if not (math.isfinite(self.slip_velocity) and 0 < self.slip_velocity <= 1e-2):
-            raise RangeError("slip_velocity", self.slip_velocity, "0 < slip_velocity <= 0.01 m/s")
+        slip = self.slip_velocity
+        if slip is not None and not (math.isfinite(slip) and 0 < slip <= 1e-2):
+            raise RangeError("slip_velocity", slip, "0 < slip_velocity <= 0.01 m/s")
         if self.wall_friction == "coulomb":
             self._check_coulomb()
         if not (math.isfinite(self.top_pressure) and self.top_pressure >= 0):
@@ -376,18 +382,7 @@ class Scene:
                 return {k: plain(v) if not callable(v) else "callable" for k, v in obj.items()}
             return obj
 
-        out = {
-            k: plain(getattr(self, k))
-            for k in (
-                "kinematics",
-                "density",
-                "gravity",
-                "inertia",
-                "top_pressure",
-                "wall_friction",
-                "slip_velocity",
-            )
-        }
+        out = {k: plain(getattr(self, k)) for k in SCENE_DATA}
         out["rho_g_kPa_per_m"] = self.rho_g
         if isinstance(self.geometry, str | Path):
             out["geometry"] = {"type": "mesh file", "file": str(Path(self.geometry).resolve())}

@@ -25,7 +25,7 @@ from .quantities import WALL
 
 #: Sample points across a section for its mean vertical stress (midpoint rule; the DG0 cell
 #: values are piecewise constant, so the mean is exact to one cell width over this count).
-SAMPLES = 256
+SAMPLES = 128
 #: A wall facet whose outward normal has a vertical component below this is part of the bin.
 VERTICAL = 1e-3
 

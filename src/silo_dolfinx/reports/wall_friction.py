@@ -21,26 +21,16 @@ from ..simulation import run
 from ..standards import lateral_pressure_ratio
 from ..tables import markdown_table
 from ..wall_ratios import VERTICAL, janssen_closure, simple_shear_friction
+from .hopper_pressures import CASES as DESIGN_CASES
 
+DESIGNER = DESIGN_CASES["designer silo"]
 #: name -> (case, overrides, heights of the table rows in m): the paper's silo with its default
 #: wall (phi_w = phi) and with phi_w = 20 deg (the numbers of the issue), and the designer silo
 #: of docs/design/hopper_pressures.md (a circular bin over a cone).
 CASES = {
     "paper silo": ("silo", {}, (2.2, 2.0, 1.5, 1.1, 0.9)),
     "paper silo, phi_w = 20": ("silo", {"phi_wall": 20.0}, (2.2, 2.0, 1.5, 1.1, 0.9)),
-    "designer silo": (
-        "hopper",
-        dict(
-            bin_height=3.0,
-            cone_height=2.0,
-            half_angle_deg=25.0,
-            outlet_radius=0.15,
-            phi=30.0,
-            phi_wall=20.0,
-            rho=1500.0,
-        ),
-        (4.8, 4.5, 3.5, 2.5),
-    ),
+    "designer silo": (*DESIGNER, (4.8, 4.5, 3.5, 2.5)),
 }
 #: The closure is judged below this share of the bin height from the free surface, where
 #: sigma_n -> 0 and the ratios have no meaning.
@@ -119,17 +109,20 @@ def analyse(name: str, result) -> dict:
 
 
 def sliding_deviation(result) -> dict:
-    """Where the wall slides (|slip| > 10 slip speeds, corner facets left out), tau/sigma_n.
+    """Where the wall slides (|slip| > 10 slip speeds, loaded, not a corner), tau/sigma_n.
 
     Corner facets (at the outlet, at a bend of the wall, at the free surface) hold a change of
-    sigma_n's sign or of the wall's direction along the facet. Returns the share of the wall's
-    facets that slide and the largest |tau/sigma_n / tan(phi_w) - 1| over them (None where
-    nothing slides or the wall does not slip).
+    sigma_n's sign or of the wall's direction along the facet; a facet is loaded where sigma_n
+    is at least LOADED of the peak (at the free surface sigma_n -> 0 and the ratio of two
+    vanishing numbers says nothing of the friction: 0.007 kPa there at r = 8). Returns the
+    share of the wall's facets that slide and the largest |tau/sigma_n / tan(phi_w) - 1| over
+    them (None where nothing slides or the wall does not slip).
     """
     w, scene = result.wall, result.scene
     if scene.wall_friction != "coulomb":
         return {"share": 0.0, "max_deviation": None}
-    sliding = np.abs(w[:, C.slip]) > 10 * scene.slip_velocity
+    sliding = np.abs(w[:, C.slip]) > 10 * result.problem.slip_constant.value
+    sliding &= w[:, C.sigma_n] >= LOADED * w[:, C.sigma_n].max()
     bend = np.flatnonzero(np.diff(np.abs(w[:, C.n_y]) < VERTICAL))
     sliding[[0, -1, *bend, *(bend + 1)]] = False
     dev = np.abs(w[sliding, C.friction] / scene.wall_friction_coefficient - 1)
@@ -139,6 +132,8 @@ def sliding_deviation(result) -> dict:
     }
 
 
+#: A wall facet carries load where its sigma_n is at least this share of the peak.
+LOADED = 0.05
 #: The two walls: the paper's layer and the Coulomb wall ([walls] item 3).
 WALLS = ("layer", "coulomb")
 
@@ -194,8 +189,8 @@ def solver_section(rows: list[dict]) -> list[str]:
         "",
         "Steps and wall time of the run (default solver, to 1e-8), the mobilised tau/sigma_n "
         "as resultants of the bin and the hopper wall, and for the Coulomb wall the share of "
-        "wall facets that slide (|slip| > 10 slip speeds, corner facets left out) with the "
-        "largest deviation of their tau/sigma_n from tan(phi_w).",
+        "wall facets that slide (|slip| > 10 slip speeds, sigma_n >= 5 % of the peak, corner "
+        "facets left out) with the largest deviation of their tau/sigma_n from tan(phi_w).",
         "",
     ]
     lines += markdown_table(
