@@ -10,6 +10,7 @@ from mpi4py import MPI
 import numpy as np
 
 from silo_dolfinx import plots
+from silo_dolfinx.quantities import WALL
 
 CAPTION = (
     "hopper, 43520 cells, newton, law wellposed: converged (residual 3.1e-09) with the floor "
@@ -28,5 +29,10 @@ def test_long_captions_fit_both_figures(mpi_tmp_path):
         wall = np.column_stack([heights, 0 * heights, 10 + heights, 8 + heights, 2 + heights])
         assert plots.axis_plot(axis, mpi_tmp_path / "axis.png", CAPTION)
         assert plots.wall_plot(wall, mpi_tmp_path / "wall.png", CAPTION)
+        # with the slip, tau / sigma_n and K columns: two panels under one caption
+        ratios = np.column_stack([0 * heights, 0 * heights, 0 * heights, 0.3 + 0 * heights])
+        two = np.column_stack([wall, ratios, 0.5 + 0 * heights])
+        assert two.shape[1] == WALL.K + 1
+        assert plots.wall_plot(two, mpi_tmp_path / "wall2.png", CAPTION, ratios=(0.36, 0.5))
         assert (mpi_tmp_path / "axis.png").stat().st_size > 0
     MPI.COMM_WORLD.Barrier()

@@ -119,7 +119,13 @@ def _save(fig, ax, title: str, path: Path) -> bool:
     """
     width = max(20, int(13 * fig.get_figwidth()))
     lines = [textwrap.fill(line, width) for line in title.split("\n")] if title else []
-    text = ax.set_title("\n".join(lines), fontsize="small")
+    caption = "\n".join(lines)
+    # one panel: its title; several: the figure's, centred over all of them
+    text = (
+        fig.suptitle(caption, fontsize="small")
+        if len(fig.axes) > 1
+        else ax.set_title(caption, fontsize="small")
+    )
     fig.canvas.draw()  # the layout, then the caption's extent in it
     box, frame = text.get_window_extent(), fig.bbox
     inside = box.x0 >= frame.x0 and box.x1 <= frame.x1 and box.y1 <= frame.y1
