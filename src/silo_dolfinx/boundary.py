@@ -46,8 +46,9 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     return bcs
 
 
-#: The slip velocity a Coulomb wall starts from, m/s (the continuation lowers it).
-START_SLIP = 0.01
+#: The slip velocity a Coulomb wall starts from, m/s (the continuation lowers it): the rough
+#: silo (phi_w = phi) at r = 16 diverged from 0.01 m/s and converged from 0.1 (49 steps).
+START_SLIP = 0.1
 #: Nitsche penalty of the Coulomb wall's u . n = 0, times mu / h (dimensionless).
 NITSCHE_PENALTY = 100.0
 

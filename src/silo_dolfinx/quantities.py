@@ -259,22 +259,41 @@ def outlet_size(problem: SolvedProblem) -> float:
 
 
 def quantities_of_interest(
-    wall: np.ndarray, axis: np.ndarray, discharge: float, axisymmetric: bool
+    wall: np.ndarray,
+    axis: np.ndarray,
+    discharge: float,
+    axisymmetric: bool,
+    corners: bool = True,
 ) -> dict:
     """The qoi block of summary.json from the wall and axis profiles and the discharge.
+
+    ``corners=False`` leaves the wall's corner facets out of the peak (its two ends and both
+    sides of a bend, :func:`corner_facets`): with the Coulomb wall they hold the corner
+    singularities of the slip condition (smooth silo at r = 4 / 8 / 16: 17.2 / 22.3 / 28.0 kPa
+    at the outlet, 17.9 / 20.7 / 26.3 kPa below the junction, against 22.8 / 22.0 / 21.5 kPa for
+    the peak of the other facets).
 
     Returns:
         ``max_wall_stress_kPa``, ``max_wall_stress_height_m``, ``discharge`` (outlet volume
         flux, unit :func:`discharge_unit`), ``axis_velocity_outlet_m_s`` (downward speed on
         the axis at the outlet, positive for outflow).
     """
-    i = int(np.argmax(wall[:, 2]))
+    sigma_n = wall[:, 2].copy()
+    if not corners and wall.shape[0] > 4:
+        sigma_n[corner_facets(wall)] = -np.inf
+    i = int(np.argmax(sigma_n))
     return {
         "max_wall_stress_kPa": float(wall[i, 2]),
         "max_wall_stress_height_m": float(wall[i, 0]),
         "discharge": float(discharge),
         "axis_velocity_outlet_m_s": float(-axis[0, 1]),
     }
+
+
+def corner_facets(wall: np.ndarray) -> np.ndarray:
+    """Indices of the wall rows at its corners: the two ends and both sides of each bend."""
+    bend = np.flatnonzero(np.diff(np.abs(wall[:, WALL.n_y]) < 1e-3))
+    return np.unique(np.concatenate([[0, wall.shape[0] - 1], bend, bend + 1]))
 
 
 def discharge_unit(axisymmetric: bool) -> str:

@@ -167,7 +167,9 @@ def run(
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
-    qoi = quantities.quantities_of_interest(wall, axis, discharge, problem.kin.axisymmetric)
+    qoi = quantities.quantities_of_interest(
+        wall, axis, discharge, problem.kin.axisymmetric, corners=scene.wall_friction != "coulomb"
+    )
     problem.times["mesh"] = mesh_time
     if not all(math.isfinite(v) for v in qoi.values()):
         raise SolverError(f"quantities of interest are not finite: {qoi}")

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..cases import case_scene
 from ..quantities import WALL as C
+from ..quantities import corner_facets
 from ..simulation import run
 from ..standards import lateral_pressure_ratio
 from ..tables import markdown_table
@@ -123,8 +124,7 @@ def sliding_deviation(result) -> dict:
         return {"share": 0.0, "max_deviation": None}
     sliding = np.abs(w[:, C.slip]) > 10 * result.problem.slip_constant.value
     sliding &= w[:, C.sigma_n] >= LOADED * w[:, C.sigma_n].max()
-    bend = np.flatnonzero(np.diff(np.abs(w[:, C.n_y]) < VERTICAL))
-    sliding[[0, -1, *bend, *(bend + 1)]] = False
+    sliding[corner_facets(w)] = False
     dev = np.abs(w[sliding, C.friction] / scene.wall_friction_coefficient - 1)
     return {
         "share": float(np.count_nonzero(sliding) / w.shape[0]),
