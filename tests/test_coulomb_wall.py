@@ -21,7 +21,7 @@ import pytest
 import ufl
 from dolfinx import fem
 
-from silo_dolfinx import quantities
+from silo_dolfinx import io, quantities
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.forms import terms
 from silo_dolfinx.forms.kinematics import Kinematics
@@ -81,6 +81,7 @@ def test_a_smooth_silo_wall_mobilises_tan_phi_w_where_it_slides():
     scene = case_scene("silo", refinement=2, phi_wall=20.0, wall_friction="coulomb")
     result = run(scene, MPI.COMM_WORLD)
     assert result.solve.converged
+    assert io.summary(result)["wall_slip_velocity_m_s"] == result.problem.slip_constant.value
     wall = result.wall
     sliding = np.abs(wall[:, WALL.slip]) > 10 * result.problem.slip_constant.value
     sliding &= wall[:, WALL.sigma_n] >= 0.05 * wall[:, WALL.sigma_n].max()  # loaded

@@ -178,6 +178,8 @@ def solve_continued(
         if stage.converged:
             value, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
             stages.append(value)
+            if done and par.adaptive and par.value(problem) < target / 2:
+                target, done = par.value(problem), False  # the flow sped up: follow it
             continue
         ratio = math.sqrt(ratio)
         problem.w.x.array[:] = saved

@@ -69,8 +69,15 @@ def summary(result: RunResult) -> dict:
         "flow_pattern": result.flow_pattern,
         "cap_check": result.cap_check,
         "wall_ratios": result.wall_ratios,
+        "wall_slip_velocity_m_s": _slip_velocity(result),
         "residual_history": [h.residual for h in sv.history],
     }
+
+
+def _slip_velocity(result: RunResult) -> float | None:
+    """The Coulomb wall's slip regularisation the run was solved with, m/s (None: no slip)."""
+    slip = getattr(result.problem, "slip_constant", None)
+    return None if slip is None else float(slip.value)
 
 
 def _git_commit() -> str | None:
