@@ -33,7 +33,7 @@ def test_the_section_mean_of_a_linear_stress(case, factor):
     problem.p.interpolate(lambda x: 1.0 + 10.0 * x[0])
     wall = quantities.wall_stress(problem)  # the heights and reaches a run samples at
     mean = mean_vertical_stress(problem, wall[:, 0], wall[:, 1])
-    # DG0 p: within a cell's slope of the exact mean (measured 0.34 % and 0.11 %)
+    # DG0 p: within a cell's slope of the exact mean (measured 0.34 % and 0.14 %)
     assert mean == pytest.approx(1.0 + 10.0 * factor * wall[:, 1], rel=0.01)
 
 
