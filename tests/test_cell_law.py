@@ -56,7 +56,7 @@ def test_jacobian_matches_finite_differences(mean):
     coupling = fd.copy()  # what the viscosity's dependence contributes
     pb.set_state(x)
     pb.set_viscosity(pb.viscosity_means())
-    pb._assemble_operators()
+    pb.assemble_operators()
     frozen = x.duplicate()
     pb.A.mult(v, frozen)
     coupling.axpy(-1.0, frozen)

@@ -43,8 +43,8 @@ STAGE_RTOL = 1e-4
 MIN_RATIO = 1.5
 #: The ratio between two stages of the slip continuation (from boundary.START_SLIP, m/s).
 SLIP_RATIO = math.sqrt(10.0)
-#: The automatic slip velocity as a share of the flow's largest speed: the wall's ratio is
-#: within 1 % of tan(phi_w) where it slides faster than 0.7 % of that speed.
+#: The automatic slip velocity as a share of the flow's largest velocity component: the wall's
+#: ratio is within 1 % of tan(phi_w) where it slides faster than 0.7 % of that velocity.
 SLIP_SHARE = 1e-3
 #: Step limit of a warm-started stage: one that has not converged by then is retried with a
 #: smaller ratio (a converging stage took 3-15 steps in the flat-silo runs).
@@ -122,8 +122,8 @@ class Parameter:
 def slip_of(problem: MixedProblem) -> float:
     """The slip velocity the Coulomb wall is solved with, m/s (inf: no Coulomb wall).
 
-    The scene's ``slip_velocity``, or (None, auto) SLIP_SHARE of the largest speed of the
-    current state: known once the first stage of the continuation is solved (collective).
+    The scene's ``slip_velocity``, or (None, auto) SLIP_SHARE of the largest velocity component
+    of the current state: known once the first stage of the continuation is solved (collective).
     """
     if problem.slip_constant is None:
         return math.inf
@@ -178,8 +178,9 @@ def solve_continued(
         if stage.converged:
             value, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
             stages.append(value)
-            if done and par.adaptive and par.value(problem) < target / 2:
-                target, done = par.value(problem), False  # the flow sped up: follow it
+            followed = par.value(problem) if done and par.adaptive else target
+            if followed < target / 2:
+                target, done = followed, False  # the flow sped up: follow it
             continue
         ratio = math.sqrt(ratio)
         problem.w.x.array[:] = saved

@@ -39,10 +39,10 @@ def solve_frozen(pb, x: PETSc.Vec, rtol: float = 1e-10) -> int:
         if step > 1 and (norm <= rtol * pb.load_norm or norm > PROGRESS[coulomb] * previous):
             return step - 1
         previous = norm
-        pb._assemble_operators()
+        pb.assemble_operators()
         with pb.times("solve"):
-            pb.linear.solve(pb.R, pb._dx)
-        x.axpy(-1.0, pb._dx)
+            pb.linear.solve(pb.R, pb.step)
+        x.axpy(-1.0, pb.step)
         pb.set_state(x)
         if not pb.state_nonlinear:
             return 1
@@ -58,7 +58,7 @@ def backtrack(pb, x: PETSc.Vec, before: float) -> None:
     for _ in range(BACKTRACKS):
         if pb.R.norm() <= before:
             return
-        x.axpy(back, pb._dx)  # x0 - dx -> x0 - dx / 2 -> x0 - dx / 4 ...
+        x.axpy(back, pb.step)  # x0 - dx -> x0 - dx / 2 -> x0 - dx / 4 ...
         back /= 2
         pb.set_state(x)
         pb.assemble_residual(x, pb.R)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import csv
 import datetime
 import json
-import math
 import os
 import shutil
 import subprocess
@@ -105,7 +104,8 @@ WALL_COLUMNS = [
     "tau_over_sigma_n",
     "K",
 ]
-WALL_KEPT = [0, 1, 2, 3, 4, quantities.WALL.slip, quantities.WALL.friction, quantities.WALL.K]
+_W = quantities.WALL
+WALL_KEPT = [_W.height, _W.x, _W.sigma_n, _W.p, _W.tau, _W.slip, _W.friction, _W.K]
 
 
 def _blank_nan(rows: np.ndarray) -> list[list]:
@@ -237,11 +237,11 @@ def wall_figure(result: RunResult, path: Path, prefix: str = "") -> None:
 def given_ratios(scene) -> tuple[float | None, float | None]:
     """The wall friction tan(phi_w) the user gave and EN 1991-4's K of the bulk (None: no angle)."""
     try:
-        phi = scene.bulk.friction_angle_deg
-        phi_w = (scene.wall or scene.bulk).friction_angle_deg
+        return scene.wall_friction_coefficient, lateral_pressure_ratio(
+            scene.bulk.friction_angle_deg
+        )
     except ValueError:  # a law without a friction angle
         return None, None
-    return math.tan(math.radians(phi_w)), lateral_pressure_ratio(phi)
 
 
 def run_label(result: RunResult) -> str:

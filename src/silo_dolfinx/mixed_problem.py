@@ -162,7 +162,8 @@ class MixedProblem:
         """
         W = self.W
         self.R = dolfinx.fem.petsc.create_vector(W)
-        self._dx = self.R.duplicate()
+        #: The last (u, p) Newton step dx, x <- x - dx (work vector of the frozen solve).
+        self.step = self.R.duplicate()
         self._fields = self._P_form = None
         if self.scene.numerics.petsc_options.get("pc_type") == "fieldsplit":
             self._fields = field_split.velocity_pressure_sets(W, self._v_to_w)
@@ -222,7 +223,7 @@ class MixedProblem:
         """Out <- J^-1 rhs with the factorisation of the last solve (no new factorisation)."""
         self.linear.ksp.solve(rhs, out)
 
-    def _assemble_operators(self) -> None:
+    def assemble_operators(self) -> None:
         """A <- dF/dw at the current mu (the Picard matrix), and P if an iterative solver."""
         if not self.reuse:
             self._new_linear_solver()
@@ -361,7 +362,7 @@ class MixedProblem:
         self.set_state(x)
         means = self.viscosity_means()
         self.set_viscosity(means)
-        self._assemble_operators()
+        self.assemble_operators()
         if self.nonlinear:
             self.linearise(means)
             self._add_coupling()
@@ -375,6 +376,6 @@ class MixedProblem:
         self.assemble_jacobian(x)
         self.assemble_residual(x, self.R)
         with self.times("solve"):
-            self.linear.solve(self.R, self._dx)
-        x.axpy(-1.0, self._dx)
+            self.linear.solve(self.R, self.step)
+        x.axpy(-1.0, self.step)
         self.set_state(x)

@@ -24,6 +24,8 @@ from .protocols import SolvedProblem
 
 #: Columns of the wall rows: those of :func:`wall_stress`, then the two ratios of
 #: :func:`silo_dolfinx.wall_ratios.wall_ratios` (tau / sigma_n and K) that a run appends.
+#: A wall facet whose outward normal has a vertical component below this is vertical (a bin).
+VERTICAL = 1e-3
 WALL = SimpleNamespace(height=0, x=1, sigma_n=2, p=3, tau=4, n_y=5, dii=6, slip=7, friction=8, K=9)
 
 
@@ -60,33 +62,41 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     cells = np.array([f2c.links(f)[0] for f in facets], dtype=np.int32)
     mid, normal, tangent = facet_frames(mesh, facets, cells)
 
+    points = terms.reduced_points(mesh.basix_cell())
+    rate = fem.Expression(problem.kin.second_invariant(problem.u), points, comm=problem.comm)
+    dii = rate.eval(mesh, cells).reshape(cells.size, -1).mean(axis=1) if cells.size else mid[:, 0]
+    at = np.zeros((cells.size, 3))
+    at[:, :gdim] = mid
+    u = problem.u.eval(at, cells) if cells.size else np.zeros((0, gdim))
+    slip = np.einsum("fi,fi->f", tangent, u)
+    if problem.scene.wall_friction == "coulomb":
+        p, sigma_n, tau = facet_tractions(problem, cells)
+    else:
+        p, sigma_n, tau = _cell_tractions(problem, cells, normal, tangent, points)
+    return _gather_sorted(
+        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii, slip]
+    )
+
+
+def _cell_tractions(problem: SolvedProblem, cells, normal, tangent, points):
+    """The wall cells' p, sigma_n and tau from p and S averaged over their reduced points."""
+    mesh = problem.tagged.mesh
+    gdim = mesh.geometry.dim
     d = problem.kin.strain_rate(problem.u)
-    s_space = (
+    stress = (
         2
         * problem.viscosity_ufl
         * ufl.as_matrix([[d[i, j] for j in range(gdim)] for i in range(gdim)])
     )
-    points = terms.reduced_points(mesh.basix_cell())
-    expr = fem.Expression(s_space, points, comm=problem.comm)
-    rate = fem.Expression(problem.kin.second_invariant(problem.u), points, comm=problem.comm)
+    expr = fem.Expression(stress, points, comm=problem.comm)
     s = (
         expr.eval(mesh, cells).reshape(cells.size, -1, gdim, gdim).mean(axis=1)
         if cells.size
         else np.empty((0, gdim, gdim))
     )
-    dii = rate.eval(mesh, cells).reshape(cells.size, -1).mean(axis=1) if cells.size else s[:, 0, 0]
     p = problem.p.x.array[problem.p.function_space.dofmap.list[cells, 0]]
-    at = np.zeros((cells.size, 3))
-    at[:, :gdim] = mid
-    u = problem.u.eval(at, cells) if cells.size else np.zeros((0, gdim))
-    slip = np.einsum("fi,fi->f", tangent, u)
     sigma_n = p - np.einsum("fi,fij,fj->f", normal, s, normal)
-    tau = np.einsum("fi,fij,fj->f", tangent, s, normal)
-    if problem.scene.wall_friction == "coulomb":
-        p, sigma_n, tau = facet_tractions(problem, cells)
-    return _gather_sorted(
-        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii, slip]
-    )
+    return p, sigma_n, np.einsum("fi,fij,fj->f", tangent, s, normal)
 
 
 def facet_tractions(problem: SolvedProblem, cells: np.ndarray):
@@ -292,7 +302,7 @@ def quantities_of_interest(
 
 def corner_facets(wall: np.ndarray) -> np.ndarray:
     """Indices of the wall rows at its corners: the two ends and both sides of each bend."""
-    bend = np.flatnonzero(np.diff(np.abs(wall[:, WALL.n_y]) < 1e-3))
+    bend = np.flatnonzero(np.diff(np.abs(wall[:, WALL.n_y]) < VERTICAL))
     return np.unique(np.concatenate([[0, wall.shape[0] - 1], bend, bend + 1]))
 
 

@@ -262,7 +262,8 @@ class Scene:
         slip_velocity: the slip speed below which the Coulomb friction is regularised, m/s,
             in (0, 1e-2]: the mobilised ratio is tan(phi_w) |u_t| / sqrt(|u_t|^2 + slip^2),
             within 1 % of tan(phi_w) where the wall slip exceeds 7 times it. Default (None):
-            1e-3 of the flow's largest speed, found by continuation from 0.1 m/s.
+            1e-3 of the flow's largest velocity component, found by continuation from
+            0.1 m/s.
         wall_friction_angle: the Coulomb wall's phi_w, degrees, for a scene without a wall
             layer (None: the wall layer's friction angle, else the bulk's).
     """

@@ -193,9 +193,7 @@ def run(
         rigid,
         inertia,
         flow_pattern=flow,
-        wall_ratios=wall_ratios.section_averages(
-            wall, wall[:, quantities.WALL.friction :], problem.kin.axisymmetric
-        ),
+        wall_ratios=wall_ratios.section_averages(wall, problem.kin.axisymmetric),
     )
 
 

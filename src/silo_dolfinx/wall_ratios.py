@@ -21,13 +21,11 @@ from dolfinx import fem
 
 from .forms import terms
 from .protocols import SolvedProblem
-from .quantities import WALL
+from .quantities import VERTICAL, WALL
 
 #: Sample points across a section for its mean vertical stress (midpoint rule; the DG0 cell
 #: values are piecewise constant, so the mean is exact to one cell width over this count).
 SAMPLES = 128
-#: A wall facet whose outward normal has a vertical component below this is part of the bin.
-VERTICAL = 1e-3
 
 
 def vertical_stress_cells(problem: SolvedProblem) -> np.ndarray:
@@ -106,24 +104,27 @@ def wall_ratios(problem: SolvedProblem, wall: np.ndarray) -> np.ndarray:
     return np.column_stack([friction, ratio])
 
 
-def section_averages(wall: np.ndarray, ratios: np.ndarray, axisymmetric: bool) -> dict:
+def section_averages(wall: np.ndarray, axisymmetric: bool) -> dict:
     """Resultant ratios of the bin (vertical wall) and the hopper (inclined wall), if present.
 
     The bin's mobilised friction is the ratio of the resultants, int tau / int sigma_n over the
     bin wall's height, and its K the ratio int sigma_n / int sigma_v_mean: the constants a
-    Janssen calculation would need to give the same wall forces. The hopper's are weighted with
+    Janssen calculation would need to give the same wall forces (``wall``: the rows of a run,
+    with the ratio columns of :func:`wall_ratios`). The hopper's are weighted with
     r in an axisymmetric scene (the ring's circumference). Keys ``bin`` and ``hopper``, each
     with ``wall_friction`` and ``K`` (None when the scene has no such wall).
     """
     c = WALL
-    heights, x, sigma_n, tau, n_y = (wall[:, i] for i in (c.height, c.x, c.sigma_n, c.tau, c.n_y))
-    mean_v = sigma_n / ratios[:, 1]
+    heights, x, sigma_n, tau, n_y, k = (
+        wall[:, i] for i in (c.height, c.x, c.sigma_n, c.tau, c.n_y, c.K)
+    )
+    mean_v = sigma_n / k
     out = {}
     for name, part in (
         ("bin", np.abs(n_y) < VERTICAL),
         ("hopper", (np.abs(n_y) >= VERTICAL) & (np.abs(n_y) < 0.99)),
     ):
-        part &= np.isfinite(ratios[:, 1])
+        part &= np.isfinite(k)
         if np.count_nonzero(part) < 2:
             out[name] = None
             continue
