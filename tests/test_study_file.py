@@ -110,6 +110,15 @@ def test_sweep_runs_resumes_and_refuses_foreign_folders(mpi_tmp_path, capsys):
         assert len(stamps) == 3 and gone not in stamps
         assert all(again[n] == stamps[n] for n in stamps), "finished runs were redone"
         assert "(3 finished before)" in capsys.readouterr().err
+        # a row of an unexpected error (a collective broken by Ctrl-C elsewhere) is no result
+        row = out / "runs" / gone / "run.json"
+        row.write_text(json.dumps({**json.loads(row.read_text()), "stop": "unexpected error"}))
+    comm.Barrier()
+    capsys.readouterr()
+    assert cli_main(["sweep", str(path), "--out", str(out)]) == 0
+    if comm.rank == 0:
+        assert "(3 finished before)" in capsys.readouterr().err
+        assert all(r["converged"] for r in read_rows(out / "sweep.csv"))
     comm.Barrier()
     # another study into the same folder, or a folder of someone else's files: refused
     other = _write(mpi_tmp_path, "o.toml", SMALL.replace("m = [0.6, 0.65]", "m = [0.7]"))

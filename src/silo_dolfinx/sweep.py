@@ -3,7 +3,8 @@
 The output folder holds ``study.toml`` (a copy of the study), one folder per run under
 ``runs/`` (the outputs of :func:`silo_dolfinx.io.write_results` plus ``run.json``, the run's
 row) and ``sweep.csv`` (all rows). A run whose ``run.json`` exists is finished and is not
-redone: after an interruption the same command goes on where it stopped. A folder holding
+redone (unless it ended in an unexpected error, not the solver's or the input's): after an
+interruption the same command goes on where it stopped. A folder holding
 something else, or another study, is refused before any mesh is built. Units: m, kPa, s.
 """
 
@@ -66,8 +67,21 @@ def remove_stale_partials(runs: Path) -> None:
             shutil.rmtree(stale, ignore_errors=True)
 
 
+#: The stop of a row that is not a result: an error outside the solver and the input, e.g. a
+#: collective broken when Ctrl-C ends the other ranks; such a run is run again on resume.
+UNEXPECTED = "unexpected error"
+
+
 def _finished(out: Path, study: Study) -> set[int]:
-    return {r.index for r in study.runs if (out / "runs" / r.name / ROW).is_file()}
+    rows = {r.index: out / "runs" / r.name / ROW for r in study.runs}
+    return {i for i, row in rows.items() if row.is_file() and _is_result(row)}
+
+
+def _is_result(row: Path) -> bool:
+    try:
+        return json.loads(row.read_text()).get("stop") != UNEXPECTED
+    except (OSError, ValueError):
+        return False
 
 
 def _identity(r: Run) -> dict:
@@ -89,6 +103,8 @@ def _row(result, r: Run, seconds: float) -> dict:
 def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
     """Solve one run on ``comm``, write its folder, return its row (collective on ``comm``)."""
     folder = out / "runs" / r.name
+    if comm.rank == 0:  # the row of an unexpected error before (ours): this run replaces it
+        (folder / ROW).unlink(missing_ok=True)
     tic = time.perf_counter()
     try:
         result = run_with_error_bar(r.scene, comm, study.error_bar)
@@ -96,7 +112,7 @@ def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
         write_results(result, folder, study.outputs)
         del result
     except Exception as exc:  # noqa: BLE001 - a failed run is a row; the other groups go on
-        kind = "error" if isinstance(exc, SolverError | ValueError) else "unexpected error"
+        kind = "error" if isinstance(exc, SolverError | ValueError) else UNEXPECTED
         row = {
             **_identity(r),
             "converged": False,
