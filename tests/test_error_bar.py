@@ -12,6 +12,11 @@ from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
 from silo_dolfinx.companions import run_with_error_bar
 from silo_dolfinx.meshes import HopperGeometry, SiloGeometry
+from silo_dolfinx.reports.error_bars import record
+from silo_dolfinx.tables import read_rows
+
+#: The checks of the committed error-bar study (scripts/error_bars.py).
+CHECKS = error_bar.__file__.rsplit("/src/", 1)[0] + "/docs/accuracy/error_bar_checks.csv"
 
 
 def test_companion_halves_every_count():
@@ -69,6 +74,41 @@ def test_three_grid_refuses_what_does_not_converge_monotonically():
     assert steep == {}
 
 
+def test_sharpened_bar_caps_the_order_and_falls_back_to_two_grids():
+    # f(h) = f* + C h^p on meshes h, 2h, 4h: at p = 2 the flow rate's bar is Celik's
+    # 1.25 |f1 - f2| at the order capped at 1 (at p = 2 it would be 3x narrower); at p = 0.7
+    # the observed order is used; an oscillating triple, and the peak wall stress whatever its
+    # convergence, get the two-grid 3 |f1 - f2| / (rho - 1).
+    def triple(p, c=0.01):
+        return [1.0 + c * h**p for h in (1.0, 2.0, 4.0)]
+
+    steep, slow = triple(2.0), triple(0.7)
+    q, v, peak = "discharge", "axis_velocity_outlet_m_s", "max_wall_stress_kPa"
+    qoi = {q: steep[0], v: slow[0], peak: steep[0]}
+    mid = {q: steep[1], v: slow[1], peak: steep[1]}
+    coarse = {q: steep[2], v: slow[2], peak: steep[2]}
+    errors, orders = error_bar.sharpened(qoi, mid, coarse, 2.0, 2.0)
+    assert orders[q] == 1.0 and orders[v] == pytest.approx(0.7, rel=1e-9)
+    assert orders[peak] is None
+    assert errors[q] == pytest.approx(1.25 * abs(steep[0] - steep[1]) / (2.0 - 1.0))
+    assert errors[v] == pytest.approx(1.25 * abs(slow[0] - slow[1]) / (2.0**0.7 - 1.0))
+    assert errors[peak] == pytest.approx(3 * abs(steep[0] - steep[1]))
+    # the capped bar is still above the true error of the steep triple (exact 1.0)
+    assert errors[q] > abs(steep[0] - 1.0) and errors[v] > abs(slow[0] - 1.0)
+    oscillating, _ = error_bar.sharpened({q: 1.0}, {q: 1.1}, {q: 0.9}, 2.0, 2.0)
+    assert oscillating[q] == pytest.approx(3 * 0.1)
+
+
+def test_measured_record_is_that_of_the_committed_study():
+    # The figures a run prints (error_bar.MEASURED) are those of error_bar_checks.csv.
+    checks = read_rows(CHECKS)
+    for key, answer in (("three_grids", "run"), ("two_grids", "run, two-grid bar")):
+        measured, got = error_bar.MEASURED[key], record(checks, answer)
+        assert measured["checks"] == got["checks"] > 0
+        assert measured["reliability"] == pytest.approx(got["reliability"], abs=0.005)
+        assert measured["median_effectivity"] == pytest.approx(got["median_effectivity"], abs=0.05)
+
+
 def test_auto_mode_from_refinement_4():
     assert not error_bar.wanted(SiloGeometry(refinement=3), "auto")
     assert error_bar.wanted(SiloGeometry(refinement=4), "auto")
@@ -76,22 +116,35 @@ def test_auto_mode_from_refinement_4():
     assert not error_bar.wanted("my.msh", "auto")
 
 
-def test_run_reports_the_estimate_of_its_companion():
-    # The estimate is the GCI of this run against the companion's own qoi (recorded), and the
-    # companion is the mesh with half the element counts (a quarter of the cells at r = 2).
-    result = run_with_error_bar(case_scene("silo", refinement=2), MPI.COMM_WORLD)
+def test_run_reports_the_estimate_of_its_companions():
+    # The estimate is the GCI of this run against the companions' own qoi (recorded): the
+    # mesh with half the element counts (a quarter of the cells at r = 2) and the quartered
+    # one, three grids where they converge monotonically.
+    result = run_with_error_bar(case_scene("silo", refinement=4), MPI.COMM_WORLD)
     bar = result.error_bar
     cells = result.problem.tagged.mesh.topology.index_map(2).size_global
-    assert bar["companion_cells"] * 4 == cells
+    assert bar["companion_cells"] * 4 == cells and bar["quarter_cells"] * 16 == cells
     assert bar["size_ratio"] == pytest.approx(2.0)
+    three = 0
     for key, value in result.qoi.items():
-        expected = 3.0 * abs(value - bar["companion_qoi"][key])
+        mid, coarse = bar["companion_qoi"][key], bar["quarter_qoi"][key]
+        try:
+            order = min(error_bar.extrapolate(value, mid, coarse, 2.0, 2.0)[1], 1.0)
+        except ValueError:
+            order = None
+        if order is not None and order < 0.5 or key not in error_bar.EXTRAPOLATED:
+            order = None
+        assert bar["orders"][key] == order
+        safety, p = (3.0, 1.0) if order is None else (1.25, order)
+        expected = safety * abs(value - mid) / (2.0**p - 1.0)
         assert result.qoi_error[key] == pytest.approx(expected, rel=1e-12)
-    # the 130-element companion's discharge is 30 % below: a 0.06 m^2/s error bar
-    assert 0.03 < result.qoi_error["discharge"] < 0.1
-    # with the cell mean there is no second companion and no extrapolation
-    assert "quarter_cells" not in bar and result.qoi_extrapolated is None
-    assert "pointwise" in bar["why_not_extrapolated"]
+        three += order is not None
+    assert three == 2  # the flow rates converge monotonically at r = 1, 2, 4 (measured)
+    # the discharge 0.0922 m^2/s is 6 % below the reference 0.0982 (docs/accuracy): its bar
+    # brackets that and is less than 3x wider
+    assert 0.006 < result.qoi_error["discharge"] < 0.018
+    # with the cell mean there is no extrapolation
+    assert result.qoi_extrapolated is None and "pointwise" in bar["why_not_extrapolated"]
 
 
 def test_pointwise_run_extrapolates_its_flow_rates_from_three_grids():

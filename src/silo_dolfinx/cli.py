@@ -126,11 +126,11 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
         "--error-bar",
         choices=("auto", "on", "off"),
         default="auto",
-        help="also solve a companion mesh with every element count halved and report each "
-        "qoi +- its estimated discretisation error (grid convergence index); with "
-        "--viscosity pointwise also one with the counts quartered, for the extrapolated "
-        "flow rates; auto: from --refinement 4 (cost: 15-40 %% with the cell mean, less "
-        "than the run alone with pointwise)",
+        help="also solve companion meshes with every element count halved and quartered and "
+        "report each qoi +- its estimated discretisation error (grid convergence index, three "
+        "grids for the flow rates where they converge monotonically); with --viscosity "
+        "pointwise also the extrapolated flow rates; auto: from --refinement 4 (cost: 20-60 "
+        "%% with the cell mean, less than the run alone with pointwise)",
     )
     n.add_argument(
         "--cap-check",

@@ -1,10 +1,11 @@
 """A run with its error bar: coarser companion meshes solved first, then the run itself.
 
-The companion (every element count halved: :func:`silo_dolfinx.error_bar.companion_geometry`)
-gives each qoi the two-grid estimate of :func:`silo_dolfinx.error_bar.estimate`. With the
-pointwise viscosity a second companion (counts quartered) is solved before it, each mesh is
-started from the solution of the one before (grid sequencing: the three solves then cost less
-than the run alone from scratch), and the three grids give the extrapolated flow rates of
+The companions (every element count halved, and quartered:
+:func:`silo_dolfinx.error_bar.companion_geometry`) are solved coarsest first, each mesh started
+from the solution of the one before (grid sequencing), and give each qoi the three-grid error
+bar of :func:`silo_dolfinx.error_bar.sharpened` (the two-grid one of
+:func:`silo_dolfinx.error_bar.estimate` where the quartered mesh is missing). With the
+pointwise viscosity the three grids also give the extrapolated flow rates of
 :func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``). With the floor continuation
 the companions are solved even without an error bar, as the run's start (:func:`starts_only`).
 """
@@ -44,10 +45,12 @@ def run_with_error_bar(
         return result
     # Coarsest first, each started from the one before; a missing one says why in ``notes``.
     chain, notes = {"half": half}, {}
-    if with_quarter(scene):
+    if with_quarter(scene, want):
         chain = {"quarter": error_bar.companion_geometry(half), **chain}
-    if not extrapolated(scene):
-        notes["quarter"] = f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
+    else:
+        notes["quarter"] = (
+            f"the floor continuation solves the quartered mesh from --refinement {QUARTER_FROM}"
+        )
     tic = time.perf_counter()
     companions, start = _solve_chain(scene, comm, chain, notes)
     companion_s = time.perf_counter() - tic
@@ -93,14 +96,14 @@ def extrapolated(scene: Scene) -> bool:
     return scene.numerics.viscosity in error_bar.EXTRAPOLATED_WITH
 
 
-def with_quarter(scene: Scene) -> bool:
-    """Whether the chain includes the quartered mesh: for the extrapolation, or as a start.
+def with_quarter(scene: Scene, want: bool = True) -> bool:
+    """Whether the chain includes the quartered mesh: for the error bar, or as a start.
 
-    The floor continuation starts each mesh from the solution of the one before, from
-    refinement QUARTER_FROM.
+    With the floor continuation it is solved from refinement QUARTER_FROM only (below it does
+    not converge, and the two-grid bar is used), except for the pointwise extrapolation.
     """
-    floor = scene.numerics.continuation == "floor"
-    return extrapolated(scene) or (floor and _refinement(scene) >= QUARTER_FROM)
+    floor_ok = scene.numerics.continuation != "floor" or _refinement(scene) >= QUARTER_FROM
+    return (want and (floor_ok or extrapolated(scene))) or (not want and floor_ok)
 
 
 def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
@@ -150,19 +153,31 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
         "safety_factor": error_bar.SAFETY,
         "assumed_order": error_bar.ORDER,
         "size_ratio": ratio,
+        "measured": error_bar.MEASURED["two_grids"],
         **info,
     }
-    if not extrapolated(result.scene) or cells.get("quarter", cells["half"]) >= cells["half"]:
-        result.error_bar["why_not_extrapolated"] = notes.get(
-            "quarter", "the quartered mesh is not coarser"
+    if cells.get("quarter", cells["half"]) >= cells["half"]:
+        why = notes.get("quarter", "the quartered mesh is not coarser")
+        result.error_bar["why_two_grids"] = why
+        if extrapolated(result.scene):
+            result.error_bar["why_not_extrapolated"] = why
+        return
+    ratio_coarse = error_bar.size_ratio(cells["half"], cells["quarter"])
+    mid, coarse = companions["half"].qoi, companions["quarter"].qoi
+    result.qoi_error, orders = error_bar.sharpened(result.qoi, mid, coarse, ratio, ratio_coarse)
+    result.error_bar.update(
+        method="grid convergence index, three grids where monotone (Celik 2008), else two",
+        safety_factor_three_grids=error_bar.SAFETY_THREE,
+        order_cap=error_bar.ORDER_CAP,
+        orders=orders,
+        measured=error_bar.MEASURED["three_grids"],
+    )
+    if not extrapolated(result.scene):
+        result.error_bar["why_not_extrapolated"] = (
+            f"given with --viscosity {' or '.join(error_bar.EXTRAPOLATED_WITH)} only"
         )
         return
     result.qoi_extrapolated = error_bar.three_grid(
-        result.qoi,
-        companions["half"].qoi,
-        companions["quarter"].qoi,
-        ratio,
-        error_bar.size_ratio(cells["half"], cells["quarter"]),
-        result.qoi_error,
+        result.qoi, mid, coarse, ratio, ratio_coarse, result.qoi_error
     )
     result.error_bar["extrapolation"] = "Richardson, three grids, observed order (Celik 2008)"

@@ -1,27 +1,31 @@
-"""An error bar on every answer: a coarser companion mesh and Roache's grid convergence index.
+"""An error bar on every answer: coarser companion meshes and the grid convergence index.
 
-The companion is the same built-in geometry with every element count halved (rounded up; the
-wall layer keeps at least its rows at refinement 1), so a refinement-r mesh is compared with
-r / 2 when r is even. For each quantity of interest q the estimated discretisation error of
-the fine answer is the two-grid grid convergence index (Roache 1994, 1998)
+The companions are the same built-in geometry with every element count halved, and halved
+again (rounded up; the wall layer keeps at least its rows at refinement 1), so a refinement-r
+mesh is compared with r / 2 and r / 4 when r is divisible. For each quantity of interest q the
+estimated discretisation error of the fine answer is a grid convergence index (Roache 1994,
+1998; Celik et al. 2008, J. Fluids Eng. 130, 078001)
 
-    GCI = F_s |q_fine - q_companion| / (rho^p - 1),
+    GCI = F_s |q_fine - q_half| / (rho^p - 1),
 
-with rho the ratio of the cell sizes (sqrt of the ratio of the cell counts), the assumed order
-p = 1 (the observed order of the fields, docs/wellposedness/silo/levels.md) and the safety
-factor F_s = 3 that Roache recommends for two-grid estimates.
+with rho the ratio of the cell sizes (sqrt of the ratio of the cell counts). For the flow
+rates (:data:`EXTRAPOLATED`), where the three values converge monotonically at an observed
+order p_obs >= 0.5 (:func:`extrapolate`), the bar is Celik's F_s = 1.25 at p = min(p_obs, 1):
+the cap because at these meshes the observed orders (1.5-2.5 at refinement 4) exceed the
+asymptotic ones of the mesh-family study (1.1-1.2, docs/accuracy/grading.md), and the bar
+shrinks with them. Elsewhere (the peak wall stress, which converges irregularly, and its
+height, a nodal position; three values that oscillate or have no asymptotic range; no
+quartered mesh) it is Roache's two-grid F_s = 3 at p = 1: with three grids for the peak too,
+its bars bracketed 8 of 12 pointwise errors instead of 10. Measured by
+``scripts/error_bars.py`` on 24 meshes (silo and hopper, refinement 1-8, both viscosity
+options) against fine-mesh references: :data:`MEASURED` (docs/accuracy/error_bars.md).
 
-With the pointwise viscosity a second companion (every count quartered) gives three grids,
-and with them Richardson extrapolation at the observed order, the three-grid procedure of Celik
-et al. (2008, J. Fluids Eng. 130, 078001): observed order p from the two differences (with
-their correction for unequal ratios) and q_ext = q_1 + (q_1 - q_2) / (rho_21^p - 1). It is
-given for the discharge and the outlet axis velocity only, where the three values converge
-monotonically at an order between 0.5 and 4; its error bar is the two-grid one of the run. The
-choices are measured by ``scripts/error_bars.py`` (docs/accuracy/error_bars.md): the
-extrapolated flow rates were closer to the reference than the run's in every pointwise case,
-while with the cell mean the outlet velocity's was not, nor the peak stress's with either.
-That study also measures how often each error bar brackets the error against a fine-mesh
-reference, and its effectivity. Units: those of each quantity.
+With the pointwise viscosity the three grids also give Richardson extrapolation at the
+observed order: q_ext = q_1 + (q_1 - q_2) / (rho_21^p - 1). It is given for the discharge and
+the outlet axis velocity only, where the three values converge monotonically at an order
+between 0.5 and 4; its error bar is the run's. The extrapolated flow rates were closer to the
+reference than the run's in every pointwise case, while with the cell mean the outlet
+velocity's was not, nor the peak stress's with either. Units: those of each quantity.
 """
 
 from __future__ import annotations
@@ -33,6 +37,19 @@ import math
 SAFETY = 3.0
 #: Assumed order of convergence of the quantities of interest.
 ORDER = 1.0
+#: Celik et al.'s safety factor where three grids converge monotonically.
+SAFETY_THREE = 1.25
+#: The highest order a three-grid bar uses (observed orders above it shrink the bar too much:
+#: 7 of 32 misses at the observed order, docs/accuracy/error_bar_research.md).
+ORDER_CAP = 1.0
+#: The bars' record against fine-mesh references (docs/accuracy/error_bars.md, written by
+#: scripts/error_bars.py; tests/test_error_bar.py checks it against error_bar_checks.csv):
+#: the share of bars that bracket the error, and the median of bar / error, for the bar of
+#: :func:`sharpened` (three grids where monotone) and the two-grid bar of :func:`estimate`.
+MEASURED = {
+    "three_grids": {"reliability": 0.948, "median_effectivity": 2.14, "checks": 96},
+    "two_grids": {"reliability": 0.948, "median_effectivity": 4.35, "checks": 96},
+}
 #: Observed orders outside this range are not trusted for extrapolation.
 ORDER_RANGE = (0.5, 4.0)
 #: The quantities that are extrapolated: the flow rates (the peak stress converges
@@ -187,3 +204,34 @@ def three_grid(
         if math.isinf(order) or ORDER_RANGE[0] <= order <= ORDER_RANGE[1]:
             out[k] = {"value": value, "order": order, "error": errors[k]}
     return out
+
+
+def sharpened(
+    qoi: dict, mid: dict, coarse: dict, ratio_fine: float, ratio_coarse: float
+) -> tuple[dict, dict]:
+    """The error bar of each qoi, from three grids for the flow rates (module docstring).
+
+    Args:
+        qoi: the run's quantities.
+        mid: those of its halved companion.
+        coarse: those of its quartered companion.
+        ratio_fine: cell-size ratio of the halved companion to the run (> 1).
+        ratio_coarse: cell-size ratio of the quartered companion to the halved one (> 1).
+
+    Returns:
+        ({key: error bar}, {key: order of the three-grid bar, or None where the two-grid bar
+        at SAFETY and ORDER was used}), same keys and units as ``qoi``.
+    """
+    errors, orders = {}, {}
+    for k, v in qoi.items():
+        try:
+            _, observed = extrapolate(v, mid[k], coarse[k], ratio_fine, ratio_coarse)
+        except ValueError:  # oscillating, or no asymptotic range: the two-grid bar
+            observed = None
+        if k in EXTRAPOLATED and observed is not None and observed >= ORDER_RANGE[0]:
+            orders[k] = min(observed, ORDER_CAP)
+            errors[k] = grid_convergence_index(v, mid[k], ratio_fine, orders[k], SAFETY_THREE)
+        else:
+            orders[k] = None
+            errors[k] = grid_convergence_index(v, mid[k], ratio_fine)
+    return errors, orders

@@ -276,7 +276,20 @@ def qoi_lines(result: RunResult) -> list[str]:
     if result.cap_check is not None:
         lines.append(cap_line(result.cap_check, result.qoi))
     lines += wall_ratio_lines(result)
+    if err:
+        lines.append(error_bar_line(result.error_bar))
     return lines
+
+
+def error_bar_line(bar: dict) -> str:
+    """How the error bars were made and how they measured against fine-mesh references."""
+    grids = "three grids where monotone" if "orders" in bar else "two grids"
+    m = bar["measured"]
+    return (
+        f"  (+- estimated error: grid convergence index, {grids}; against fine-mesh references "
+        f"such bars bracketed the error in {100 * m['reliability']:.0f} % of {m['checks']} "
+        f"checks, median {m['median_effectivity']:.1f} x the error: docs/accuracy/error_bars.md)"
+    )
 
 
 def wall_ratio_lines(result: RunResult) -> list[str]:

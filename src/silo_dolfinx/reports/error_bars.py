@@ -2,9 +2,11 @@
 
 Each case is a built-in scene at one refinement (default mesh grading) and one viscosity
 (``cell`` or ``pointwise``) solved with its two companions
-(:func:`silo_dolfinx.companions.run_with_error_bar`). Two answers are checked: the run's own
-value with its two-grid error bar, and the three-grid extrapolated value with its bar where
-there is one. The reference of each qoi is that of the mesh-family study
+(:func:`silo_dolfinx.companions.run_with_error_bar`). Three answers are checked: the run's own
+value with its error bar (three grids where monotone,
+:func:`silo_dolfinx.error_bar.sharpened`), the same value with the two-grid bar of earlier
+versions (for comparison), and the three-grid extrapolated value with its bar where there is
+one. The reference of each qoi is that of the mesh-family study
 (:func:`silo_dolfinx.reports.grading.references`: Richardson extrapolation of the finest
 graded, pointwise-viscosity levels, with its uncertainty). An answer brackets a qoi when
 |q - q_ref| <= estimate; the effectivity is estimate / |q - q_ref|. Units: those of each qoi.
@@ -20,12 +22,20 @@ from mpi4py import MPI
 
 from ..cases import case_scene
 from ..companions import run_with_error_bar
-from ..error_bar import SAFETY
+from ..error_bar import ORDER_CAP, SAFETY, SAFETY_THREE, estimate
 from ..simulation import error_bar_row, run
 from ..tables import markdown_table, read_rows
 from . import grading
 
 QOI = ("max_wall_stress_kPa", "max_wall_stress_height_m", "discharge", "axis_velocity_outlet_m_s")
+#: (answer, suffix of its value column, suffix of its bar column) of each checked answer.
+ANSWERS = (
+    ("run", "", ""),
+    ("run, two-grid bar", "", "_two_grid"),
+    ("extrapolated", "_extrapolated", "_extrapolated"),
+)
+#: The effectivity above which a bar is "much wider" than the error ([trust] item 1).
+WIDE = 6.0
 
 
 def references(grading_csv: Path) -> dict[str, dict]:
@@ -63,6 +73,12 @@ def run_cases(cases: list[tuple[str, int, str]], comm: MPI.Comm = MPI.COMM_WORLD
             for suffix in ("_error", "_extrapolated", "_extrapolated_error"):
                 row[f"{k}{suffix}"] = math.nan
         row.update(error_bar_row(r))
+        if "companion_qoi" in bar:  # the two-grid bar of earlier versions, for comparison
+            two = estimate(r.qoi, bar["companion_qoi"], bar["size_ratio"])
+            row.update({f"{k}_two_grid_error": two[k] for k in QOI})
+        for k in QOI:
+            order = bar.get("orders", {}).get(k)
+            row[f"{k}_bar_order"] = math.nan if order is None else order
         del r
         tic = time.perf_counter()
         run(scene, comm)
@@ -79,9 +95,9 @@ def assess(rows: list[dict], refs: dict[str, dict]) -> list[dict]:
     for r in rows:
         ref = refs[r["case"]]
         for k in QOI:
-            for answer, suffix in (("run", ""), ("extrapolated", "_extrapolated")):
-                value, est = r[f"{k}{suffix}"], r[f"{k}{suffix}_error"]
-                if not math.isfinite(value):
+            for answer, suffix, bar in ANSWERS:
+                value, est = r[f"{k}{suffix}"], r.get(f"{k}{bar}_error", math.nan)
+                if not (math.isfinite(value) and math.isfinite(est)):
                     continue
                 true = abs(value - ref[k][0])
                 out.append(
@@ -96,9 +112,32 @@ def assess(rows: list[dict], refs: dict[str, dict]) -> list[dict]:
                         error=true,
                         bracketed=bool(est >= true),
                         effectivity=est / true if true > 0 else math.inf,
+                        order=_order(r, k, answer),
                     )
                 )
     return out
+
+
+def _order(row: dict, key: str, answer: str) -> str:
+    """The order of a bar: 'p = x (3 grids)' or '1 (2 grids)'."""
+    order = row.get(f"{key}_bar_order", math.nan)
+    if answer == "run" and math.isfinite(order):
+        return f"{order:.2f} (3 grids)"
+    return "1 (2 grids)"
+
+
+def record(checks: list[dict], answer: str = "run") -> dict:
+    """Reliability, median and largest effectivity, count above WIDE, of one answer's bars."""
+    sub = [c for c in checks if c["answer"] == answer]
+    eff = sorted(c["effectivity"] for c in sub)
+    n = len(sub)
+    return {
+        "reliability": sum(c["bracketed"] for c in sub) / n if n else math.nan,
+        "median_effectivity": eff[n // 2] if n else math.nan,
+        "largest_effectivity": eff[-1] if n else math.nan,
+        "wide": sum(e > WIDE for e in eff),
+        "checks": n,
+    }
 
 
 def _tally(checks: list[dict]) -> str:
@@ -119,12 +158,16 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
         "# Error bars: reliability of the companion-mesh estimates",
         "",
         f"Each case is solved on {ranks} rank(s) with its companion mesh (every element count "
-        "halved) and, with the pointwise viscosity, a second one (counts quartered), coarsest "
+        "halved) and a second one (counts quartered), coarsest "
         "first, each started from the solution of the one before. Two answers are checked "
         "(`silo_dolfinx.error_bar`):",
         "",
-        f"- **run**: the run's own value, with the two-grid grid convergence index of the run "
-        f"and its halved companion (safety factor {SAFETY:g}, assumed order 1);",
+        "- **run**: the run's own value, with its error bar: the grid convergence index of the "
+        f"run and its halved companion with safety factor {SAFETY_THREE:g} at the observed "
+        f"order capped at {ORDER_CAP:g} where the three grids converge monotonically at an "
+        f"order >= 0.5, else safety factor {SAFETY:g} at order 1;",
+        "- **run, two-grid bar**: the same value with the bar of earlier versions (safety "
+        f"factor {SAFETY:g}, order 1 everywhere), for comparison;",
         "- **extrapolated** (pointwise viscosity; discharge and outlet axis velocity): "
         "Richardson extrapolation of the three grids at their observed order (Celik et al. "
         "2008), where the three values converge monotonically at an order in 0.5-4, with the "
@@ -141,6 +184,36 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
         for k, (value, unc, how) in ref.items():
             table.append([case, k, f"{value:.5g}", f"{unc:.2g}", how])
     lines += markdown_table(["scene", "qoi", "reference", "its uncertainty", "from"], table)
+    lines += ["", "## Summary", ""]
+    table = []
+    for answer in ("run", "run, two-grid bar"):
+        for viscosity in (None, "cell", "pointwise"):
+            sub = [c for c in checks if viscosity in (None, c["viscosity"])]
+            m = record(sub, answer)
+            if m["checks"]:
+                table.append(
+                    [
+                        answer,
+                        viscosity or "both",
+                        m["checks"],
+                        f"{100 * m['reliability']:.0f} %",
+                        f"{m['median_effectivity']:.2f}",
+                        f"{m['largest_effectivity']:.3g}",
+                        m["wide"],
+                    ]
+                )
+    lines += markdown_table(
+        [
+            "answer",
+            "viscosity",
+            "checks",
+            "bracketed",
+            "median effectivity",
+            "largest",
+            f"above {WIDE:g}",
+        ],
+        table,
+    )
     lines += [
         "",
         "## Cost of the companions",
@@ -175,6 +248,7 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
             c["qoi"],
             f"{c['value']:.5g}",
             f"{c['estimate']:.2g}",
+            c["order"],
             f"{c['error']:.2g}",
             "yes" if c["bracketed"] else "**no**",
             f"{c['effectivity']:.2f}",
@@ -190,6 +264,7 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
             "qoi",
             "value",
             "estimate",
+            "order",
             "error",
             "bracketed",
             "effectivity",
@@ -197,7 +272,7 @@ def report(rows: list[dict], checks: list[dict], refs: dict[str, dict], ranks: i
         table,
     )
     lines += ["", "## Counts", ""]
-    for answer in ("run", "extrapolated"):
+    for answer, _, _ in ANSWERS:
         for viscosity in dict.fromkeys(c["viscosity"] for c in checks):
             sub = [c for c in checks if c["answer"] == answer and c["viscosity"] == viscosity]
             lines.append(f"- {answer}, {viscosity}: {_tally(sub)}")
