@@ -18,7 +18,7 @@ from silo_dolfinx.tables import parse_params, read_rows, write_rows
 
 SENSITIVITY = {
     "layer_thickness": (0.01, 0.02, 0.04),
-    "mu_max": (1e3, 1e4, 1e5),
+    "mu_max": (1e4, 1e5, 1e6),
     "dii_floor": (1e-14, 1e-12, 1e-10),
 }
 

@@ -136,7 +136,7 @@ def test_sweep_runs_resumes_and_refuses_foreign_folders(mpi_tmp_path, capsys):
 
 def test_paper_study_files_are_the_paper_sweeps(mpi_tmp_path, capsys):
     # The repository's study files hold the same sweeps as the reproduction; one of them run
-    # through the sweep gives the paper protocol's iteration counts (27/30/33 for gamma).
+    # through the sweep gives the paper protocol's iteration counts (26/30/33 for gamma).
     from pathlib import Path
 
     from silo_dolfinx.reports.paper import SWEEPS
@@ -152,7 +152,7 @@ def test_paper_study_files_are_the_paper_sweeps(mpi_tmp_path, capsys):
     out = mpi_tmp_path / "fig9"
     assert cli_main(["sweep", str(folder / "paper_fig9-10.toml"), "--out", str(out)]) == 0
     if MPI.COMM_WORLD.rank == 0:
-        assert [r["iterations"] for r in read_rows(out / "sweep.csv")] == [27, 30, 33]
+        assert [r["iterations"] for r in read_rows(out / "sweep.csv")] == [26, 30, 33]
 
 
 def test_every_repository_study_file_is_valid():

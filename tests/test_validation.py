@@ -193,11 +193,11 @@ def test_every_numerics_field_is_a_flag():
 
     args = parser().parse_args(
         ["run", "silo", "--out", "x", "--newton-step", "direct", "--newton-exact-halvings", "5"]
-        + ["--mu-max", "2000", "--cell-mean", "arithmetic", "--newton-shift0", "0.5"]
+        + ["--mu-max", "20000", "--cell-mean", "arithmetic", "--newton-shift0", "0.5"]
     )
     scene = scene_from_args(args)
     assert scene.numerics.newton == NewtonOptions(step="direct", exact_halvings=5, shift0=0.5)
-    assert scene.bulk.reg.mu_max == 2000 and scene.numerics.cell_mean == "arithmetic"
+    assert scene.bulk.reg.mu_max == 20000 and scene.numerics.cell_mean == "arithmetic"
     run = next(a for a in parser()._actions if a.dest == "command").choices["run"]
     silo = next(a for a in run._actions if a.dest == "case").choices["silo"]
     dests = {a.dest for a in silo._actions}

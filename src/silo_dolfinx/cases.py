@@ -149,7 +149,7 @@ def _materials(cls, law: str, defaults: dict, overrides: dict) -> tuple[Material
     params = {**defaults, **{k: v for k, v in overrides.items() if k in material_keys(cls)}}
     wall = {name: params.pop(f"{name}_wall", None) for name in cls.WALL_FIELDS}
     guards = {k: v for k, v in overrides.items() if k in REGULARISATION_KEYS}
-    reg = Regularisation(**guards)
+    reg = Regularisation(**{**cls.guard_defaults(params), **guards})
     names = {f.name for f in dataclasses.fields(cls)}
     extra = {"law": law} if "law" in names else {}
     bulk = cls(**params, **extra, reg=reg) if "reg" in names else cls(**params, **extra)

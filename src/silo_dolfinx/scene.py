@@ -312,6 +312,8 @@ class Scene:
             raise TypeError(f"bulk must be a Material, got {self.bulk!r}")
         if self.wall is not None and not isinstance(self.wall, Material):
             raise TypeError(f"wall must be a Material, got {self.wall!r}")
+        for material in (self.bulk, self.wall or self.bulk):
+            material.check_guards(self.inertia)
         bad = sorted(set(self.prescribed) - set(FACET_GROUPS) | set(self.prescribed) & {"wall"})
         if bad:
             allowed = sorted(set(FACET_GROUPS) - {"wall"})

@@ -43,6 +43,15 @@ NUMPY_OPS = SimpleNamespace(
     gt=np.greater,
     lt=np.less,
 )
+#: The measured range of each guard, name -> (low, high), bounds included: on the inertial flat
+#: silo at refinement 2 (mu(I), and eq. 19 at gamma = 1e4) the guard at either bound moved no
+#: qoi by more than 5 % against its vanishing limit (mu_min 1e-3: -34 %; docs/guards.md). The
+#: mu(I) law uses it; eq. 19 has its own scale, 1/gamma (GrayStiles).
+INERTIAL_GUARD_RANGES = {"mu_max": (1e2, 1e12), "mu_min": (0.0, 1e-4), "dii_floor": (0.0, 1e-2)}
+#: The range of a law without measured ones: a cap up to where it was measured to converge.
+GUARD_RANGES = {"mu_max": (0.0, 1e12)}
+#: The guards' units, for the messages.
+GUARD_UNITS = {"mu_max": "kPa s", "mu_min": "kPa s", "dii_floor": "1/s^2"}
 #: How mu_max is applied: in series (smooth) or clipped (hard).
 CAPS = ("smooth", "hard")
 #: How mu_min is applied: clipped (hard) or added (smooth).
@@ -135,6 +144,37 @@ class Material(abc.ABC):
     def nonlinear(self) -> bool:
         """True if the viscosity depends on the flow."""
         return True
+
+    def guard_ranges(self, inertia: bool) -> dict[str, tuple[float, float]]:
+        """The measured range of each guard: name -> (low, high), bounds included."""
+        return dict(GUARD_RANGES)
+
+    @classmethod
+    def guard_defaults(cls, params: dict) -> dict[str, float]:
+        """Guards that differ from Regularisation's defaults for these parameters (by name)."""
+        return {}
+
+    def check_guards(self, inertia: bool) -> None:
+        """Raise RangeError (naming the flag) for a guard outside :meth:`guard_ranges`.
+
+        A guard outside its range sets the answer instead of the law (docs/guards.md).
+        """
+        if self.guards is None:
+            return
+        for name, (low, high) in self.guard_ranges(inertia).items():
+            value = getattr(self.guards, name)
+            if not low <= value <= high:
+                lower = f"{low:g} <= " if low > 0 else ""
+                raise RangeError(
+                    name,
+                    value,
+                    f"{lower}{name} <= {high:g} {GUARD_UNITS[name]}{self.guard_note(inertia)}: "
+                    "beyond, the guard, not the law, sets the answer (docs/guards.md)",
+                )
+
+    def guard_note(self, inertia: bool) -> str:
+        """What the ranges of :meth:`guard_ranges` depend on, for the message."""
+        return ""
 
     @property
     def guards(self) -> Regularisation | None:

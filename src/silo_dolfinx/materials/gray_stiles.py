@@ -17,11 +17,18 @@ import ufl
 
 from ..ellipticity import kappa
 from ..errors import RangeError
-from .base import NUMPY_OPS, UFL_OPS, Material, Regularisation, require
+from .base import INERTIAL_GUARD_RANGES, NUMPY_OPS, UFL_OPS, Material, Regularisation, require
 
 #: Largest measured rise of beta'^2 / beta_crit^2 below the pivot over its value at the pivot
 #: (1.75 with cohesion near p = c, 1.19 at m = 0.2; docs/wellposedness.md).
 PIVOT_AMPLIFICATION = 1.8
+#: The guards' ranges in the law's own scales, exact without inertia: eq. 19 gives
+#: u(gamma; mu_max, mu_min, dii_floor) = gamma u(1; gamma mu_max, gamma mu_min, dii_floor /
+#: gamma^2). Measured at gamma = 1, refinement 2 (docs/guards.md): gamma mu_max = 1e3 puts the
+#: hopper's peak wall stress 42 % and its discharge 26 % above the rigid-plastic limit (1e4:
+#: 8 % and 1.9 %); gamma mu_min = 1 cuts the silo's discharge by 42 % (0.1: 0.0 %); dii_floor =
+#: 1e-8 gamma^2 raises the hopper's peak by 11 % (1e-9: 0.3 %).
+VISCOUS_CAP, VISCOUS_FLOOR, VISCOUS_DII = 1e4, 0.1, 1e-9
 #: Smallest yield term used in the well-posed branch's divisions, kPa^2 (guards p -> 0).
 _Y_EPS = 1e-30
 
@@ -70,6 +77,43 @@ class GrayStiles(Material):
         if self.law not in self.LAWS:
             raise RangeError("law", self.law, " or ".join(self.LAWS))
         require("margin", self.margin, 0 <= self.margin < 1, "0 <= margin < 1")
+
+    def guard_ranges(self, inertia: bool) -> dict[str, tuple[float, float]]:
+        """The guards' ranges in units of 1/gamma (VISCOUS_*); with inertia, or those measured.
+
+        With inertia the flow's viscosity no longer scales as 1/gamma (at gamma = 1e4 on the
+        inertial flat silo gamma mu_min = 1 changed nothing), so the looser of the two ranges.
+        """
+        g = self.gamma
+        viscous = {
+            "mu_max": (VISCOUS_CAP / g, INERTIAL_GUARD_RANGES["mu_max"][1]),
+            "mu_min": (0.0, VISCOUS_FLOOR / g),
+            "dii_floor": (0.0, VISCOUS_DII * g**2),
+        }
+        if not inertia:
+            return viscous
+        fast = INERTIAL_GUARD_RANGES
+        return {k: (min(lo, fast[k][0]), max(hi, fast[k][1])) for k, (lo, hi) in viscous.items()}
+
+    def guard_note(self, inertia: bool) -> str:
+        """The fluidity the ranges scale with."""
+        with_inertia = ", or the inertial flat silo's range" if inertia else ""
+        return (
+            f" at gamma = {self.gamma:g} 1/(kPa s) (gamma mu_max >= {VISCOUS_CAP:g}, gamma mu_min"
+            f" <= {VISCOUS_FLOOR:g}, dii_floor <= {VISCOUS_DII:g} gamma^2{with_inertia})"
+        )
+
+    @classmethod
+    def guard_defaults(cls, params: dict) -> dict[str, float]:
+        """Regularisation's defaults moved inside the ranges where gamma is far from 1."""
+        g, reg = params.get("gamma"), Regularisation()
+        if not (isinstance(g, int | float) and math.isfinite(g) and g > 0):
+            return {}  # the law's own check names --gamma
+        return {
+            "mu_max": reg.mu_max / min(g, 1.0),
+            "mu_min": min(reg.mu_min, VISCOUS_FLOOR / g),
+            "dii_floor": min(reg.dii_floor, VISCOUS_DII * g**2),
+        }
 
     # -- what the solver and the reports read ---------------------------------------------------
 

@@ -43,7 +43,7 @@ import ufl
 
 from ..ellipticity import KAPPA, kappa
 from ..errors import RangeError
-from .base import NUMPY_OPS, UFL_OPS, Material, Regularisation, require
+from .base import INERTIAL_GUARD_RANGES, NUMPY_OPS, UFL_OPS, Material, Regularisation, require
 
 #: Glass beads (Jop, Forterre & Pouliquen 2006): mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg,
 #: I_0 = 0.279, d = 0.53 mm; rho_s 2450 kg/m^3, solid fraction 0.6 (dense flowing beads).
@@ -175,6 +175,10 @@ class MuI(Material):
     reg: Regularisation = field(
         default_factory=lambda: Regularisation(dii_floor=1e-8, mu_min=1e-5, floor="smooth")
     )
+
+    def guard_ranges(self, inertia: bool) -> dict[str, tuple[float, float]]:
+        """Those measured on the inertial flat silo (``INERTIAL_GUARD_RANGES``, docs/guards.md)."""
+        return dict(INERTIAL_GUARD_RANGES)
 
     def __post_init__(self):
         require("mu_s", self.mu_s, self.mu_s > 0, "mu_s > 0")
