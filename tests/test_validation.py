@@ -295,3 +295,43 @@ def test_help_shows_each_case_defaults(capsys):
         text = " ".join(capsys.readouterr().out.split())
         assert f"exponent of the yield function, in (0, 2]. (default: {m})" in text
         assert "(default: 150.0)" in text and "(default: None)" not in text
+
+
+def _numeric_flags(case: str) -> list[str]:
+    """Every flag of ``run CASE`` that takes a number."""
+    import argparse
+
+    from silo_dolfinx.cli import parser
+
+    def sub(p):
+        return next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+
+    case_parser = sub(sub(parser()).choices["run"]).choices[case]
+
+    def numeric(a):
+        if not a.option_strings or a.type is None or a.choices:
+            return False
+        try:
+            value = a.type("2")
+        except (TypeError, ValueError, argparse.ArgumentTypeError):
+            return False
+        return isinstance(value, int | float) and not isinstance(value, bool)
+
+    return [a.option_strings[-1] for a in case_parser._actions if numeric(a)]
+
+
+@pytest.mark.parametrize("case", ["silo", "flat"])
+def test_every_numeric_flag_refuses_nan_and_negative_values(mpi_tmp_path, capsys, case):
+    # [robust-2] item 2: no numeric option takes a value that makes the answer meaningless;
+    # NaN and -1 are refused by every one (exit 2, before any mesh, nothing written).
+    flags = _numeric_flags(case)
+    assert {"--mu-max", "--rtol", "--newton-krylov-rtol", "--refinement"} <= set(flags)
+    out = mpi_tmp_path / "bad"
+    for flag in flags:
+        for value in ("nan", "-1"):
+            try:  # argparse refuses a non-integer by SystemExit(2), the range checks by return
+                code = cli_main(["run", case, "--out", str(out), f"{flag}={value}"])
+            except SystemExit as stop:
+                code = stop.code
+            assert code == 2 and not out.exists(), (flag, value)
+    capsys.readouterr()
