@@ -119,30 +119,31 @@ def test_auto_mode_from_refinement_4():
 def test_run_reports_the_estimate_of_its_companions():
     # The estimate is the GCI of this run against the companions' own qoi (recorded): the
     # mesh with half the element counts (a quarter of the cells at r = 2) and the quartered
-    # one, three grids where they converge monotonically.
-    result = run_with_error_bar(case_scene("silo", refinement=4), MPI.COMM_WORLD)
+    # one, three grids for the flow rates where they converge monotonically.
+    result = run_with_error_bar(case_scene("hopper", refinement=2), MPI.COMM_WORLD)
     bar = result.error_bar
     cells = result.problem.tagged.mesh.topology.index_map(2).size_global
-    assert bar["companion_cells"] * 4 == cells and bar["quarter_cells"] * 16 == cells
+    assert bar["companion_cells"] * 4 == cells and 3 * bar["quarter_cells"] < bar["companion_cells"]
     assert bar["size_ratio"] == pytest.approx(2.0)
+    ratio_coarse = error_bar.size_ratio(bar["companion_cells"], bar["quarter_cells"])
     three = 0
     for key, value in result.qoi.items():
         mid, coarse = bar["companion_qoi"][key], bar["quarter_qoi"][key]
         try:
-            order = min(error_bar.extrapolate(value, mid, coarse, 2.0, 2.0)[1], 1.0)
+            order = min(error_bar.extrapolate(value, mid, coarse, 2.0, ratio_coarse)[1], 1.0)
         except ValueError:
             order = None
         if order is not None and order < 0.5 or key not in error_bar.EXTRAPOLATED:
             order = None
-        assert bar["orders"][key] == order
+        assert bar["orders"][key] == pytest.approx(order)
         safety, p = (3.0, 1.0) if order is None else (1.25, order)
         expected = safety * abs(value - mid) / (2.0**p - 1.0)
         assert result.qoi_error[key] == pytest.approx(expected, rel=1e-12)
         three += order is not None
-    assert three == 2  # the flow rates converge monotonically at r = 1, 2, 4 (measured)
-    # the discharge 0.0922 m^2/s is 6 % below the reference 0.0982 (docs/accuracy): its bar
-    # brackets that and is less than 3x wider
-    assert 0.006 < result.qoi_error["discharge"] < 0.018
+    assert three == 2  # the flow rates converge monotonically at r = 1/2, 1, 2 (measured)
+    # the discharge 1.366e-4 m^3/s is 1.2e-5 below the reference 1.482e-4 (docs/accuracy):
+    # its bar brackets that and is less than 3x wider
+    assert 1.2e-5 < result.qoi_error["discharge"] < 3.6e-5
     # with the cell mean there is no extrapolation
     assert result.qoi_extrapolated is None and "pointwise" in bar["why_not_extrapolated"]
 
