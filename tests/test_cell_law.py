@@ -125,3 +125,17 @@ def test_cell_viscosity_is_the_mean_over_the_reduced_points(mean):
     np.testing.assert_allclose(means, expected, rtol=1e-10)
     spread = MPI.COMM_WORLD.allreduce(float(np.max(np.abs(np.log(mu[:, 0] / mu[:, 3])))), MPI.MAX)
     assert spread > 0.1  # the 4 points differ: a single point value could not pass
+
+
+def test_the_tangent_kernel_is_compiled_once_for_every_parameter_value():
+    # The ellipticity kernel of a law is the same code whatever its parameters and mesh (they
+    # are Constants and data): without stripping UFL's variable labels, which carry a global
+    # counter, every run compiled its two kernels anew (0.2 s each, 569 compiles in a cold test
+    # suite).
+    def kernels(**kw):
+        scene = case_scene("silo", **kw)
+        law = MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene).law
+        return [g.tangent_kernel.code for g in law.groups]
+
+    first = kernels()
+    assert len(first) == 2 and kernels(gamma=2.0, phi=30.0, refinement=2) == first

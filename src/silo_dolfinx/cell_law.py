@@ -19,6 +19,9 @@ from mpi4py import MPI
 import numpy as np
 import ufl
 from dolfinx import fem
+from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
+from ufl.algorithms.apply_derivatives import apply_derivatives
+from ufl.algorithms.transformer import strip_variables
 
 from . import ellipticity
 from .forms import mixed, terms
@@ -114,9 +117,8 @@ class CellLaw:
             if material.nonlinear:
                 q = group.constants = material.constants(mesh)
                 group.mu = material.viscosity(dii, p, q, kind)
-                group.tangent_kernel = fem.Expression(
-                    _tangents(material, q, dii, p, strain, kind), points, comm=self.comm
-                )
+                tangents = _tangents(material, q, dii, p, strain, kind)
+                group.tangent_kernel = fem.Expression(tangents, points, comm=self.comm)
             self.groups.append(group)
         self.cell_mean = resolve_cell_mean(scene)
         self._mean = CellMean(
@@ -233,7 +235,9 @@ def _tangents(material: Material, q, dii, p, strain, kinematics: str):
     r = 1 + 2 * dv * ufl.diff(mu, dv) / mu
     beta = 2 * ufl.sqrt(dv) * ufl.diff(mu, pv)
     n33 = strain[2, 2] / ufl.sqrt(2 * dii + 1e-300) if kinematics == "axisymmetric" else 0.0 * p
-    return ufl.as_vector([r, beta, n33])
+    # derivatives taken and the variables stripped: their labels carry a global counter, and
+    # the JIT signature with them, so every run would compile the kernel anew (2 per run)
+    return strip_variables(apply_derivatives(apply_algebra_lowering(ufl.as_vector([r, beta, n33]))))
 
 
 def finite(values: np.ndarray) -> np.ndarray:
