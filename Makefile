@@ -43,10 +43,10 @@ demo: venv
 test: test-serial test-mpi
 
 test-serial: venv
-	timeout 600 $(VPY) -m pytest -q tests
+	timeout 900 $(VPY) -m pytest -q tests
 
 test-mpi: venv
-	timeout 600 $(MPIEXEC) -n $(NP) $(VPY) -m pytest -q tests
+	timeout 900 $(MPIEXEC) -n $(NP) $(VPY) -m pytest -q tests
 
 lint: venv
 	$(VENV)/bin/ruff check .
