@@ -37,3 +37,12 @@ def test_the_hopper_s_wall_stress_depends_on_the_cap():
     assert change["max_wall_stress_kPa"] > 0.03 * result.qoi["max_wall_stress_kPa"]
     assert record["qoi"]["max_wall_stress_kPa"] < result.qoi["max_wall_stress_kPa"]
     assert "max_wall_stress_kPa" in cap_line(record, result.qoi)
+
+
+def test_a_cap_at_the_top_of_its_range_is_not_checked_and_says_why():
+    # mu_max x 10 beyond the range of --mu-max (1e12 kPa s): no re-solve, the reason recorded
+    result = run(case_scene("hopper", mu_max=5e11), MPI.COMM_WORLD)
+    record = check_cap(result, MPI.COMM_WORLD)
+    assert record["change"] is None and record["converged"] is None
+    assert "out of range" in record["why"] and "mu_max" in record["why"]
+    assert "no change measured" in cap_line(record, result.qoi)

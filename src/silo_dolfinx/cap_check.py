@@ -18,6 +18,7 @@ import dataclasses
 
 from mpi4py import MPI
 
+from .errors import RangeError
 from .scene import Scene
 from .simulation import RunResult, quiet_progress, run
 
@@ -44,9 +45,12 @@ def check_cap(result: RunResult, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
     re-solve's), ``change`` (|qoi x FACTOR - qoi| per qoi; None if it did not converge or the
     laws have no cap) and ``why`` when there is no change to report.
     """
-    scene = capped_scene(result.scene)
+    try:
+        scene, why = capped_scene(result.scene), "no viscosity cap"
+    except RangeError as exc:  # a cap near the top of its range (docs/guards.md)
+        scene, why = None, f"mu_max x {FACTOR:g} is out of range: {exc}"
     if scene is None:
-        record = {"factor": FACTOR, "converged": None, "change": None, "why": "no viscosity cap"}
+        record = {"factor": FACTOR, "converged": None, "change": None, "why": why}
     else:
         with quiet_progress():
             other = run(scene, comm)
