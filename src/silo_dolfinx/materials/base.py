@@ -71,11 +71,13 @@ class Regularisation:
     Attributes:
         dii_floor: lower bound on D_II, 1/s^2. The laws divide by D_II, so rigid (plug) zones
             with D_II -> 0 would give mu -> infinity; D_II is replaced by max(D_II, dii_floor).
+            Range (docs/guards.md): eq. 19 <= 1e-9 gamma^2, mu(I) <= 1e-2.
         mu_min: lower bound on mu, kPa s. Reached where the law's stress vanishes (eq. 19: p < c
             with cohesion, or p + c < 0; mu(I): p -> 0 at a free outlet): there the material
-            offers only this residual viscosity.
+            offers only this residual viscosity. Range: eq. 19 <= 0.1 / gamma, mu(I) <= 1e-4.
         mu_max: upper bound on mu, kPa s. Caps the viscosity of nearly rigid zones so that the
-            penalty alpha_e = zeta mu_e and the matrix conditioning stay bounded.
+            penalty alpha_e = zeta mu_e and the matrix conditioning stay bounded. Range: eq. 19
+            >= 1e4 / gamma (default 1e4 / min(gamma, 1)), mu(I) >= 1e2; at most 1e12.
         cap: how mu_max is applied. smooth (default): mu_max in series,
             mu = mu_raw mu_max / (mu_raw + mu_max), smooth in mu_raw, so that Newton's method
             sees no kink where a cell turns rigid; on refined meshes the clipped variant stalls
