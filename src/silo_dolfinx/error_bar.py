@@ -186,8 +186,8 @@ def three_grid(
         coarse: those of its quartered companion.
         ratio_fine: cell-size ratio of the halved companion to the run.
         ratio_coarse: cell-size ratio of the quartered companion to the halved one.
-        errors: the run's two-grid error bars (:func:`estimate`), also those of the
-            extrapolated values.
+        errors: the run's error bars (:func:`sharpened`), also those of the extrapolated
+            values.
 
     Returns:
         {key: {"value", "order", "error"}} for the keys of :data:`EXTRAPOLATED` that converge
