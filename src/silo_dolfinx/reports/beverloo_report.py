@@ -126,7 +126,7 @@ def _fill_section(rows: list[dict], label: str) -> list[str]:
 
 
 def _fill_limit(levels: dict[int, list[dict]]) -> list[str]:
-    """The change H/D 2 -> 4 (circular) on three meshes and its Richardson extrapolation."""
+    """The change H/D 2 -> 4 (circular) against the mesh, extrapolated from the three finest."""
     change = {}
     for r, rows in sorted(levels.items()):
         q = {
@@ -333,11 +333,13 @@ def report(studies: dict[str, list[dict]], png: str, refinement: int) -> str:
     lines += _fill_section(fill, "mu(I)")
     lines += _fill_section(studies.get("beverloo_fill_r8", []), "mu(I), refinement 8")
     lines += _fill_section(studies.get("beverloo_fill_r16", []), "mu(I), refinement 16")
+    lines += _fill_section(studies.get("beverloo_fill_r32", []), "mu(I), refinement 32")
     lines += _fill_limit(
         {
             4: fill,
             8: studies.get("beverloo_fill_r8", []),
             16: studies.get("beverloo_fill_r16", []),
+            32: studies.get("beverloo_fill_r32", []),
         }
     )
     lines += _fill_section(
