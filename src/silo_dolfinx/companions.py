@@ -103,7 +103,7 @@ def with_quarter(scene: Scene, want: bool = True) -> bool:
     not converge, and the two-grid bar is used), except for the pointwise extrapolation.
     """
     floor_ok = scene.numerics.continuation != "floor" or _refinement(scene) >= QUARTER_FROM
-    return (want and (floor_ok or extrapolated(scene))) or (not want and floor_ok)
+    return floor_ok or (want and extrapolated(scene))
 
 
 def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
@@ -143,7 +143,6 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
             logger.warning("warning: no error bar: %s", result.error_bar["why"])
         return
     ratio = error_bar.size_ratio(fine, cells["half"])
-    result.qoi_error = error_bar.estimate(result.qoi, companions["half"].qoi, ratio)
     if result.flow_pattern and companions["half"].flow_pattern:
         result.flow_pattern = assessment.flow_verdict(
             result.flow_pattern, companions["half"].flow_pattern, ratio
@@ -158,6 +157,7 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
     }
     if cells.get("quarter", cells["half"]) >= cells["half"]:
         why = notes.get("quarter", "the quartered mesh is not coarser")
+        result.qoi_error = error_bar.estimate(result.qoi, companions["half"].qoi, ratio)
         result.error_bar["why_two_grids"] = why
         if extrapolated(result.scene):
             result.error_bar["why_not_extrapolated"] = why

@@ -153,8 +153,16 @@ class Material(abc.ABC):
 
     @classmethod
     def guard_defaults(cls, params: dict) -> dict[str, float]:
-        """Guards that differ from Regularisation's defaults for these parameters (by name)."""
-        return {}
+        """Regularisation's defaults moved inside the law's ranges without inertia (by name).
+
+        Empty when the parameters do not make a law: its own check then names the flag.
+        """
+        try:
+            ranges = cls(**params).guard_ranges(inertia=False)
+        except (ValueError, TypeError):
+            return {}
+        reg = Regularisation()
+        return {k: min(max(getattr(reg, k), lo), hi) for k, (lo, hi) in ranges.items()}
 
     def check_guards(self, inertia: bool) -> None:
         """Raise RangeError (naming the flag) for a guard outside :meth:`guard_ranges`.

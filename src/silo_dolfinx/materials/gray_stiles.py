@@ -103,18 +103,6 @@ class GrayStiles(Material):
             f" <= {VISCOUS_FLOOR:g}, dii_floor <= {VISCOUS_DII:g} gamma^2{with_inertia})"
         )
 
-    @classmethod
-    def guard_defaults(cls, params: dict) -> dict[str, float]:
-        """Regularisation's defaults moved inside the ranges where gamma is far from 1."""
-        g, reg = params.get("gamma"), Regularisation()
-        if not (isinstance(g, int | float) and math.isfinite(g) and g > 0):
-            return {}  # the law's own check names --gamma
-        return {
-            "mu_max": reg.mu_max / min(g, 1.0),
-            "mu_min": min(reg.mu_min, VISCOUS_FLOOR / g),
-            "dii_floor": min(reg.dii_floor, VISCOUS_DII * g**2),
-        }
-
     # -- what the solver and the reports read ---------------------------------------------------
 
     @property

@@ -126,29 +126,35 @@ def _order(row: dict, key: str, answer: str) -> str:
     return "1 (2 grids)"
 
 
-def record(checks: list[dict], answer: str = "run") -> dict:
-    """Reliability, median and largest effectivity, count above WIDE, of one answer's bars."""
-    sub = [c for c in checks if c["answer"] == answer]
-    eff = sorted(c["effectivity"] for c in sub)
-    n = len(sub)
+def record(checks: list[dict], answer: str | None = "run") -> dict:
+    """Bracketed share, median, smallest and largest effectivity, count above WIDE.
+
+    Over the checks of one ``answer`` (None: all given); the effectivities of an error of
+    exactly zero (infinite) count as wide but not in the median and range.
+    """
+    sub = [c for c in checks if answer in (None, c["answer"])]
+    eff = sorted(c["effectivity"] for c in sub if math.isfinite(c["effectivity"]))
+    n, hit = len(sub), sum(c["bracketed"] for c in sub)
     return {
-        "reliability": sum(c["bracketed"] for c in sub) / n if n else math.nan,
-        "median_effectivity": eff[n // 2] if n else math.nan,
-        "largest_effectivity": eff[-1] if n else math.nan,
-        "wide": sum(e > WIDE for e in eff),
+        "bracketed": hit,
+        "reliability": hit / n if n else math.nan,
+        "median_effectivity": eff[len(eff) // 2] if eff else math.nan,
+        "smallest_effectivity": eff[0] if eff else math.nan,
+        "largest_effectivity": eff[-1] if eff else math.nan,
+        "wide": sum(c["effectivity"] > WIDE for c in sub),
         "checks": n,
     }
 
 
 def _tally(checks: list[dict]) -> str:
     """'h of n (x %) bracketed, median effectivity m (range a to b)'."""
-    n, hit = len(checks), sum(c["bracketed"] for c in checks)
-    eff = sorted(c["effectivity"] for c in checks if math.isfinite(c["effectivity"]))
-    if not n or not eff:
+    m = record(checks, None)
+    if not m["checks"] or math.isnan(m["median_effectivity"]):
         return "no case"
     return (
-        f"{hit} of {n} bracketed ({100 * hit / n:.0f} %), effectivity (estimate / error) "
-        f"median {eff[len(eff) // 2]:.2f}, range {eff[0]:.2f} to {eff[-1]:.2f}"
+        f"{m['bracketed']} of {m['checks']} bracketed ({100 * m['reliability']:.0f} %), "
+        f"effectivity (estimate / error) median {m['median_effectivity']:.2f}, range "
+        f"{m['smallest_effectivity']:.2f} to {m['largest_effectivity']:.2f}"
     )
 
 
