@@ -8,6 +8,8 @@ VENV := .venv
 VPY := $(VENV)/bin/python
 MPIEXEC := $(VENV)/bin/mpiexec
 NP ?= 2
+# pytest workers of the serial half (each a one-rank process): one per core.
+JOBS ?= 2
 # One thread per MPI rank: 2 ranks on 2 cores.
 export OMP_NUM_THREADS := 1
 export OPENBLAS_NUM_THREADS := 1
@@ -43,7 +45,7 @@ demo: venv
 test: test-serial test-mpi
 
 test-serial: venv
-	timeout 900 $(VPY) -m pytest -q tests
+	timeout 900 $(VPY) -m pytest -q -n $(JOBS) tests
 
 test-mpi: venv
 	timeout 900 $(MPIEXEC) -n $(NP) $(VPY) -m pytest -q tests

@@ -5,6 +5,7 @@ import io
 import shutil
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from mpi4py import MPI
@@ -52,6 +53,9 @@ def pytest_collection_modifyitems(config, items):
 def _mpi_teardown():
     yield
     gc.collect()
+    # What survives a test (compiled forms, caches) is not scanned again by the next one's
+    # collect: a full collect of the grown heap took 0.1 s per test.
+    gc.freeze()
     MPI.COMM_WORLD.Barrier()
 
 
@@ -65,3 +69,22 @@ def mpi_tmp_path():
     comm.Barrier()
     if comm.rank == 0:
         shutil.rmtree(path, ignore_errors=True)
+
+
+@pytest.fixture
+def on_rank0():
+    """Run ``fn()`` on rank 0 only and give its result to every rank.
+
+    The other ranks wait in a non-blocking barrier with sleeps: a blocking MPI wait spins a
+    core, which a job ``fn`` launches (its own ``mpiexec``) needs.
+    """
+
+    def run(fn):
+        comm = MPI.COMM_WORLD
+        result = fn() if comm.rank == 0 else None
+        pending = comm.Ibarrier()
+        while not pending.Test():
+            time.sleep(0.05)
+        return comm.bcast(result, root=0)
+
+    return run

@@ -36,15 +36,11 @@ def test_fit_exponent_recovers_a_power_law():
     assert np.isnan(rates.fit_exponent([1e3], [1.0]))
 
 
-def test_bench_script_on_a_tiny_mesh(mpi_tmp_path):
-    comm = MPI.COMM_WORLD
+def test_bench_script_on_a_tiny_mesh(mpi_tmp_path, on_rank0):
     out = mpi_tmp_path / "bench"
-    code = None
-    if comm.rank == 0:  # the script launches its own mpiexec jobs (1 and 2 ranks)
-        main = runpy.run_path(str(SCRIPT))["main"]
-        args = ["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"]
-        code = main(args + ["--ceiling-level", "1"])
-    code = comm.bcast(code, root=0)
+    args = ["--out", str(out), "--levels", "1", "--ranks", "1,2", "--linear-levels", "1"]
+    # the script launches its own mpiexec jobs (1 and 2 ranks)
+    code = on_rank0(lambda: runpy.run_path(str(SCRIPT))["main"](args + ["--ceiling-level", "1"]))
     assert code == 0
     rows = read_rows(out / "bench.csv")
     assert [(r["ranks"], r["converged"]) for r in rows] == [(1, True), (2, True)]

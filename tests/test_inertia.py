@@ -24,7 +24,8 @@ from silo_dolfinx.simulation import run
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
 def test_manufactured_orders_unchanged_with_inertia(kinematics):
     # rho = 1000 kg/m^3: the convective term is as large as the viscous one (mu ~ 1 kPa s)
-    res = [solve_mms(n, kinematics, viscosity="geometric", density=1000.0) for n in (8, 16, 32)]
+    # as test_verification's pair (12, 24 cells: both rates within 0.08 of their order)
+    res = [solve_mms(n, kinematics, viscosity="geometric", density=1000.0) for n in (12, 24)]
     assert abs(observed_rates(res, "u_l2")[-1] - 2.0) <= 0.2
     assert abs(observed_rates(res, "u_h1")[-1] - 1.0) <= 0.2
 

@@ -16,14 +16,11 @@ import sys
 import time
 from pathlib import Path
 
-from mpi4py import MPI
-
 import pytest
 
 from silo_dolfinx.sweep import ROW
 from silo_dolfinx.tables import read_rows
 
-COMM = MPI.COMM_WORLD
 STUDY = """
 [study]
 case = "silo"
@@ -120,17 +117,8 @@ def _interrupt_then_resume(tmp: Path) -> list[str]:
     return failures
 
 
-def _wait_for_rank0():
-    """Wait for rank 0 without spinning a core the nested job needs (non-blocking barrier)."""
-    pending = COMM.Ibarrier()
-    while not pending.Test():
-        time.sleep(0.05)
-
-
 @pytest.mark.skipif(
     not Path(sys.executable).with_name("mpiexec").exists(), reason="no mpiexec beside python"
 )
-def test_ctrl_c_on_a_sweep_ends_every_rank_and_the_sweep_resumes(mpi_tmp_path):
-    failures = _interrupt_then_resume(mpi_tmp_path) if COMM.rank == 0 else None
-    _wait_for_rank0()
-    assert COMM.bcast(failures, root=0) == []
+def test_ctrl_c_on_a_sweep_ends_every_rank_and_the_sweep_resumes(mpi_tmp_path, on_rank0):
+    assert on_rank0(lambda: _interrupt_then_resume(mpi_tmp_path)) == []

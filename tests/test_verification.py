@@ -8,7 +8,7 @@ from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.reports.rates import observed_rates, richardson
 from silo_dolfinx.reports.verification import solve_mms
 
-#: Orders on the finest pair: the solver's DG0 cell means (eq. 52) are an O(h) viscosity, so
+#: Orders on a pair of meshes: the solver's DG0 cell means (eq. 52) are an O(h) viscosity, so
 #: u converges at 2 in L2 and 1 in H1; the law at the quadrature points gives Q2's 3 and 2.
 #: A solver whose eq. 52 were replaced by the pointwise law fails the first two rows.
 EXPECTED = {
@@ -21,9 +21,10 @@ EXPECTED = {
 @pytest.mark.parametrize("viscosity", sorted(EXPECTED))
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
 def test_mms_rates(kinematics, viscosity):
-    results = [solve_mms(n, kinematics, viscosity=viscosity) for n in (8, 16, 32)]
+    # one pair: at 12 and 24 cells every rate is within 0.08 of its order (measured)
+    results = [solve_mms(n, kinematics, viscosity=viscosity) for n in (12, 24)]
     for key, expected in EXPECTED[viscosity].items():
-        rate = observed_rates(results, key)[-1]  # finest pair
+        rate = observed_rates(results, key)[-1]
         assert abs(rate - expected) <= 0.2, (key, observed_rates(results, key))
     if viscosity == "pointwise":  # DQ1 pressure at the reduced points: at least second order
         assert observed_rates(results, "p_l2")[-1] >= 1.8

@@ -26,6 +26,7 @@ from mpi4py import MPI
 
 import dolfinx.fem.petsc
 import numpy as np
+import scipy.linalg
 import ufl
 from dolfinx import fem
 
@@ -145,8 +146,10 @@ def singular_values(
         return mat.convert("dense").getDenseArray()[np.ix_(free, free)]
 
     L = np.linalg.cholesky(dense(N))
-    Li = np.linalg.inv(L)
-    s = np.sort(np.linalg.svd(Li @ dense(K) @ Li.T, compute_uv=False))
+    # L^-1 K L^-T by two triangular solves (a third of the time of inverting L and multiplying)
+    half = scipy.linalg.solve_triangular(L, dense(K), lower=True)
+    weighted = scipy.linalg.solve_triangular(L, half.T, lower=True).T
+    s = np.sort(np.linalg.svd(weighted, compute_uv=False))
     N.destroy()
     modes = int(np.count_nonzero(s < PRESSURE_MODE_FLOOR))
     return PatchResult(n, s[modes : modes + count], modes, indicator, mu)
