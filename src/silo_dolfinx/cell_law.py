@@ -21,7 +21,8 @@ import ufl
 from dolfinx import fem
 from ufl.algorithms.apply_algebra_lowering import apply_algebra_lowering
 from ufl.algorithms.apply_derivatives import apply_derivatives
-from ufl.algorithms.transformer import strip_variables
+from ufl.corealg.map_dag import map_expr_dag
+from ufl.corealg.multifunction import MultiFunction
 
 from . import ellipticity
 from .forms import mixed, terms
@@ -237,7 +238,21 @@ def _tangents(material: Material, q, dii, p, strain, kinematics: str):
     n33 = strain[2, 2] / ufl.sqrt(2 * dii + 1e-300) if kinematics == "axisymmetric" else 0.0 * p
     # derivatives taken and the variables stripped: their labels carry a global counter, and
     # the JIT signature with them, so every run would compile the kernel anew (2 per run)
-    return strip_variables(apply_derivatives(apply_algebra_lowering(ufl.as_vector([r, beta, n33]))))
+    tangents = apply_derivatives(apply_algebra_lowering(ufl.as_vector([r, beta, n33])))
+    return map_expr_dag(_StripVariables(), tangents)
+
+
+class _StripVariables(MultiFunction):
+    """Each variable replaced by its expression, once per node of the DAG.
+
+    UFL's ``strip_variables`` walks the tree and compares the rebuilt operands: 60 ms per
+    kernel, against 2 ms here for the same expression.
+    """
+
+    expr = MultiFunction.reuse_if_untouched
+
+    def variable(self, o, expression, label):
+        return expression
 
 
 def finite(values: np.ndarray) -> np.ndarray:
