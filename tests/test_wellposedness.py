@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from silo_dolfinx.ellipticity import KAPPA, critical_sensitivity, indicator
+from silo_dolfinx.ellipticity import KAPPA, critical_sensitivity, indicator, middle_principal_share
 from silo_dolfinx.ellipticity import worst_critical_sensitivity as worst
 from silo_dolfinx.materials import GrayStiles, Newtonian, Regularisation
 
@@ -34,12 +34,11 @@ def tangents(mat, dii, p, kinematics="plane"):
     return r, beta
 
 
-def symbol_changes_sign(mat, D, p) -> bool:
-    """The 3x3 principal symbol [[-C_ijkl k_j k_l, ((M - I) k)_i], [k, 0]] of the law at (D, p)
-    changes sign over in-plane wave directions: computed from S = 2 mu(D_II, p) D alone."""
+def stress_tangents(mat, D, p, kinematics="plane"):
+    """dS/dD (3x3x3x3) and dS/dp (3x3) of S = 2 mu(D_II, p) D by central differences."""
 
     def stress(E, q):
-        return 2 * mat.viscosity_numpy(0.5 * np.sum(E * E), q) * E
+        return 2 * mat.viscosity_numpy(0.5 * np.sum(E * E), q, kinematics) * E
 
     C = np.zeros((3, 3, 3, 3))
     s = 1e-7 * np.abs(D).max()
@@ -51,6 +50,13 @@ def symbol_changes_sign(mat, D, p) -> bool:
             C[:, :, k, m] = (stress(D + s * E, p) - stress(D - s * E, p)) / (2 * s)
     hp = 1e-6 * max(p, 1.0)
     M = (stress(D, p + hp) - stress(D, p - hp)) / (2 * hp)
+    return C, M
+
+
+def symbol_changes_sign(mat, D, p) -> bool:
+    """The 3x3 principal symbol [[-C_ijkl k_j k_l, ((M - I) k)_i], [k, 0]] of the law at (D, p)
+    changes sign over in-plane wave directions: computed from S = 2 mu(D_II, p) D alone."""
+    C, M = stress_tangents(mat, D, p)
     dets = []
     for th in np.linspace(0, math.pi, 721):
         k = np.array([math.cos(th), math.sin(th), 0.0])
@@ -92,6 +98,64 @@ def test_indicator_agrees_with_the_symbol(law):
         assert symbol_changes_sign(mat, D, p) == (value > 0), (p, rate, n33, value)
         checked += 1
     assert checked > 120
+
+
+def symbol_3d_changes_sign(mat, D, p, directions) -> bool:
+    """The 4x4 symbol [[-C_ijkl k_j k_l, ((M - I) k)_i], [k_j, 0]] for wave vectors k in every
+    direction of space (rows of ``directions``) changes sign."""
+    C, M = stress_tangents(mat, D, p, "3d")
+    n = len(directions)
+    Z = np.zeros((n, 4, 4))
+    Z[:, :3, :3] = -np.einsum("ijkl,nj,nl->nik", C, directions, directions)
+    Z[:, :3, 3] = directions @ (M - np.eye(3)).T
+    Z[:, 3, :3] = directions
+    dets = np.linalg.det(Z)
+    return dets.min() < 0 < dets.max()
+
+
+def hemisphere(count):
+    """Nearly uniform unit vectors with z >= 0 (the symbol is even in k): a Fibonacci lattice."""
+    i = np.arange(count) + 0.5
+    z = i / count
+    phi = math.pi * (1 + math.sqrt(5)) * i
+    rho = np.sqrt(1 - z**2)
+    return np.column_stack([rho * np.cos(phi), rho * np.sin(phi), z])
+
+
+@pytest.mark.parametrize("law", [paper, wellposed])
+def test_3d_indicator_agrees_with_the_symbol(law):
+    # A general 3D state (random principal values and axes), wave vectors over the whole
+    # sphere: the indicator with the middle principal value as its n_33 against the symbol.
+    # Mutations caught: n_33 taken as the largest principal value, as D_33, or as 0.
+    mat = law()
+    rng = np.random.default_rng(11)
+    directions = hemisphere(4000)
+    checked = wrong = 0
+    worst = -math.inf
+    for _ in range(120):
+        p = 10 ** rng.uniform(-1, 1.5)
+        rate = 10 ** rng.uniform(-3, 1.5)
+        axes, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        values = rng.normal(size=3)
+        values -= values.mean()
+        n = axes @ np.diag(values / np.linalg.norm(values)) @ axes.T
+        D = n * rate / math.sqrt(2)
+        r, beta = tangents(mat, 0.5 * np.sum(D * D), p, "3d")
+        middle = float(middle_principal_share(D))
+        assert abs(middle) <= 1 / math.sqrt(6) + 1e-12
+        value = float(indicator(r, beta, middle))
+        if abs(value) < 0.05:
+            continue  # too close to the boundary for the finite differences and the lattice
+        assert symbol_3d_changes_sign(mat, D, p, directions) == (value > 0), (p, rate, value)
+        checked += 1
+        largest = np.linalg.eigvalsh(n)[2] * (1 if beta >= 0 else -1)
+        wrong += any((float(indicator(r, beta, v)) > 0) != (value > 0) for v in (0.0, largest))
+        worst = max(worst, value)
+    assert checked > 80
+    if law is paper:  # ill-posed states, where the middle value is the one that decides
+        assert wrong >= 5 and worst > 0
+    else:  # with the 3D constant the well-posed law is elliptic in every direction
+        assert worst < 0
 
 
 def test_worst_strain_direction():

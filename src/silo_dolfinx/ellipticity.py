@@ -22,6 +22,14 @@ beta_crit(r, n_33); the indicator of a point is beta'^2 / beta_crit^2 - 1: negat
 is elliptic, positive where it is not. Over all strain directions an axisymmetric state is
 ill-posed as soon as beta'^2 >= 3 r (1 - r) (r <= 1/2), so the worst-case constant is 4 in a
 plane scene and 3 in an axisymmetric one (:data:`KAPPA`).
+
+A general 3D strain state, with wave vectors in every direction, is the axisymmetric criterion
+with n_33 the middle principal value of n (:func:`middle_principal_share`): the symbol is
+singular at a unit k iff 1 - 2 (1 - r) (|n k|^2 - (k.n k)^2) - sqrt 2 beta' k.n k = 0, which
+depends on k only through the means of the principal values and of their squares; for r <= 1 the
+worst k lies in the plane of the largest and the smallest principal directions, where this is
+q(c) with the middle one as the "hoop" (docs/wellposedness.md). The middle value spans
+[-1/sqrt 6, 1/sqrt 6], which holds the axisymmetric worst case: KAPPA is 3 in 3D too.
 """
 
 from __future__ import annotations
@@ -31,7 +39,10 @@ import math
 import numpy as np
 
 #: Worst case over strain directions, r <= 1/2: ill-posed iff beta'^2 >= KAPPA r (1 - r).
-KAPPA = {"plane": 4.0, "axisymmetric": 3.0}
+KAPPA = {"plane": 4.0, "axisymmetric": 3.0, "3d": 3.0}
+#: The range of the hoop share over which the worst case is taken: any in an axisymmetric scene,
+#: the middle principal value of a unit deviatoric direction in 3D.
+HOOP_RANGE = {"axisymmetric": math.sqrt(2.0 / 3.0), "3d": 1.0 / math.sqrt(6.0)}
 
 
 def kappa(kinematics: str) -> float:
@@ -79,15 +90,34 @@ def critical_sensitivity(r, n33=0.0) -> np.ndarray:
 
 
 def worst_critical_sensitivity(r, kinematics: str) -> np.ndarray:
-    """Beta_crit over every strain direction of a scene kind (the hoop share free if axisymmetric).
+    """Beta_crit over every strain direction of a scene kind (the hoop share over its range).
 
-    For r <= 1/2 this is sqrt(KAPPA r (1 - r)); above, the plane value is 1.
+    For r <= 1/2 this is sqrt(KAPPA r (1 - r)); above, the plane value is 1 and the
+    axisymmetric and 3D one sqrt(3)/2.
     """
     r = np.asarray(r, dtype=float)
     if kinematics == "plane":
         return critical_sensitivity(r)
-    n33 = np.linspace(-math.sqrt(2.0 / 3.0), math.sqrt(2.0 / 3.0), 513)
+    end = HOOP_RANGE[kinematics]
+    n33 = np.linspace(-end, end, 513)
     return np.min([critical_sensitivity(r, v) for v in n33], axis=0)
+
+
+def middle_principal_share(strain: np.ndarray) -> np.ndarray:
+    """The middle principal value of the unit deviatoric strain direction: a 3D state's n_33.
+
+    Args:
+        strain: rate(s) of deformation, shape (..., 3, 3), 1/s (the trace is removed).
+
+    Returns:
+        The middle eigenvalue of dev(D) / |dev(D)|, in [-1/sqrt 6, 1/sqrt 6] (0 for D = 0).
+    """
+    d = np.asarray(strain, dtype=float)
+    dev = d - np.trace(d, axis1=-2, axis2=-1)[..., None, None] * np.eye(3) / 3.0
+    norm = np.sqrt(np.sum(dev * dev, axis=(-2, -1)))
+    values = np.linalg.eigvalsh(dev)[..., 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(norm > 0, values / norm, 0.0)
 
 
 def indicator(r, beta, n33=0.0) -> np.ndarray:

@@ -41,8 +41,9 @@ from typing import ClassVar
 import numpy as np
 import ufl
 
-from ..ellipticity import KAPPA, kappa
+from ..ellipticity import kappa
 from ..errors import RangeError
+from ..forms.kinematics import KINEMATICS
 from .base import INERTIAL_GUARD_RANGES, NUMPY_OPS, UFL_OPS, Material, Regularisation, require
 
 #: Glass beads (Jop, Forterre & Pouliquen 2006): mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg,
@@ -193,7 +194,7 @@ class MuI(Material):
         share = self.alpha_share
         require("alpha_share", share, 0 < share < 1, "0 < alpha_share < 1")
         if self.low_i == "barker-gray":
-            for kind in KAPPA:
+            for kind in KINEMATICS:
                 if self.neutral(kind) is None:
                     raise RangeError(
                         "mu_s",
@@ -236,7 +237,7 @@ class MuI(Material):
             "law": self.law,
             "margin": None,
             "low_i": self.low_i,
-            "neutral_points": {kind: self.neutral(kind) for kind in KAPPA},
+            "neutral_points": {kind: self.neutral(kind) for kind in KINEMATICS},
         }
 
     def neutral(self, kinematics: str) -> tuple[float, float] | None:
@@ -261,7 +262,7 @@ class MuI(Material):
             **self.reg.numbers(),
         )
         if self.low_i == "barker-gray":
-            for kind in KAPPA:
+            for kind in KINEMATICS:
                 out.update(zip((f"i1_{kind}", f"alpha_{kind}", f"a_{kind}"), self.branch(kind)))
         return out
 
