@@ -1,7 +1,7 @@
-"""Kinematics of a plane or axisymmetric scene: D(u), div u, D_II and the volume weight.
+"""Kinematics of a plane, axisymmetric or 3D scene: D(u), div u, D_II and the volume weight.
 
-Coordinates are (x, y) in a plane scene and (r, z) in an axisymmetric one, z vertical and the
-symmetry axis at r = 0. Lengths in m, velocities in m/s, rates in 1/s.
+Coordinates are (x, y) in a plane scene, (r, z) in an axisymmetric one, z vertical and the
+symmetry axis at r = 0, and (x, y, z) in 3D. Lengths in m, velocities in m/s, rates in 1/s.
 """
 
 from __future__ import annotations
@@ -10,7 +10,10 @@ from dataclasses import dataclass
 
 import ufl
 
+#: The kinds of the built-in scenes (the ``--kinematics`` choices).
 KINEMATICS = ("plane", "axisymmetric")
+#: Every kind the forms support: 3D so far only for the manufactured solution ([3d], #25).
+KINDS = (*KINEMATICS, "3d")
 
 
 @dataclass(frozen=True)
@@ -21,22 +24,30 @@ class Kinematics:
     scene adds the hoop strain rate u_r / r (eqs. 39-40) and the r weight of the measure.
 
     Args:
-        kind: ``"plane"`` or ``"axisymmetric"``.
+        kind: one of :data:`KINDS`.
     """
 
     kind: str
 
     def __post_init__(self):
-        if self.kind not in KINEMATICS:
-            raise ValueError(f"kinematics must be one of {KINEMATICS}, got {self.kind!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"kinematics must be one of {KINDS}, got {self.kind!r}")
 
     @property
     def axisymmetric(self) -> bool:
         """True for an axisymmetric scene."""
         return self.kind == "axisymmetric"
 
+    def check_mesh(self, mesh) -> None:
+        """Raise ValueError unless the mesh has this kind's dimension (3 in 3D, else 2)."""
+        want = 3 if self.kind == "3d" else 2
+        if mesh.geometry.dim != want:
+            raise ValueError(
+                f"kinematics {self.kind!r} needs a {want}D mesh, got a {mesh.geometry.dim}D one"
+            )
+
     def weight(self, mesh) -> ufl.core.expr.Expr | float:
-        """Volume weight of the measure: r in an axisymmetric scene, 1 in a plane one.
+        """Volume weight of the measure: r in an axisymmetric scene, 1 in a plane or 3D one.
 
         The factor 2*pi of the axisymmetric volume is left out of the weak form (it divides out)
         and put back only where a physical total is reported (discharge).
@@ -46,7 +57,7 @@ class Kinematics:
         return 1.0
 
     def strain_rate(self, u) -> ufl.core.expr.Expr:
-        """Symmetric rate of deformation D(u) (eqs. 36-40), 2x2 plane or 3x3 axisymmetric."""
+        """Symmetric rate of deformation D(u) (eqs. 36-40): 2x2 plane, 3x3 axisymmetric or 3D."""
         d = ufl.sym(ufl.grad(u))
         if not self.axisymmetric:
             return d

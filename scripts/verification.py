@@ -1,12 +1,13 @@
 """Manufactured-solution rates of the scheme users run, and the penalty round-off study.
 
-``mpiexec -n 2 python scripts/verification.py --out DIR [--levels 8,16,32,64]``
+``mpiexec -n 2 python scripts/verification.py --out DIR [--levels 8,16,32,64] [--levels-3d 3,6,12]``
 
 Writes ``verification.md``: errors and observed rates, plane and axisymmetric, for the solver
 itself (its mixed residual, boundary conditions, eq. 52 cell means and Newton solver) with the
 arithmetic (eq. 52) and geometric cell means, and for the law at the quadrature points as a
 separate row; the same with inertia, and two exact Navier-Stokes flows; then the error against
-zeta for the penalty and the mixed form.
+zeta for the penalty and the mixed form; and the same manufactured solution in 3D on hexahedra
+([3d], the forms only: no 3D scene yet).
 """
 
 import argparse
@@ -32,6 +33,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="8,16,32,64")
+    ap.add_argument("--levels-3d", default="3,6,12", help="cells per side of the 3D cubes")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
     levels = [int(v) for v in args.levels.split(",")]
@@ -73,6 +75,7 @@ def main(argv=None) -> int:
             body += [f"## {kin}: {LABELS[visc]}", "", *markdown_table(head, rows), ""]
     lines += ["", "Orders are those of the finest pair.", "", *body]
     lines += inertia_section(levels, comm)
+    lines += three_d_section([int(v) for v in args.levels_3d.split(",")], comm)
     lines += ["## Penalty consistency and round-off (Newtonian, plane, 32 x 32)", ""]
     rows = []
     for zeta in (1e0, 1e2, 1e4, 1e6, 1e8, 1e10, 1e12, 1e13, 1e14, 1e16):
@@ -93,6 +96,40 @@ def main(argv=None) -> int:
         (args.out / "verification.md").write_text("\n".join(lines) + "\n")
         print("\n".join(lines))
     return 0
+
+
+def three_d_section(levels: list[int], comm) -> list[str]:
+    """The manufactured solution in 3D: u = (z, 0, 0) + 0.15 curl(phi, phi, phi), p = 3 + xyz."""
+    rows = []
+    for visc in VISCOSITIES:
+        res = [solve_mms(n, "3d", comm, zeta=ZETA_3D, viscosity=visc) for n in levels]
+        rates = {k: observed_rates(res, k) for k in ("u_l2", "u_h1", "p_l2")}
+        for i, r in enumerate(res):
+            rt = [f"{rates[k][i - 1]:.2f}" if i else "-" for k in rates]
+            rows.append([visc, r.n, r.ndofs, f"{r.u_l2:.3e}", rt[0], f"{r.u_h1:.3e}", rt[1]])
+            rows[-1] += [f"{r.p_l2:.3e}", rt[2], r.newton_iterations, f"{r.seconds:.1f}"]
+    head = ["viscosity", "cells per side", "dofs", "u L2", "order", "u H1", "order", "p L2"]
+    head += ["order", "nonlinear its", "s"]
+    return [
+        "## In 3D (hexahedra; [3d])",
+        "",
+        "The unit cube of n^3 hexahedra, exact velocity on the bottom and the sides, the exact "
+        "traction on the top; u = (z, 0, 0) + 0.15 curl(phi, phi, phi) with phi = sin(pi x) "
+        "sin(pi y) sin(pi z), p = 3 + x y z. Q2 velocity, DQ1 pressure, the volumetric term on "
+        f"the reduced 2x2x2 rule, the solver's MixedProblem and Newton solver; zeta = "
+        f"{ZETA_3D:.0e} (at 1e12 the 3D system's conditioning leaves a residual noise of 1e-7 "
+        "and the cell-mean Newton stalls there: measured at n = 3; the penalty error is "
+        "~1/zeta). With the law at the points the orders are Q2's 3 and 2 from the coarsest "
+        "pair; the cell means approach 2 and 1 more slowly than in 2D (a cell here is as "
+        "coarse as 1/12 of the cube).",
+        "",
+        *markdown_table(head, rows),
+        "",
+    ]
+
+
+#: Penalty of the 3D rows (see three_d_section).
+ZETA_3D = 1e8
 
 
 def inertia_section(levels: list[int], comm) -> list[str]:

@@ -158,6 +158,40 @@ def test_3d_indicator_agrees_with_the_symbol(law):
         assert worst < 0
 
 
+def test_the_solvers_3d_indicator_is_the_criterion():
+    # The solver's per-cell indicator on hexahedra (the UFL middle principal value of
+    # cell_law) at homogeneous 3D states u = G x against the closed form at the numpy law's
+    # tangents and ellipticity.middle_principal_share. Fails with n_33 = D_33 or 0 in 3D.
+    from mpi4py import MPI
+
+    from silo_dolfinx.meshes import ChannelGeometry
+    from silo_dolfinx.mixed_problem import MixedProblem
+    from silo_dolfinx.reports.verification import mms_mesh
+    from silo_dolfinx.scene import Scene
+
+    mat = paper()
+    zero = lambda x: np.zeros((3, x.shape[1]))  # noqa: E731
+    scene = Scene("patch", "3d", ChannelGeometry(), mat, prescribed={"outlet": zero})
+    pb = MixedProblem(mms_mesh(2, "3d", MPI.COMM_WORLD), scene)
+    rng = np.random.default_rng(5)
+    ill = 0
+    for _ in range(12):
+        p, rate = 10 ** rng.uniform(-1, 1.5), 10 ** rng.uniform(-4, -1)
+        axes, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        values = rng.normal(size=3)
+        values -= values.mean()
+        G = rate / math.sqrt(2) * axes @ np.diag(values / np.linalg.norm(values)) @ axes.T
+        pb.w.sub(0).interpolate(lambda x, G=G: G @ x)
+        pb.w.sub(1).interpolate(lambda x, p=p: np.full(x.shape[1], p))
+        pb.w.x.scatter_forward()
+        r, beta = tangents(mat, 0.5 * np.sum(G * G), p, "3d")
+        want = float(indicator(r, beta, middle_principal_share(G)))
+        got = pb.law.indicator()
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-7)
+        ill += want > 0
+    assert 2 <= ill <= 10  # both kinds of state were checked
+
+
 def test_worst_strain_direction():
     r = np.array([1e-3, 0.02, 0.1, 0.3, 0.5])
     for kind, kappa in KAPPA.items():

@@ -235,11 +235,28 @@ def _tangents(material: Material, q, dii, p, strain, kinematics: str):
     mu = material.viscosity(dv, pv, q, kinematics)
     r = 1 + 2 * dv * ufl.diff(mu, dv) / mu
     beta = 2 * ufl.sqrt(dv) * ufl.diff(mu, pv)
-    n33 = strain[2, 2] / ufl.sqrt(2 * dii + 1e-300) if kinematics == "axisymmetric" else 0.0 * p
+    if kinematics == "3d":
+        n33 = _middle_principal_share(strain)
+    elif kinematics == "axisymmetric":
+        n33 = strain[2, 2] / ufl.sqrt(2 * dii + 1e-300)
+    else:
+        n33 = 0.0 * p
     # derivatives taken and the variables stripped: their labels carry a global counter, and
     # the JIT signature with them, so every run would compile the kernel anew (2 per run)
     tangents = apply_derivatives(apply_algebra_lowering(ufl.as_vector([r, beta, n33])))
     return map_expr_dag(_StripVariables(), tangents)
+
+
+def _middle_principal_share(strain):
+    """The middle eigenvalue of dev(D) / |dev(D)| (3D: the criterion's n_33), as UFL.
+
+    A unit deviatoric n has the eigenvalues sqrt(2/3) cos(theta - 2 pi k / 3), k = 0, 1, 2,
+    with cos 3 theta = 3 sqrt 6 det n; k = 1 is the middle one (ellipticity.middle_principal_share).
+    """
+    dev = ufl.dev(strain)
+    n = dev / ufl.sqrt(ufl.inner(dev, dev) + 1e-300)
+    c = ufl.max_value(ufl.min_value(3 * math.sqrt(6.0) * ufl.det(n), 1.0), -1.0)
+    return math.sqrt(2.0 / 3.0) * ufl.cos(ufl.acos(c) / 3 - 2 * math.pi / 3)
 
 
 class _StripVariables(MultiFunction):

@@ -65,6 +65,7 @@ class MixedProblem:
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
         self.kin = Kinematics(scene.kinematics)
+        self.kin.check_mesh(tagged.mesh)
         tdim = mesh.topology.dim
         mesh.topology.create_connectivity(tdim - 1, tdim)
 

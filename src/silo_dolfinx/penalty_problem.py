@@ -42,6 +42,7 @@ class PenaltyProblem:
         mesh = tagged.mesh
         self.comm: MPI.Comm = mesh.comm
         self.kin = Kinematics(scene.kinematics)
+        self.kin.check_mesh(tagged.mesh)
         tdim = mesh.topology.dim
         mesh.topology.create_connectivity(tdim - 1, tdim)
 

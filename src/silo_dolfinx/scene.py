@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RangeError
-from .forms.kinematics import KINEMATICS
+from .forms.kinematics import KINDS
 from .materials import Material
 from .meshes import ChannelGeometry, FlatSiloGeometry, HopperGeometry, SiloGeometry
 from .meshes.groups import FACET_GROUPS
@@ -301,8 +301,8 @@ class Scene:
                 "on",
                 "off with --solver picard (the paper's iteration has no convective term)",
             )
-        if self.kinematics not in KINEMATICS:
-            raise RangeError("kinematics", self.kinematics, f"one of {KINEMATICS}")
+        if self.kinematics not in KINDS:
+            raise RangeError("kinematics", self.kinematics, f"one of {KINDS}")
         for name in ("density", "gravity"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

@@ -83,7 +83,7 @@ class MMSResult:
 
 
 def domain(kinematics: str) -> tuple[float, float, float, float]:
-    """(x0, x1, y0, y1): the unit square, shifted to r in [0.5, 1.5] when axisymmetric."""
+    """(x0, x1, y0, y1): the unit square or cube, r in [0.5, 1.5] when axisymmetric."""
     return (0.5, 1.5, 0.0, 1.0) if kinematics == "axisymmetric" else (0.0, 1.0, 0.0, 1.0)
 
 
@@ -119,6 +119,10 @@ def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufact
         a = 0.5
         u = ufl.as_vector([-a * x[0], 2 * a * x[1]] if kin.axisymmetric else [a * x[0], -a * x[1]])
         return u, 3.0 - rho * ufl.inner(u, u) / 2
+    if kin.kind == "3d":  # the shear flow u_x = z plus the curl of a vortex potential
+        phi = ufl.sin(ufl.pi * x[0]) * ufl.sin(ufl.pi * x[1]) * ufl.sin(ufl.pi * x[2])
+        u = ufl.as_vector([x[2], 0.0, 0.0]) + amplitude * ufl.curl(ufl.as_vector([phi] * 3))
+        return u, 3.0 + x[0] * x[1] * x[2]
     if kin.axisymmetric:
         r, z = x[0], x[1]
         psi = -(r**3) / 3 + amplitude * r * ufl.sin(ufl.pi * (r - 0.5)) * ufl.sin(ufl.pi * z)
@@ -131,18 +135,25 @@ def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufact
 
 
 def mms_mesh(n: int, kinematics: str, comm: MPI.Comm) -> TaggedMesh:
-    """The n x n square with the solver's groups: ``outlet`` = bottom and sides (exact data).
+    """The unit square of n x n cells (3D: n^3 hexahedra), exact data on bottom and sides.
+
+    The groups are the solver's: ``outlet`` = bottom and sides.
 
     ``top`` is free (the exact traction is in the load); ``axis`` and ``wall`` are empty.
     """
     x0, x1, y0, y1 = domain(kinematics)
-    msh = mesh.create_rectangle(comm, [[x0, y0], [x1, y1]], [n, n], mesh.CellType.quadrilateral)
+    if kinematics == "3d":
+        box = [[x0, y0, y0], [x1, y1, y1]]
+        msh = mesh.create_box(comm, box, [n, n, n], mesh.CellType.hexahedron)
+    else:
+        box = [[x0, y0], [x1, y1]]
+        msh = mesh.create_rectangle(comm, box, [n, n], mesh.CellType.quadrilateral)
     tdim = msh.topology.dim
     msh.topology.create_connectivity(tdim - 1, tdim)
     cells = np.arange(msh.topology.index_map(tdim).size_local, dtype=np.int32)
     facets = mesh.exterior_facet_indices(msh.topology)
     mid = mesh.compute_midpoints(msh, tdim - 1, facets)
-    tags = np.where(mid[:, 1] > y1 - 1e-12, 2, 1).astype(np.int32)
+    tags = np.where(mid[:, tdim - 1] > y1 - 1e-12, 2, 1).astype(np.int32)
     cell_tags = mesh.meshtags(msh, tdim, cells, np.ones_like(cells))
     facet_tags = mesh.meshtags(msh, tdim - 1, facets, tags)
     groups = {"bulk": (2, 1), "outlet": (1, 1), "top": (1, 2), "axis": (1, 3), "wall": (1, 4)}
@@ -195,7 +206,7 @@ def solve_mms(
         form += terms.pressure(kin, p_ex, v, dx_hi)
         return form if rho is None else form + terms.inertia(kin, rho, u_ex, v, dx_hi)
 
-    V = fem.functionspace(msh, ("Lagrange", 2, (2,)))
+    V = fem.functionspace(msh, ("Lagrange", 2, (msh.geometry.dim,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
     if formulation == "mixed":
         scene = Scene(
