@@ -188,6 +188,8 @@ def solve_mms(
         solution: one of :data:`SOLUTIONS`.
     """
     _check_choices(solution, viscosity, formulation, material)
+    if kinematics == "3d" and (solution, formulation) != ("manufactured", "mixed"):
+        raise ValueError("in 3D only the manufactured solution in the mixed form is built")
     tagged = mms_mesh(n, kinematics, comm)
     msh = tagged.mesh
     kin = Kinematics(kinematics)
