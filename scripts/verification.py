@@ -18,7 +18,7 @@ from mpi4py import MPI
 
 from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.reports.rates import observed_rates
-from silo_dolfinx.reports.verification import MMS_MATERIAL, VISCOSITIES, solve_mms
+from silo_dolfinx.reports.verification import MMS_MATERIAL, VISCOSITIES, ZETA_3D, solve_mms
 from silo_dolfinx.tables import markdown_table
 
 LABELS = {
@@ -126,10 +126,6 @@ def three_d_section(levels: list[int], comm) -> list[str]:
         *markdown_table(head, rows),
         "",
     ]
-
-
-#: Penalty of the 3D rows (see three_d_section).
-ZETA_3D = 1e8
 
 
 def inertia_section(levels: list[int], comm) -> list[str]:

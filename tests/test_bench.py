@@ -76,3 +76,23 @@ def test_fast_path_equals_plain_path():
         values = quantities.quantities_of_interest(wall, axis, flux, False)
         qoi.append(np.array(list(values.values())))
     assert np.allclose(qoi[0], qoi[1], rtol=1e-10, atol=0)
+
+
+def test_the_3d_bench_measures_the_cube_and_fits_its_exponents():
+    # one measurement in this process: the cube of 2^3 hexahedra, Q2 x DQ1 unknowns counted
+    from silo_dolfinx.reports import bench_3d
+
+    n = 2
+    row = bench_3d.measure(n, MPI.COMM_WORLD)
+    assert row["ndofs"] == 3 * (2 * n + 1) ** 3 + 8 * n**3
+    assert row["factorisations"] >= row["steps"] > 0 and row["peak_mb"] > 0
+    # the report's fit on a synthetic power law: LU ~ N^2, memory above the smallest ~ N^1.3
+    synthetic = [dict(row, ndofs=1e4, numeric_s_per_factorisation=1.0, total_mb=300.0)]
+    for nd in (3e4, 6e4, 1.2e5):
+        cost, mem = 1e-8 * nd**2, 300.0 + 1e-3 * nd**1.3
+        synthetic.append(dict(row, ndofs=nd, numeric_s_per_factorisation=cost, total_mb=mem))
+    synthetic = [dict(r, ranks=1) for r in synthetic]
+    text = bench_3d.report(synthetic)
+    assert "| 1 | 3 | 2.00 | 1.30 |" in text
+    # 1M unknowns: 1e-8 (1e6)^2 = 1e4 s per factorisation
+    assert "1M unknowns in 3D would take 10000 s per numeric factorisation" in text

@@ -6,7 +6,7 @@ import pytest
 
 from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.reports.rates import observed_rates, richardson
-from silo_dolfinx.reports.verification import solve_mms
+from silo_dolfinx.reports.verification import ZETA_3D, solve_mms
 
 #: Orders on a pair of meshes: the solver's DG0 cell means (eq. 52) are an O(h) viscosity, so
 #: u converges at 2 in L2 and 1 in H1; the law at the quadrature points gives Q2's 3 and 2.
@@ -34,9 +34,8 @@ def test_mms_rates_in_3d():
     # [3d]: the solver's forms on hexahedra (Q2 velocity, DQ1 pressure, the volumetric term on
     # the reduced 2x2x2 rule, the 3D strain rate), the law at the points: orders 3 and 2 at
     # 3 and 6 cells a side (measured 3.07, 2.04; the cell means are still pre-asymptotic there:
-    # 1.77 and 0.90 at 6 and 12, docs/accuracy/verification.md). zeta = 1e8: at 1e12 the 3D
-    # system's conditioning leaves a residual noise of 1e-7 (measured); the penalty error is 1e-8.
-    results = [solve_mms(n, "3d", viscosity="pointwise", zeta=1e8) for n in (3, 6)]
+    # 1.77 and 0.90 at 6 and 12, docs/accuracy/verification.md), at ZETA_3D.
+    results = [solve_mms(n, "3d", viscosity="pointwise", zeta=ZETA_3D) for n in (3, 6)]
     assert abs(observed_rates(results, "u_l2")[-1] - 3.0) <= 0.2
     assert abs(observed_rates(results, "u_h1")[-1] - 2.0) <= 0.2
     assert observed_rates(results, "p_l2")[-1] >= 1.8

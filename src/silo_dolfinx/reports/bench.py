@@ -41,7 +41,8 @@ PHASES = ("assembly", "residual", "viscosity", "symbolic", "numeric", "solve", "
 FLOOR = ("numeric", "solve")
 
 
-def _events() -> dict[str, tuple[float, int]]:
+def lu_events() -> dict[str, tuple[float, int]]:
+    """(seconds, count) so far of the PETSc events of :data:`EVENTS` (this rank)."""
     out = {}
     for key, name in EVENTS.items():
         info = PETSc.Log.Event(name).getPerfInfo()
@@ -60,7 +61,7 @@ def measure(
     Collective. Phase times are per nonlinear iteration and the maximum over the ranks.
     """
     PETSc.Log.begin()
-    before = _events()
+    before = lu_events()
     scene = case_scene("silo", refinement=refinement, petsc_options=petsc_options or {}, **params)
     row = dict(refinement=refinement, ranks=comm.size)
     tic = time.perf_counter()
@@ -70,7 +71,7 @@ def measure(
         return {**row, "converged": False, "reason": str(exc)}
     total = time.perf_counter() - tic
     pb, solve = result.problem, result.solve
-    after = _events()
+    after = lu_events()
     events = {k: after[k][0] - before[k][0] for k in EVENTS}
     counts = {f"{k}_count": after[k][1] - before[k][1] for k in EVENTS}
     times = dict(pb.times)

@@ -28,12 +28,20 @@ _LAUNCHER_VARS = ("PMI_", "PMIX_", "HYDRA_", "MPIR_", "OMPI_")
 
 
 def run_one(
-    refinement: int, ranks: int, timeout: float | None = None, linear: bool = False, **params
+    refinement: int,
+    ranks: int,
+    timeout: float | None = None,
+    linear: bool = False,
+    worker: str = WORKER,
+    **params,
 ) -> dict | list[dict]:
-    """Launch one measurement as its own ``mpiexec -n ranks`` job and return its row(s)."""
+    """Launch one measurement as its own ``mpiexec -n ranks`` job and return its row(s).
+
+    ``worker`` is the module run (its ``main`` takes ``--refinement``, ``--json``, ``--params``).
+    """
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "row.json"
-        cmd = [_mpiexec(), "-n", str(ranks), sys.executable, "-m", WORKER]
+        cmd = [_mpiexec(), "-n", str(ranks), sys.executable, "-m", worker]
         cmd += ["--refinement", str(refinement), "--json", str(out)]
         cmd += ["--linear"] if linear else []
         cmd += ["--params", json.dumps(params)]

@@ -52,6 +52,10 @@ MMS_MATERIAL = GrayStiles(
     c=1.0,
     reg=Regularisation(dii_floor=1e-14, mu_min=1e-8, mu_max=1e8),
 )
+#: Penalty of the 3D cube: at 1e12 the 3D system's conditioning leaves a residual noise of 1e-7
+#: that stalls Newton (docs/solver_research.md); the penalty error is ~1/zeta.
+ZETA_3D = 1e8
+
 #: The viscosity of a cell: the solver's cell means (eq. 52 arithmetic, or geometric), or the
 #: law at the quadrature points.
 VISCOSITIES = ("arithmetic", "geometric", "pointwise")
@@ -359,4 +363,4 @@ def _errors(
     )
 
 
-__all__ = ["MMSResult", "MMS_MATERIAL", "SOLUTIONS", "VISCOSITIES", "solve_mms"]
+__all__ = ["MMSResult", "MMS_MATERIAL", "SOLUTIONS", "VISCOSITIES", "ZETA_3D", "solve_mms"]
