@@ -34,7 +34,8 @@ def test_mms_rates_in_3d():
     # [3d]: the solver's forms on hexahedra (Q2 velocity, DQ1 pressure, the volumetric term on
     # the reduced 2x2x2 rule, the 3D strain rate), the law at the points: orders 3 and 2 at
     # 3 and 6 cells a side (measured 3.07, 2.04; the cell means are still pre-asymptotic there:
-    # 1.77 and 0.90 at 6 and 12, docs/accuracy/verification.md), at ZETA_3D.
+    # 1.77 and 0.90 at 6 and 12, docs/accuracy/verification.md; 1.90 and 0.96 at 12 and 18,
+    # measured), at ZETA_3D.
     results = [solve_mms(n, "3d", viscosity="pointwise", zeta=ZETA_3D) for n in (3, 6)]
     assert abs(observed_rates(results, "u_l2")[-1] - 3.0) <= 0.2
     assert abs(observed_rates(results, "u_h1")[-1] - 2.0) <= 0.2
