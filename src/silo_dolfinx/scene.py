@@ -237,7 +237,7 @@ class Scene:
 
     Attributes:
         name: label of the scene (``silo``, ``hopper``, ...), written to summary.json.
-        kinematics: ``"plane"`` or ``"axisymmetric"``.
+        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (3D: given a 3D mesh; no scene yet).
         geometry: a parametric geometry, or the path of a gmsh ``.msh`` file with the named
             groups of :mod:`silo_dolfinx.meshes.groups`.
         bulk: material of the ``bulk`` cells.
