@@ -258,7 +258,7 @@ class Material(abc.ABC):
             p: pressure, kPa.
             q: parameters to use instead of this material's numbers, e.g. from
                 :meth:`constants`.
-            kinematics: ``"plane"`` or ``"axisymmetric"`` (a law may keep its ellipticity
+            kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (a law may keep its ellipticity
                 margin over the strain directions of that scene kind).
         """
 

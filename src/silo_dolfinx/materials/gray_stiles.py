@@ -239,8 +239,8 @@ class GrayStiles(Material):
             p: pressure, kPa.
             q: parameters to use instead of this material's numbers, e.g. from
                 :meth:`constants`. Whether the cohesion terms exist is decided by ``self.c``.
-            kinematics: ``"plane"`` or ``"axisymmetric"``: the well-posed law keeps the margin
-                over the strain directions of that scene kind (hoop strain included).
+            kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"``: the well-posed law keeps the
+                margin over the strain directions of that kind (hoop or 3D strain included).
         """
         q = SimpleNamespace(**self.numbers()) if q is None else q
         d = ufl.max_value(dii, q.dii_floor)
