@@ -63,16 +63,8 @@ def main(argv=None) -> int:
                 + " | ".join(f"{rates[k][-1]:.2f}" for k in ("u_l2", "u_h1", "p_l2"))
                 + " |"
             )
-            rows = []
-            for i, r in enumerate(res):
-                rt = {k: (f"{v[i - 1]:.2f}" if i else "-") for k, v in rates.items()}
-                rows.append(
-                    [r.n, r.ndofs, f"{r.u_l2:.3e}", rt["u_l2"], f"{r.u_h1:.3e}", rt["u_h1"]]
-                    + [f"{r.p_l2:.3e}", rt["p_l2"], r.newton_iterations, f"{r.seconds:.2f}"]
-                )
-            head = ["cells per side", "dofs", "u L2", "order", "u H1", "order", "p L2"]
-            head += ["order", "nonlinear its", "s"]
-            body += [f"## {kin}: {LABELS[visc]}", "", *markdown_table(head, rows), ""]
+            rows = level_rows(res, rates)
+            body += [f"## {kin}: {LABELS[visc]}", "", *markdown_table(LEVEL_HEAD, rows), ""]
     lines += ["", "Orders are those of the finest pair.", "", *body]
     lines += inertia_section(levels, comm)
     lines += three_d_section([int(v) for v in args.levels_3d.split(",")], comm)
@@ -98,18 +90,31 @@ def main(argv=None) -> int:
     return 0
 
 
+#: Columns of a refinement table (:func:`level_rows`).
+LEVEL_HEAD = ["cells per side", "dofs", "u L2", "order", "u H1", "order", "p L2", "order"]
+LEVEL_HEAD += ["nonlinear its", "s"]
+
+
+def level_rows(res: list, rates: dict, seconds: str = ".2f") -> list[list]:
+    """One table row per mesh: its errors, the orders from the mesh before it, its cost."""
+    rows = []
+    for i, r in enumerate(res):
+        rt = {k: (f"{v[i - 1]:.2f}" if i else "-") for k, v in rates.items()}
+        rows.append(
+            [r.n, r.ndofs, f"{r.u_l2:.3e}", rt["u_l2"], f"{r.u_h1:.3e}", rt["u_h1"]]
+            + [f"{r.p_l2:.3e}", rt["p_l2"], r.newton_iterations, f"{r.seconds:{seconds}}"]
+        )
+    return rows
+
+
 def three_d_section(levels: list[int], comm) -> list[str]:
     """The manufactured solution in 3D: u = (z, 0, 0) + 0.15 curl(phi, phi, phi), p = 3 + xyz."""
     rows = []
     for visc in VISCOSITIES:
         res = [solve_mms(n, "3d", comm, zeta=ZETA_3D, viscosity=visc) for n in levels]
         rates = {k: observed_rates(res, k) for k in ("u_l2", "u_h1", "p_l2")}
-        for i, r in enumerate(res):
-            rt = [f"{rates[k][i - 1]:.2f}" if i else "-" for k in rates]
-            rows.append([visc, r.n, r.ndofs, f"{r.u_l2:.3e}", rt[0], f"{r.u_h1:.3e}", rt[1]])
-            rows[-1] += [f"{r.p_l2:.3e}", rt[2], r.newton_iterations, f"{r.seconds:.1f}"]
-    head = ["viscosity", "cells per side", "dofs", "u L2", "order", "u H1", "order", "p L2"]
-    head += ["order", "nonlinear its", "s"]
+        rows += [[visc, *row] for row in level_rows(res, rates, seconds=".1f")]
+    head = ["viscosity", *LEVEL_HEAD]
     return [
         "## In 3D (hexahedra; [3d])",
         "",
