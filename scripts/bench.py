@@ -5,8 +5,9 @@
 Each (refinement, ranks) pair runs as its own ``mpiexec`` job (clean peak memory per rank);
 ``--linear-levels`` adds the iterative field-split option against MUMPS on the Picard system at
 the converged viscosity; ``--ceiling-level`` measures what the machine allows a 2-rank run to
-gain (two 1-rank runs at once against one alone). Writes ``bench.csv``, ``linear.csv``,
-``ceiling.csv`` and ``bench.md``.
+gain (two 1-rank runs at once against one alone); ``--sequencing-levels`` compares the
+single-level run with the grid-sequenced one side by side. Writes ``bench.csv``, ``linear.csv``,
+``ceiling.csv``, ``sequencing.csv`` and ``bench.md``.
 """
 
 import argparse
@@ -43,14 +44,23 @@ def main(argv=None) -> int:
         help="refinement at which to measure the machine's speed-up ceiling (2 concurrent "
         "1-rank runs against one alone; ceiling.csv)",
     )
+    ap.add_argument(
+        "--sequencing-levels",
+        default="",
+        help="refinements at which to compare the single-level run with the sequenced one "
+        "(2 ranks, side by side; sequencing.csv); '' to skip",
+    )
     ap.add_argument("--append", action="store_true", help="add the rows to the existing CSVs")
     ap.add_argument("--report-only", action="store_true", help="re-render bench.md from CSVs")
     args = ap.parse_args(argv)
     ceiling_csv = args.out / "ceiling.csv"
+    sequencing_csv = args.out / "sequencing.csv"
+    sequencing = []
     if args.report_only:
         rows = read_rows(args.out / "bench.csv")
         linear = read_rows(args.out / "linear.csv")
         ceiling = read_rows(ceiling_csv) if ceiling_csv.exists() else []
+        sequencing = read_rows(sequencing_csv) if sequencing_csv.exists() else []
     else:
         levels = [int(v) for v in args.levels.split(",") if v]
         ranks = [int(v) for v in args.ranks.split(",") if v]
@@ -67,7 +77,14 @@ def main(argv=None) -> int:
         if args.ceiling_level is not None:
             level = args.ceiling_level
             ceiling = bench_jobs.run_ceiling(level, args.timeout, limits.get(level), **variant)
+        seq_levels = [int(v) for v in args.sequencing_levels.split(",") if v]
+        if seq_levels:
+            sequencing = bench_jobs.run_sequencing(seq_levels, args.timeout)
         args.out.mkdir(parents=True, exist_ok=True)
+        if sequencing:
+            write_rows(sequencing, sequencing_csv)
+        elif args.append and sequencing_csv.exists():
+            sequencing = read_rows(sequencing_csv)
         if ceiling:
             write_rows(ceiling, ceiling_csv)
         elif args.append and ceiling_csv.exists():
@@ -78,10 +95,12 @@ def main(argv=None) -> int:
                 linear = read_rows(args.out / "linear.csv") + linear
         write_rows(rows, args.out / "bench.csv")
         write_rows(linear, args.out / "linear.csv")
-    text = bench_report.report(rows, linear, ceiling)
+    text = bench_report.report(rows, linear, ceiling, sequencing)
     (args.out / "bench.md").write_text(text)
     print(text)
-    failed = [r for r in rows + ceiling if not (r.get("converged") or r.get("step_limit"))]
+    failed = [
+        r for r in rows + ceiling + sequencing if not (r.get("converged") or r.get("step_limit"))
+    ]
     return 1 if failed else 0
 
 

@@ -7,7 +7,8 @@ bar of :func:`silo_dolfinx.error_bar.sharpened` (the two-grid one of
 :func:`silo_dolfinx.error_bar.estimate` where the quartered mesh is missing). With the
 pointwise viscosity the three grids also give the extrapolated flow rates of
 :func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``). With the floor continuation
-the companions are solved even without an error bar, as the run's start (:func:`starts_only`).
+and with the default solver on fine meshes the companions are solved even without an error bar,
+as the run's start (:func:`starts_only`).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import time
 
 from mpi4py import MPI
 
-from . import assessment, error_bar
+from . import assessment, error_bar, sequencing
 from .errors import SolverError
 from .scene import Scene
 from .simulation import RunResult, quiet_progress, run
@@ -82,7 +83,13 @@ def starts_only(scene: Scene) -> bool:
     hopper, docs/bench/bench_discharge.md); started from the coarser meshes, 9-27 steps on the
     run's mesh from refinement 2, and the three solves together take 8x less time at
     refinement 16.
+
+    With the default solver (:func:`silo_dolfinx.sequencing.sequenced`) from refinement
+    :data:`~silo_dolfinx.sequencing.SEQUENCE_FROM`: the chain takes about half the time of the
+    run alone from refinement 16 on (docs/bench/bench.md).
     """
+    if sequencing.sequenced(scene):
+        return _refinement(scene) >= sequencing.SEQUENCE_FROM
     return scene.numerics.continuation == "floor" and _refinement(scene) >= STARTS_FROM
 
 

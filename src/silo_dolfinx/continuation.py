@@ -24,12 +24,12 @@ from mpi4py import MPI
 
 import numpy as np
 
+from . import sequencing
 from .boundary import START_SLIP
 from .history import SolveResult
 from .mixed_problem import MixedProblem
 from .newton import solve_newton
 from .scene import Numerics
-from .transfer import interpolate_state
 
 logger = logging.getLogger(__name__)
 
@@ -70,31 +70,30 @@ def solve_cell_mean(
 ) -> SolveResult:
     """The default (cell-mean) solve of the scene's numerics: continued in the floor or not.
 
-    With the continuation, ``start`` (a solved problem on a coarser mesh of the same domain)
-    replaces it: one warm-started solve at the scene's floor from its interpolated state (grid
-    sequencing); if that does not converge, the continuation from scratch, and the record says
-    so.
+    ``start``, a solved problem on a coarser mesh of the same domain, replaces the start from
+    mu0 (grid sequencing, :mod:`silo_dolfinx.sequencing`) where the scene allows it: with the
+    floor continuation one warm-started solve at the scene's floor replaces the continuation;
+    without it, exact Newton steps from the interpolated state. A sequenced start that does not
+    converge is followed by the solve from scratch, and the record says so.
     """
     if not (num.continuation == "floor" and scene_floor(problem) < START_FLOOR):
         if slip_of(problem) <= START_SLIP:  # a Coulomb wall
             return solve_continued(problem, num, SLIP)
-        return solve_newton(problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton)
+
+        def scratch() -> SolveResult:
+            return solve_newton(
+                problem, num.mu0, num.rtol, num.atol, num.max_iterations, num.newton
+            )
+
+        if start is None or not sequencing.sequenced(problem.scene):
+            return scratch()
+        return sequencing.solve_from(problem, start, num, sequencing.warm_options(num), scratch)
     if start is None:
         return solve_continued(problem, num)
-    interpolate_state(start, problem)
     steps = min(num.max_iterations, 2 * STAGE_STEPS)  # 9-31 measured from a converged start
-    first = solve_newton(problem, None, num.rtol, num.atol, steps, num.newton)
-    origin = f"from the interpolated solution of a coarser mesh ({start.tagged.num_cells} cells)"
-    if first.converged:
-        first.reason += f" ({origin})"
-        return first
-    problem.w.x.array[:] = 0.0
-    problem.w.x.scatter_forward()
-    record = solve_continued(problem, num)
-    note = f"; the start {origin} was abandoned: {first.reason}"
-    _append(first, record)
-    first.reason += note
-    return first
+    return sequencing.solve_from(
+        problem, start, num, num.newton, lambda: solve_continued(problem, num), steps
+    )
 
 
 @dataclass(frozen=True)
@@ -164,7 +163,7 @@ def solve_continued(
     if par.adaptive and record.converged:  # the target from the first stage's flow
         target = min(value, par.value(problem))
         if target >= value:  # the first stage was the target: finish it to the tolerance
-            _append(record, _stage(problem, num, None, value, target))
+            record.extend(_stage(problem, num, None, value, target))
     stages, ratio, done = [value], par.ratio, value <= target
     failed = not record.converged
     saved = problem.w.x.array.copy()
@@ -174,7 +173,7 @@ def solve_continued(
         jump = False
         par.set(problem, nxt)
         stage = _stage(problem, num, None, nxt, target)
-        _append(record, stage)
+        record.extend(stage)
         if stage.converged:
             value, saved, done = nxt, problem.w.x.array.copy(), nxt <= target
             stages.append(value)
@@ -206,14 +205,3 @@ def _stage(problem, num: Numerics, mu0, value: float, target: float) -> SolveRes
     rtol = num.rtol if value <= target else max(STAGE_RTOL, num.rtol)
     steps = num.max_iterations if mu0 is not None else min(num.max_iterations, STAGE_STEPS)
     return solve_newton(problem, mu0, rtol, num.atol, steps, num.newton)
-
-
-def _append(record: SolveResult, stage: SolveResult) -> None:
-    """Add a stage's steps to the continuation's record; its stop becomes the record's."""
-    offset = record.iterations
-    for it in stage.history:
-        it.iteration += offset
-        record.history.append(it)
-    record.linear_solves += stage.linear_solves
-    record.wall_time_s += stage.wall_time_s
-    record.finish(stage.stop, stage.reason)

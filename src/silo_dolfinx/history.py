@@ -93,6 +93,16 @@ class SolveResult:
         """Record the stop and its reason."""
         self.stop, self.reason = stop, reason
 
+    def extend(self, stage: SolveResult) -> None:
+        """Add a later solve's steps (a continuation stage, a restart); its stop becomes ours."""
+        offset = self.iterations
+        for it in stage.history:
+            it.iteration += offset
+            self.history.append(it)
+        self.linear_solves += stage.linear_solves
+        self.wall_time_s += stage.wall_time_s
+        self.finish(stage.stop, stage.reason)
+
     @property
     def iterations(self) -> int:
         """Number of iterations."""

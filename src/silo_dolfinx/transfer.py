@@ -13,6 +13,8 @@ from __future__ import annotations
 
 from mpi4py import MPI
 
+import basix
+import basix.ufl
 import numpy as np
 from dolfinx import fem
 
@@ -24,7 +26,15 @@ PADDING = 1e-8
 
 
 def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
-    """Set ``target.w`` to the interpolation of ``source.w`` (collective; same domain)."""
+    """Set ``target.w`` to the interpolation of ``source.w`` (collective; same domain).
+
+    The continuous velocity is evaluated at the fine space's nodes. The discontinuous pressure
+    is not: a fine node on a coarse cell's side would take the value of whichever neighbour
+    the point search finds first, which depends on the partition (measured: a different start
+    on 1 and 2 ranks, 8 and 12 steps). It is evaluated at interior (Gauss) points instead, the
+    nodes of the same polynomial space in its Legendre variant (a cell-wise L2 projection),
+    then converted to the nodal basis on the fine mesh.
+    """
     mesh = target.tagged.mesh
     cells = np.arange(mesh.topology.index_map(mesh.topology.dim).size_local, dtype=np.int32)
     x = source.tagged.mesh.geometry.x
@@ -37,8 +47,24 @@ def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
         coarse = fem.Function(V_from)
         coarse.x.array[:] = source.w.x.array[from_w]
         fine = fem.Function(V_to)
-        data = fem.create_interpolation_data(V_to, V_from, cells, padding=padding)
-        fine.interpolate_nonmatching(coarse, cells, data)
+        V_eval = _interior_points_space(V_to) if i == 1 else V_to
+        evaluated = fine if V_eval is V_to else fem.Function(V_eval)
+        data = fem.create_interpolation_data(V_eval, V_from, cells, padding=padding)
+        evaluated.interpolate_nonmatching(coarse, cells, data)
+        if evaluated is not fine:
+            fine.interpolate(evaluated)  # the same polynomials on the same mesh: exact
         fine.x.scatter_forward()
         target.w.x.array[to_w] = fine.x.array
     target.w.x.scatter_forward()
+
+
+def _interior_points_space(V: fem.FunctionSpace) -> fem.FunctionSpace:
+    """The discontinuous Lagrange space of V's degree in its Legendre variant (interior points)."""
+    element = V.ufl_element()
+    legendre = basix.ufl.element(
+        "DG",
+        V.mesh.basix_cell(),
+        element.degree,
+        lagrange_variant=basix.LagrangeVariant.legendre,
+    )
+    return fem.functionspace(V.mesh, legendre)

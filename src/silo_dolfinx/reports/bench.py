@@ -30,6 +30,7 @@ from petsc4py import PETSc
 import numpy as np
 
 from ..cases import case_scene
+from ..companions import run_with_error_bar
 from ..errors import SolverError
 from ..linear_solver import FIELD_SPLIT, FIELD_SPLIT_EXACT_U
 from ..mixed_problem import MixedProblem
@@ -54,11 +55,15 @@ def measure(
     refinement: int,
     comm: MPI.Comm = MPI.COMM_WORLD,
     petsc_options: dict | None = None,
+    sequenced: bool = False,
     **params,
 ) -> dict:
     """Solve the paper's plane silo at ``refinement`` to the tight tolerance; one CSV row.
 
     Collective. Phase times are per nonlinear iteration and the maximum over the ranks.
+    ``sequenced``: the run as the command line solves it without an error bar, started from
+    its solved companions (:mod:`silo_dolfinx.sequencing`) at fine refinements; its LU events
+    then include the companions', and ``companion_s`` is their time.
     """
     PETSc.Log.begin()
     before = lu_events()
@@ -66,7 +71,7 @@ def measure(
     row = dict(refinement=refinement, ranks=comm.size)
     tic = time.perf_counter()
     try:
-        result = run(scene, comm)
+        result = run_with_error_bar(scene, comm, "off") if sequenced else run(scene, comm)
     except SolverError as exc:
         return {**row, "converged": False, "reason": str(exc)}
     total = time.perf_counter() - tic
@@ -100,6 +105,13 @@ def measure(
         peak_mb_ranks=";".join(f"{p:.0f}" for p in peaks),
         **run_row(result),
     )
+    if sequenced:
+        info = result.error_bar or {}
+        row.update(
+            sequenced=True,
+            companion_s=comm.allreduce(info.get("companion_seconds", 0.0), op=MPI.MAX),
+            companion_cells=";".join(str(v) for v in info.get("sequenced_from_cells", {}).values()),
+        )
     return row
 
 

@@ -69,6 +69,25 @@ def run_one(
         return json.loads(out.read_text())
 
 
+def run_sequencing(levels: list[int], timeout: float | None = None) -> list[dict]:
+    """Per level, the single-level run and the sequenced one, back to back on 2 ranks.
+
+    Side by side on the same machine, so that their ratio does not carry the machine's drift.
+    """
+    rows = []
+    for level in levels:
+        for sequenced in (False, True):
+            row = run_one(level, 2, timeout, sequenced=sequenced)
+            row["sequenced"] = sequenced
+            rows.append(row)
+            print(
+                f"bench: refinement {level:3d}  sequenced {sequenced}  "
+                f"{row.get('total_s', '-')} s  {row.get('iterations', '-')} steps",
+                flush=True,
+            )
+    return rows
+
+
 def run_series(
     levels: list[int],
     ranks: list[int],

@@ -97,10 +97,72 @@ def _targets(rows: list[dict]) -> list[str]:
     return out
 
 
-def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = None) -> str:
+#: [3d] item 3: the sequenced 1.06M-unknown plane silo in at most this share of the single-level
+#: run's time, measured side by side.
+SEQUENCED_SHARE = 0.4
+
+
+def sequencing_section(rows: list[dict]) -> list[str]:
+    """Grid sequencing against the single-level run (rows of :func:`run_sequencing`)."""
+    out = ["", "## Grid sequencing (nested iteration) against the single-level run", ""]
+    out += [
+        "The same scene solved twice, back to back on 2 ranks: from scratch (the rows above), "
+        "and as `silo-dolfinx run` solves it without an error bar, its companion meshes (every "
+        "element count quartered, then halved) solved first, each started from the one "
+        "before, and the run started from the interpolated state of the halved one "
+        "(`silo_dolfinx.sequencing`). *Total s* includes the companions and the "
+        "interpolation; the discharge difference is relative.",
+        "",
+    ]
+    pairs = {}
+    for r in rows:
+        pairs.setdefault(r["refinement"], {})[bool(r.get("sequenced"))] = r
+    head = ["r", "dofs", "single steps", "single s", "companion cells", "companions s"]
+    head += ["steps", "total s", "ratio", "discharge difference", "peak MB single / sequenced"]
+    table, lines = [], []
+    for level, pair in sorted(pairs.items()):
+        one, seq = pair.get(False, {}), pair.get(True, {})
+        ok = one.get("converged") and seq.get("converged")
+        ratio = seq["total_s"] / one["total_s"] if ok else math.nan
+        diff = abs(seq["discharge"] / one["discharge"] - 1.0) if ok else math.nan
+        table.append(
+            [
+                level,
+                one.get("ndofs", "-"),
+                one.get("iterations", "-"),
+                _fmt(one.get("total_s", math.nan), ".1f"),
+                str(seq.get("companion_cells", "-")).replace(";", ", "),
+                _fmt(seq.get("companion_s", math.nan), ".1f"),
+                seq.get("iterations", "-"),
+                _fmt(seq.get("total_s", math.nan), ".1f"),
+                _fmt(ratio, ".2f"),
+                _fmt(diff, ".1e"),
+                f"{_fmt(one.get('peak_mb_max', math.nan), '.0f')} / "
+                f"{_fmt(seq.get('peak_mb_max', math.nan), '.0f')}",
+            ]
+        )
+        if one.get("ndofs", 0) >= 9e5:
+            met = ok and ratio <= SEQUENCED_SHARE
+            lines.append(
+                f"- Sequenced {one['ndofs']}-unknown plane silo: {_fmt(ratio, '.2f')}x the "
+                f"single-level time ({_fmt(seq.get('total_s', math.nan), '.0f')} s against "
+                f"{_fmt(one.get('total_s', math.nan), '.0f')} s): "
+                + ("met" if met else "NOT met")
+                + f" (target <= {SEQUENCED_SHARE}x)."
+            )
+    return out + markdown_table(head, table) + [""] + lines
+
+
+def report(
+    rows: list[dict],
+    linear: list[dict],
+    ceiling: list[dict] | None = None,
+    sequencing: list[dict] | None = None,
+) -> str:
     """Bench.md: per-phase table, fitted exponents, speed and scale targets, the linear study.
 
-    ``ceiling``: rows of :func:`run_ceiling`, reported as the machine's limit on the speed-up.
+    ``ceiling``: rows of :func:`run_ceiling`, reported as the machine's limit on the speed-up;
+    ``sequencing``: rows of :func:`run_sequencing`.
     """
     timed = _timed(rows)
     out = ["# Speed and scale: plane silo (`scripts/bench.py`)", ""]
@@ -171,6 +233,8 @@ def report(rows: list[dict], linear: list[dict], ceiling: list[dict] | None = No
             "solver could gain here. A 2-rank speed-up below it is the solver's parallel "
             "efficiency (MUMPS: the per-phase speed-ups above), not the machine.",
         ]
+    if sequencing:
+        out += sequencing_section(sequencing)
     if linear:
         out += ["", "## Iterative alternative: field split against MUMPS (1 rank)", ""]
         out += [

@@ -1,0 +1,93 @@
+"""Grid sequencing (nested iteration): the default solve started from a coarser mesh's solution.
+
+A run's coarser companions (every element count halved, and quartered:
+:mod:`silo_dolfinx.companions`) are solved first, each started from the one before, and the run
+starts from the interpolated state of the last (:func:`silo_dolfinx.transfer.interpolate_state`).
+For the default cell-mean Newton solver the fine mesh then takes exact Newton steps in (u, p) at
+once (the pseudo-time steps are left to the coarse meshes, where they are cheap). Measured on
+2 ranks, plane silo, true residual 1e-8 (docs/bench/bench.md, ``sequenced`` rows): the
+1.06M-unknown mesh takes 11 steps instead of 24-31 and the whole chain about half the time of
+the single-level solve; the answers agree to the solver tolerance (discharge equal to 8
+digits). Exact Newton steps from the interpolated state itself (without the Picard solve at its
+viscosity) start at a residual of 5-7 and took more steps; a pseudo-time start took 10 instead
+of 7 at refinement 16; reusing the factorisation as a GMRES preconditioner for the later steps
+took ~20 iterations a step, dearer than a factorisation (docs/solver_research.md).
+
+Not sequenced: the paper's law (its discrete problem has more than one solution, and the start
+picks one), inertia (not measured), a Coulomb wall (its own continuation in the slip), the
+pointwise viscosity and the floor continuation (they sequence on their own terms).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from collections.abc import Callable
+
+from .history import SolveResult
+from .mixed_problem import MixedProblem
+from .newton import solve_newton
+from .scene import NewtonOptions, Numerics, Scene
+from .transfer import interpolate_state
+
+#: Refinement from which a run without an error bar still solves its companions as its start:
+#: at refinement 8 the chain 2, 4, 8 costs what the single solve costs (8.3 s against 8.5 s),
+#: at 16 it takes 0.47x (measured, silo, 2 ranks).
+SEQUENCE_FROM = 12
+#: Step limit of a sequenced default solve (4-11 measured at refinement 2-26); past it the solve
+#: from scratch follows.
+STEPS = 30
+
+
+def sequenced(scene: Scene) -> bool:
+    """Whether the default (cell-mean Newton) solve of the scene starts from a coarser mesh."""
+    num = scene.numerics
+    return (
+        num.solver == "newton"
+        and num.viscosity == "cell"
+        and num.continuation == "off"
+        and scene.wall_friction != "coulomb"
+        and not scene.inertia
+        and scene.bulk.uniqueness is None
+        and (scene.wall is None or scene.wall.uniqueness is None)
+    )
+
+
+def warm_options(num: Numerics) -> NewtonOptions:
+    """The Newton options of a sequenced solve: exact (u, p) steps from the first point on."""
+    return dataclasses.replace(num.newton, switch=sys.float_info.max)
+
+
+def solve_from(
+    problem: MixedProblem,
+    start: MixedProblem,
+    num: Numerics,
+    options: NewtonOptions,
+    scratch: Callable[[], SolveResult],
+    steps: int = STEPS,
+) -> SolveResult:
+    """Solve ``problem`` from the interpolated state of ``start`` (collective).
+
+    Args:
+        problem: the problem to solve (its fields hold the result).
+        start: a solved problem on a coarser mesh of the same domain.
+        num: the scene's numerics (tolerances, step limit).
+        options: the Newton options of the warm-started solve.
+        scratch: the solve from scratch, run if the warm-started one does not converge.
+        steps: step limit of the warm-started solve.
+
+    Returns:
+        One record: the warm-started steps, then those from scratch if it came to that.
+    """
+    interpolate_state(start, problem)
+    first = solve_newton(problem, None, num.rtol, num.atol, min(num.max_iterations, steps), options)
+    origin = f"from the interpolated solution of a coarser mesh ({start.tagged.num_cells} cells)"
+    if first.converged:
+        first.reason += f" ({origin})"
+        return first
+    problem.w.x.array[:] = 0.0
+    problem.w.x.scatter_forward()
+    abandoned = first.reason
+    first.extend(scratch())
+    first.reason += f"; the start {origin} was abandoned: {abandoned}"
+    return first

@@ -1,0 +1,147 @@
+"""Grid sequencing of the default solver: the same discrete solution, fewer steps, a fallback."""
+
+import dataclasses
+from types import SimpleNamespace
+
+from mpi4py import MPI
+
+import basix.ufl
+import dolfinx
+import numpy as np
+import pytest
+
+from silo_dolfinx import quantities, sequencing
+from silo_dolfinx.cases import case_scene
+from silo_dolfinx.companions import starts_only
+from silo_dolfinx.continuation import solve_cell_mean
+from silo_dolfinx.mixed_problem import MixedProblem
+from silo_dolfinx.simulation import build_mesh
+from silo_dolfinx.transfer import interpolate_state
+
+
+def _problem(scene):
+    return MixedProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
+
+
+def _qoi(pb):
+    wall, axis = quantities.wall_stress(pb), quantities.axis_velocity(pb)
+    flux = quantities.boundary_flux(pb, "outlet")
+    return quantities.quantities_of_interest(wall, axis, flux, pb.kin.axisymmetric)
+
+
+@pytest.fixture(scope="module")
+def silo_chain():
+    """The silo at refinement 1 solved, the scene of refinement 2, and its solve from scratch."""
+    coarse_scene, scene = (case_scene("silo", refinement=r) for r in (1, 2))
+    coarse = _problem(coarse_scene)
+    assert solve_cell_mean(coarse, coarse_scene.numerics).converged
+    scratch = _problem(scene)
+    record = solve_cell_mean(scratch, scene.numerics)
+    assert record.converged
+    return coarse, scene, record, _qoi(scratch)
+
+
+def test_sequenced_solve_reaches_the_same_solution_in_fewer_steps(silo_chain):
+    # Started from the interpolated solution of refinement 1, the exact (u, p) Newton steps
+    # reach the solution of the solve from scratch (16 steps) in 7 (measured, 1 and 2 ranks;
+    # 8 and 12 with the pressure evaluated at the nodes). Caught: a start that is ignored (as
+    # many steps), a wrong interpolation (a different or no solution).
+    coarse, scene, scratch, expected = silo_chain
+    fine = _problem(scene)
+    record = solve_cell_mean(fine, scene.numerics, coarse)
+    assert record.converged and "interpolated solution of a coarser mesh" in record.reason
+    assert record.iterations <= scratch.iterations // 2  # 7 against 16 (1 and 2 ranks)
+    assert all(it.method == "newton-w" for it in record.history[1:])  # exact steps at once
+    got = _qoi(fine)
+    for key, value in expected.items():
+        assert got[key] == pytest.approx(value, rel=1e-6), key
+
+
+def test_a_sequenced_start_that_fails_is_followed_by_the_solve_from_scratch(silo_chain):
+    # A warm start allowed one step (its Picard solve) cannot converge: the record keeps it,
+    # then the solve from scratch reaches the same solution, and the reason says the start
+    # was abandoned. Caught: no fallback (not converged), a record without the warm steps.
+    coarse, scene, scratch, expected = silo_chain
+    fine, num = _problem(scene), scene.numerics
+
+    def from_scratch():
+        return solve_cell_mean(fine, num)
+
+    record = sequencing.solve_from(
+        fine, coarse, num, sequencing.warm_options(num), from_scratch, steps=1
+    )
+    assert record.converged and "was abandoned: iteration limit 1" in record.reason
+    assert record.iterations == scratch.iterations + 1  # the warm start's Picard solve
+    assert _qoi(fine)["discharge"] == pytest.approx(expected["discharge"], rel=1e-6)
+
+
+def test_which_scenes_are_sequenced():
+    # The paper's law has more than one discrete solution (the start picks one), inertia is
+    # not measured, a Coulomb wall has its own continuation, the pointwise viscosity its own
+    # sequencing; a run without an error bar solves its companions first from refinement 12.
+    assert sequencing.sequenced(case_scene("silo"))
+    assert sequencing.sequenced(case_scene("hopper"))
+    for overrides in (
+        {"law": "paper"},
+        {"inertia": True},
+        {"wall_friction": "coulomb"},
+        {"viscosity": "pointwise"},
+        {"solver": "picard"},
+    ):
+        assert not sequencing.sequenced(case_scene("silo", **overrides)), overrides
+    fine = case_scene("silo", refinement=sequencing.SEQUENCE_FROM)
+    coarse = case_scene("silo", refinement=sequencing.SEQUENCE_FROM - 1)
+    assert starts_only(fine) and not starts_only(coarse)
+    assert not starts_only(dataclasses.replace(fine, inertia=True))
+
+
+def _square_state(n: int):
+    """A stand-in for a problem: the Q2 x DQ1 state on the unit square with n x n cells."""
+    comm = MPI.COMM_WORLD
+    mesh = dolfinx.mesh.create_unit_square(comm, n, n, dolfinx.mesh.CellType.quadrilateral)
+    el_u = basix.ufl.element("Lagrange", mesh.basix_cell(), 2, shape=(2,))
+    el_p = basix.ufl.element("DG", mesh.basix_cell(), 1)
+    W = dolfinx.fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
+    return SimpleNamespace(
+        tagged=SimpleNamespace(mesh=mesh), W=W, w=dolfinx.fem.Function(W), comm=comm
+    )
+
+
+def _centres(mesh):
+    """The midpoints of the cells of this rank (owned and ghost)."""
+    n = mesh.topology.index_map(2)
+    cells = np.arange(n.size_local + n.num_ghosts, dtype=np.int32)
+    return dolfinx.mesh.compute_midpoints(mesh, 2, cells)
+
+
+def test_the_interpolated_pressure_does_not_depend_on_the_partition():
+    # A coarse pressure that jumps between cells (the number of the coarse cell's column):
+    # every fine cell lies in one coarse cell and must take its value. Evaluated at the fine
+    # nodes, the nodes on a coarse cell's side took either neighbour's value, whichever the
+    # point search found (it depends on the partition). The velocity, a quadratic, is exact.
+    coarse, fine = _square_state(2), _square_state(4)
+    V, dofs = coarse.W.sub(1).collapse()
+    p = dolfinx.fem.Function(V)
+    for cell, centre in enumerate(_centres(V.mesh)):
+        p.x.array[V.dofmap.cell_dofs(cell)] = np.floor(2.0 * centre[0])
+    coarse.w.x.array[np.asarray(dofs).reshape(-1)] = p.x.array
+    U, udofs = coarse.W.sub(0).collapse()
+    u = dolfinx.fem.Function(U)
+    u.interpolate(lambda x: np.vstack([x[0] ** 2 + x[1], x[0] * x[1]]))
+    coarse.w.x.array[udofs] = u.x.array
+    coarse.w.x.scatter_forward()
+    interpolate_state(coarse, fine)
+    Vf, fdofs = fine.W.sub(1).collapse()
+    # the expected nodal values per fine cell: its centre's column
+    centres = _centres(Vf.mesh)
+    got = fine.w.x.array[np.asarray(fdofs).reshape(-1)]
+    for cell, centre in enumerate(centres[: Vf.mesh.topology.index_map(2).size_local]):
+        cell_dofs = Vf.dofmap.cell_dofs(cell)
+        assert np.allclose(got[cell_dofs], np.floor(2.0 * centre[0]), atol=1e-12), centre
+    Uf, ufdofs = fine.W.sub(0).collapse()
+    exact = dolfinx.fem.Function(Uf)
+    exact.interpolate(lambda x: np.vstack([x[0] ** 2 + x[1], x[0] * x[1]]))
+    owned = Uf.dofmap.index_map.size_local * 2
+    assert np.allclose(
+        fine.w.x.array[np.asarray(ufdofs).reshape(-1)][:owned], exact.x.array[:owned], atol=1e-12
+    )
