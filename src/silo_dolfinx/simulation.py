@@ -145,11 +145,10 @@ def run(
     Args:
         scene: the validated scene.
         comm: the communicator of the run.
-        start: a solved problem on a coarser mesh of the same domain; with
-            ``--viscosity pointwise`` or ``--continuation floor`` the solve starts from its
-            interpolated state (:mod:`silo_dolfinx.transfer`). The other solvers start from mu0
-            regardless: for them a coarse start was measured not to save steps
-            (docs/solver_research.md).
+        start: a solved problem on a coarser mesh of the same domain; the solve starts from
+            its interpolated state (:mod:`silo_dolfinx.transfer`) with ``--viscosity
+            pointwise``, ``--continuation floor`` and the default solver where
+            :func:`silo_dolfinx.sequencing.sequenced` allows it; the others start from mu0.
 
     Raises:
         ValueError: the mesh lacks a required physical group (before any solve).
