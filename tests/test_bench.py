@@ -96,3 +96,71 @@ def test_the_3d_bench_measures_the_cube_and_fits_its_exponents():
     assert "| 1 | 3 | 2.00 | 1.30 |" in text
     # 1M unknowns: 1e-8 (1e6)^2 = 1e4 s per factorisation
     assert "1M unknowns in 3D would take 10000 s per numeric factorisation" in text
+
+
+def test_the_sequencing_section_pairs_the_runs_of_a_level():
+    # Synthetic rows (the measurement is a 1M-unknown run): per level the single-level and the
+    # sequenced run, in any order; the ratio of their totals against the 0.4x target.
+    from silo_dolfinx.reports import bench_report
+
+    def row(r, ndofs, sequenced, total, discharge):
+        return dict(
+            refinement=r,
+            ndofs=ndofs,
+            sequenced=sequenced,
+            converged=True,
+            total_s=total,
+            iterations=9,
+            discharge=discharge,
+            peak_mb_max=100.0,
+            companion_s=1.0,
+            companion_cells="10;40",
+        )
+
+    rows = [row(26, 1056954, True, 90.0, 0.1 * (1 + 2e-9)), row(16, 400834, True, 30.0, 0.1)]
+    rows += [row(16, 400834, False, 60.0, 0.1), row(26, 1056954, False, 200.0, 0.1)]
+    text = "\n".join(bench_report.sequencing_section(rows))
+    assert "| 16 | 400834 | 9 | 60.0 | 10, 40 | 1.0 | 9 | 30.0 | 0.50 | 0.0e+00 |" in text
+    assert "| 2.0e-09 |" in text
+    assert "0.45x the single-level time (90 s against 200 s): NOT met" in text
+    rows[0]["total_s"] = 80.0
+    text = "\n".join(bench_report.sequencing_section(rows))
+    assert "0.40x the single-level time (80 s against 200 s): met" in text
+
+
+def test_the_industrial_projection_follows_its_fits():
+    # Synthetic 3D rows with exact power laws (LU time 1e-8 N^2 on 2 ranks, twice that on 1;
+    # memory 100 MB + 1e-3 N^1.5): the projection's unknowns, time, memory and ranks follow
+    # them. Caught: a wrong domain share, section count, exponent or rank speed-up.
+    import math
+
+    from silo_dolfinx.reports import industrial_3d
+
+    rows = []
+    for n in (10, 20, 40):
+        nd = 30 * n**3
+        for ranks, factor in ((1, 2.0), (2, 1.0)):
+            rows.append(
+                dict(
+                    converged=True,
+                    ranks=ranks,
+                    cells_per_side=n,
+                    ndofs=nd,
+                    numeric_s_per_factorisation=factor * 1e-8 * nd**2,
+                    total_mb=100.0 + (1e-3 * nd**1.5 if n > 10 else 0.0),
+                )
+            )
+    grading = read_rows(Path(__file__).resolve().parents[1] / "docs/accuracy/grading.csv")
+    assert industrial_3d.section_counts(4, 2.55) == (40, 52)  # the paper silo's own section
+    out, basis = industrial_3d.project(rows, grading, 10.0, 30.0, levels=(4,), gb_per_rank=4.0)
+    assert basis["per_cell"] == 30 and basis["speedup"] == pytest.approx(2.0)
+    assert basis["k_lu"] == pytest.approx(2.0) and basis["k_mem"] == pytest.approx(1.5, abs=0.02)
+    quarter, half = out
+    assert quarter["cells"] == pytest.approx(0.25 * math.pi * 40**2 * 61)  # 13 * 4 * 3 / 2.55
+    assert half["cells"] == pytest.approx(2 * quarter["cells"])
+    for r in out:
+        assert r["unknowns"] == pytest.approx(30 * r["cells"])
+        assert r["seconds_2_ranks"] == pytest.approx(1e-8 * r["unknowns"] ** 2)
+        assert r["gb"] / r["ranks"] <= 4.0 < 2 * r["gb"] / r["ranks"]
+        assert r["seconds"] == pytest.approx(r["seconds_2_ranks"] * 2 / r["ranks"])
+    assert -7 < quarter["discharge_error"] < -5  # the graded silo at r = 4: -6.1 %

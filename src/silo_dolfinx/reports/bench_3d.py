@@ -51,6 +51,33 @@ def measure(n: int, comm: MPI.Comm = MPI.COMM_WORLD) -> dict:
     )
 
 
+def lu_fits(ok: list[dict]) -> list[dict]:
+    """Per rank count, the fitted LU cost and memory exponents of converged rows (>= 2e4 dofs).
+
+    Each: ``ranks``, ``rows``, ``k_lu`` (numeric factorisation time ~ N^k), ``k_mem`` (memory
+    above ``base_mb``, the smallest run's: imports, forms, ~130 MB a rank), ``last`` (the
+    largest row, the base of a projection).
+    """
+    fits = []
+    for ranks in sorted({r["ranks"] for r in ok}):
+        sub = [r for r in ok if r["ranks"] == ranks and r["ndofs"] >= 2e4]
+        if len(sub) < 2:
+            continue
+        dofs = [r["ndofs"] for r in sub]
+        base = min(r["total_mb"] for r in ok if r["ranks"] == ranks)
+        fits.append(
+            dict(
+                ranks=ranks,
+                rows=len(sub),
+                k_lu=fit_exponent(dofs, [r["numeric_s_per_factorisation"] for r in sub]),
+                k_mem=fit_exponent(dofs, [r["total_mb"] - base for r in sub]),
+                base_mb=base,
+                last=max(sub, key=lambda r: r["ndofs"]),
+            )
+        )
+    return fits
+
+
 def report(rows: list[dict]) -> str:
     """Markdown: the measurements, the cost exponents and what they project."""
     ok = [r for r in rows if r.get("converged")]
@@ -92,17 +119,11 @@ def report(rows: list[dict]) -> str:
         "",
     ]
     exps, projections = [], []
-    for ranks in sorted({r["ranks"] for r in ok}):
-        sub = [r for r in ok if r["ranks"] == ranks and r["ndofs"] >= 2e4]
-        if len(sub) < 2:
-            continue
-        dofs = [r["ndofs"] for r in sub]
-        k_lu = fit_exponent(dofs, [r["numeric_s_per_factorisation"] for r in sub])
-        # above what the smallest run of this rank count holds (imports, forms: ~130 MB a rank)
-        base = min(r["total_mb"] for r in ok if r["ranks"] == ranks)
-        k_mem = fit_exponent(dofs, [r["total_mb"] - base for r in sub])
-        exps.append([ranks, len(sub), f"{k_lu:.2f}", f"{k_mem:.2f}"])
-        last = max(sub, key=lambda r: r["ndofs"])
+    for fit in lu_fits(ok):
+        ranks, k_lu, k_mem, base, last = (
+            fit[k] for k in ("ranks", "k_lu", "k_mem", "base_mb", "last")
+        )
+        exps.append([ranks, fit["rows"], f"{k_lu:.2f}", f"{k_mem:.2f}"])
         scale = 1e6 / last["ndofs"]
         lu_1m = last["numeric_s_per_factorisation"] * scale**k_lu
         mem_1m = base + (last["total_mb"] - base) * scale**k_mem

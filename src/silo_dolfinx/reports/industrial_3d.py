@@ -1,0 +1,184 @@
+"""An industrial 3D silo on paper: unknowns, time and ranks with MUMPS LU ([3d] item 4).
+
+No run: the projection combines three measured records. The plane silo's mesh-family study
+(docs/accuracy/grading.csv) gives the error of the graded cell-mean solution at refinement r;
+the 3D silo is assumed to need the same resolution of its radial-vertical section, swept over a
+quarter (centric outlet, two symmetry planes) or a half (eccentric outlet, one plane) of the
+circle with cells as wide as they are deep. The 3D bench (docs/bench/bench_3d.csv) gives the
+unknowns per hexahedron and MUMPS' numeric factorisation time and memory against the unknowns,
+fitted as powers at 1 and 2 ranks; beyond 2 ranks every doubling of the ranks is assumed to
+speed the factorisation up as the measured doubling from 1 to 2 did (optimistic: MUMPS' parallel
+efficiency falls with the ranks). The steps per solve are the plane silo's (docs/bench/bench.md:
+10 grid-sequenced, 30 from scratch at 1.06M unknowns). Units: m, s, GB.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ..meshes import SiloGeometry
+from ..tables import markdown_table
+from . import grading
+from .bench_3d import lu_fits
+
+#: Newton steps of the fine mesh: grid-sequenced and from scratch (plane silo, 1.06M unknowns).
+STEPS = (10, 30)
+#: Memory a rank may use, GB (a 128 GB node of 32 cores).
+GB_PER_RANK = 4.0
+#: The domains: name and share of the full circle.
+DOMAINS = (("quarter (centric)", 0.25), ("half (eccentric)", 0.5))
+
+
+def section_counts(refinement: int, height_ratio: float) -> tuple[int, int]:
+    """(cells across the radius, cells up the height) of the plane silo's section at r.
+
+    The rows scale with the silo's height over its diameter against the paper silo's.
+    """
+    g = SiloGeometry()
+    across = (g.n_across + g.layer_rows) * refinement
+    paper_ratio = (g.bin_height + g.hopper_height) / g.bin_width
+    rows = (g.n_hopper + g.n_bin) * refinement * height_ratio / paper_ratio
+    return across, round(rows)
+
+
+def project(
+    rows_3d: list[dict],
+    grading_rows: list[dict],
+    diameter: float = 10.0,
+    height: float = 30.0,
+    levels: tuple[int, ...] = (4, 8, 16),
+    gb_per_rank: float = GB_PER_RANK,
+) -> tuple[list[dict], dict]:
+    """Per resolution and domain: unknowns, LU time and memory, ranks, solve time.
+
+    Returns the rows and the fitted basis (unknowns per cell, exponents, 1 -> 2 rank speed-up).
+    """
+    ok = [r for r in rows_3d if r.get("converged")]
+    fits = {f["ranks"]: f for f in lu_fits(ok)}
+    two = fits[2]
+    last = two["last"]
+    n0, t0 = last["ndofs"], last["numeric_s_per_factorisation"]
+    same = next(r for r in ok if r["ranks"] == 1 and r["ndofs"] == n0)
+    basis = dict(
+        per_cell=n0 / last["cells_per_side"] ** 3,
+        n0=n0,
+        t0=t0,
+        mb0=last["total_mb"] - two["base_mb"],
+        k_lu=two["k_lu"],
+        k_lu_1=fits[1]["k_lu"],
+        k_mem=two["k_mem"],
+        speedup=same["numeric_s_per_factorisation"] / t0,  # one doubling of the ranks
+    )
+    silo = [r for r in grading_rows if r["case"] == "silo"]
+    refs = grading.references(silo)
+    graded = {r["refinement"]: r for r in silo if r["family"] == "graded" and r.get("converged")}
+    out = []
+    for level in levels:
+        if level not in graded:
+            continue
+        err = {
+            k: 100.0 * (graded[level][k] / refs[k][0] - 1.0)
+            for k in ("discharge", "max_wall_stress_kPa")
+        }
+        across, up = section_counts(level, height / diameter)
+        for name, share in DOMAINS:
+            cells = share * math.pi * across**2 * up  # a disc of `across` cells of radius
+            n = cells * basis["per_cell"]
+            t2 = t0 * (n / n0) ** basis["k_lu"]
+            gb = (two["base_mb"] + basis["mb0"] * (n / n0) ** basis["k_mem"]) / 1e3
+            ranks = max(2, 2 ** math.ceil(math.log2(gb / gb_per_rank)))
+            t_p = t2 / basis["speedup"] ** math.log2(ranks / 2)
+            out.append(
+                dict(
+                    level=level,
+                    discharge_error=err["discharge"],
+                    peak_error=err["max_wall_stress_kPa"],
+                    domain=name,
+                    cells=cells,
+                    unknowns=n,
+                    seconds_2_ranks=t2,
+                    gb=gb,
+                    ranks=ranks,
+                    seconds=t_p,
+                )
+            )
+    return out, basis
+
+
+def projection(
+    rows_3d: list[dict],
+    grading_rows: list[dict],
+    diameter: float = 10.0,
+    height: float = 30.0,
+    levels: tuple[int, ...] = (4, 8, 16),
+    gb_per_rank: float = GB_PER_RANK,
+) -> str:
+    """Markdown of :func:`project`: the table and what limits it."""
+    rows, b = project(rows_3d, grading_rows, diameter, height, levels, gb_per_rank)
+    table = [
+        [
+            r["level"],
+            f"{r['discharge_error']:+.1f} / {r['peak_error']:+.1f}",
+            r["domain"],
+            f"{r['cells'] / 1e6:.2f}M",
+            f"{r['unknowns'] / 1e6:.1f}M",
+            f"{r['seconds_2_ranks'] / 3600:.3g}",
+            f"{r['gb']:,.0f}",
+            f"{r['ranks']:,}",
+            f"{r['seconds']:,.0f}",
+            " – ".join(f"{s * r['seconds'] / 3600:.2g}" for s in STEPS),
+        ]
+        for r in rows
+    ]
+    head = ["2D level r", "2D error: discharge / peak, %", "domain", "hexahedra", "unknowns"]
+    head += ["h per factorisation, 2 ranks", "GB (LU)", f"ranks at {gb_per_rank:g} GB"]
+    head += ["s per factorisation there", "h per solve (10 – 30 steps)"]
+    quarter = [r for r in rows if r["domain"] == DOMAINS[0][0]]
+    finest = max(quarter, key=lambda r: r["level"]) if quarter else None
+    grow = (
+        f"unknowns by 8, the memory by {8 ** b['k_mem']:.0f} and the time by {8 ** b['k_lu']:.0f}"
+    )
+    limits = (
+        f"- The direct solver's fill. Memory grows as N^{b['k_mem']:.2f} (nested dissection: "
+        f"N^(4/3)) and work as N^{b['k_lu']:.2f} (N^2 asymptotically), so every halving of the "
+        f"cell size multiplies the {grow}."
+    )
+    if finest:
+        limits += (
+            f" The centric quarter at the plane silo's finest level here ({finest['level']}, "
+            f"discharge {finest['discharge_error']:+.1f} %) needs {finest['gb'] / 1e3:,.0f} TB and "
+            f"{finest['ranks']:,} ranks, far past MUMPS' useful parallel range (its efficiency "
+            "falls with the ranks, which this table does not include)."
+        )
+    return "\n".join(
+        [
+            f"# A {diameter:g} m by {height:g} m silo in 3D with MUMPS LU, on paper "
+            "(`scripts/industrial_3d.py`)",
+            "",
+            "[3d] (#25) item 4. Not a run: the plane silo's mesh study gives the error of each "
+            "section resolution (graded, cell viscosity, against its extrapolated references), "
+            "the 3D bench the unknowns per hexahedron and what MUMPS LU costs "
+            f"(`silo_dolfinx.reports.industrial_3d`). {b['per_cell']:.1f} unknowns per Q2 x DQ1 "
+            f"hexahedron; numeric factorisation ~ N^{b['k_lu']:.2f} (2 ranks; "
+            f"N^{b['k_lu_1']:.2f} on 1) and memory ~ N^{b['k_mem']:.2f} from {b['n0']} unknowns "
+            f"({b['t0']:.1f} s, {b['mb0'] / 1e3:.1f} GB); 1 -> 2 ranks sped the factorisation up "
+            f"{b['speedup']:.2f}x, assumed for every further doubling (optimistic). The section "
+            f"is the plane silo's, its rows scaled to H/D = {height / diameter:g}, swept over "
+            "the domain with cells as wide as deep, its wall layer as in the plane silo (2 % of "
+            f"the diameter: {0.02 * diameter:g} m). Ranks: the power of 2 that holds the LU "
+            f"memory at {gb_per_rank:g} GB a rank.",
+            "",
+            *markdown_table(head, table),
+            "",
+            "## What limits it",
+            "",
+            limits,
+            "- What would remove it: a solver whose cost and memory grow as N (a Krylov method "
+            "with a multigrid or augmented-Lagrangian block preconditioner, [3d] item 3). It is "
+            "not built, and its cost is not measured here; docs/bench/bench.md records why the "
+            "GAMG field split fails on this element pair.",
+            "- The step counts assume the 3D solve converges as the plane one does; a 3D "
+            "eccentric flow channel is not measured.",
+            "",
+        ]
+    )
