@@ -80,7 +80,7 @@ def starts_only(scene: Scene) -> bool:
     """Whether a run without an error bar still solves the companions, as its start.
 
     The floor continuation from scratch takes 35-131 steps at refinement 1-16 (flat silo and
-    hopper, docs/bench/bench_discharge.md); started from the coarser meshes, 9-27 steps on the
+    hopper, docs/bench/bench_discharge.md); started from the coarser meshes, 9-16 steps on the
     run's mesh from refinement 2, and the three solves together take 8x less time at
     refinement 16.
 
