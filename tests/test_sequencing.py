@@ -75,6 +75,27 @@ def test_a_sequenced_start_that_fails_is_followed_by_the_solve_from_scratch(silo
     assert _qoi(fine)["discharge"] == pytest.approx(expected["discharge"], rel=1e-6)
 
 
+def test_the_sequenced_line_search_takes_the_step_of_least_residual():
+    # Silo r = 4 from r = 2: with the longest decreasing step length one exact step fails and a
+    # pseudo-time step follows (11 steps); the length of least residual needs none (10).
+    # Caught: a line_search option that does not reach the line search.
+    coarse_scene, scene = (case_scene("silo", refinement=r) for r in (2, 4))
+    coarse = _problem(coarse_scene)
+    assert solve_cell_mean(coarse, coarse_scene.numerics).converged
+    methods = {}
+    for line_search in ("first", "best"):
+        fine = _problem(scene)
+        options = dataclasses.replace(
+            sequencing.warm_options(scene.numerics), line_search=line_search
+        )
+        record = sequencing.solve_from(fine, coarse, scene.numerics, options, lambda: None)
+        assert record.converged
+        methods[line_search] = [it.method for it in record.history]
+    assert methods["first"].count("newton") == 1 and len(methods["first"]) == 11
+    assert "newton" not in methods["best"] and len(methods["best"]) == 10
+    assert sequencing.warm_options(scene.numerics).line_search == "best"
+
+
 def test_which_scenes_are_sequenced():
     # The paper's law has more than one discrete solution (the start picks one), inertia is
     # not measured, a Coulomb wall has its own continuation, the pointwise viscosity its own

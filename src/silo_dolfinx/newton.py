@@ -216,19 +216,25 @@ class PseudoTransientNewton:
         pb.newton_step(corr)
         self.solves += 1
         corr.aypx(-1.0, x)  # corr <- x - corr = the Newton correction dx
+        found = None  # (t, residual) of the step length taken
         for t in 0.5 ** np.arange(1 + self.opt.exact_halvings):
             x.copy(trial)
             trial.axpy(-t, corr)
             ok = all_finite(self.comm, trial.array_r)
             res_try = pb.true_residual(trial) if ok else math.inf
-            if res_try < (1.0 - 1e-4 * t) * self.res:
-                trial.copy(x)
-                self.means, self.res = pb.viscosity_means(), res_try
-                self.y = np.clip(np.log(self.means), self.lo, self.hi)
-                self.stale = True  # the factorisation is no longer the Picard one at exp(y)
-                self.best.append(min(self.best[-1], self.res))
-                self.record("newton-w", math.inf, 0, tic, f"  step {float(t):g}")
-                return True
+            if res_try < (1.0 - 1e-4 * t) * self.res and res_try < (found or (0, math.inf))[1]:
+                found = (float(t), res_try)
+                if self.opt.line_search == "first" or (t == 1 and res_try < 0.5 * self.res):
+                    break
+        if found is not None:
+            x.axpy(-found[0], corr)
+            pb.set_state(x)
+            self.means, self.res = pb.viscosity_means(), found[1]
+            self.y = np.clip(np.log(self.means), self.lo, self.hi)
+            self.stale = True  # the factorisation is no longer the Picard one at exp(y)
+            self.best.append(min(self.best[-1], self.res))
+            self.record("newton-w", math.inf, 0, tic, f"  step {found[0]:g}")
+            return True
         if self.comm.rank == 0:
             k = self.result.iterations + 1
             logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)

@@ -15,7 +15,15 @@ import re
 from .forms.kinematics import KINEMATICS
 from .materials import CAPS, REGISTRY, law_names
 from .materials.base import FLOORS
-from .scene import CELL_MEANS, CONTINUATIONS, SOLVERS, STEP_LIMITS, STEPS, VISCOSITIES
+from .scene import (
+    CELL_MEANS,
+    CONTINUATIONS,
+    LINE_SEARCHES,
+    SOLVERS,
+    STEP_LIMITS,
+    STEPS,
+    VISCOSITIES,
+)
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
 CHOICES = {
@@ -25,6 +33,7 @@ CHOICES = {
     "cell_mean": CELL_MEANS,
     "step": STEPS,
     "step_limit": STEP_LIMITS,
+    "line_search": LINE_SEARCHES,
     "viscosity": VISCOSITIES,
     "continuation": CONTINUATIONS,
     "kinematics": KINEMATICS,

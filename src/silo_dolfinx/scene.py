@@ -50,6 +50,8 @@ def _real(value) -> bool:
 STEPS = ("auto", "krylov", "direct")
 #: How a pseudo-time step longer than max_log_step is limited.
 STEP_LIMITS = ("scale", "clip")
+#: Which step length the exact (u, p) Newton step's line search takes.
+LINE_SEARCHES = ("first", "best")
 
 
 @dataclass(frozen=True)
@@ -78,6 +80,8 @@ class NewtonOptions:
         backtracks: halvings of a step that more than doubles ||R|| before it is rejected,
             >= 0.
         exact_halvings: halvings of the exact (u, p) Newton step in its line search, >= 0.
+        line_search: which length it takes: first (the longest that lowers the residual) or
+            best (the one of least residual; a full step that halves it at once).
     """
 
     shift0: float = 0.7
@@ -93,6 +97,7 @@ class NewtonOptions:
     direct_above: int = 25
     backtracks: int = 1
     exact_halvings: int = 2
+    line_search: str = "first"
 
     def __post_init__(self):
         def check(name: str, ok: bool, allowed: str) -> None:
@@ -124,6 +129,7 @@ class NewtonOptions:
         check("max_log_step", real("max_log_step") and self.max_log_step > 0, "max_log_step > 0")
         check("step", self.step in STEPS, f"one of {STEPS}")
         check("step_limit", self.step_limit in STEP_LIMITS, f"one of {STEP_LIMITS}")
+        check("line_search", self.line_search in LINE_SEARCHES, f"one of {LINE_SEARCHES}")
         for name, low in (
             ("krylov_max", 1),
             ("stall_window", 1),
