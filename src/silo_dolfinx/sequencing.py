@@ -4,14 +4,15 @@ A run's coarser companions (every element count halved, and quartered:
 :mod:`silo_dolfinx.companions`) are solved first, each started from the one before, and the run
 starts from the interpolated state of the last (:func:`silo_dolfinx.transfer.interpolate_state`).
 For the default cell-mean Newton solver the fine mesh then takes exact Newton steps in (u, p) at
-once (the pseudo-time steps are left to the coarse meshes, where they are cheap). Measured on
-2 ranks, plane silo, true residual 1e-8 (docs/bench/bench.md, ``sequenced`` rows): the
-1.06M-unknown mesh takes 11 steps instead of 24-31 and the whole chain about half the time of
-the single-level solve; the answers agree to the solver tolerance (discharge equal to 8
-digits). Exact Newton steps from the interpolated state itself (without the Picard solve at its
-viscosity) start at a residual of 5-7 and took more steps; a pseudo-time start took 10 instead
-of 7 at refinement 16; reusing the factorisation as a GMRES preconditioner for the later steps
-took ~20 iterations a step, dearer than a factorisation (docs/solver_research.md).
+once (the pseudo-time steps are left to the coarse meshes, where they are cheap), with the line
+search's step length of least residual. Measured on 2 ranks, plane silo, true residual 1e-8
+(docs/bench/bench.md, grid sequencing section): the 1.06M-unknown mesh takes 11 steps instead
+of 28 and the whole chain 0.50x the time of the single-level solve (0.47x at 400k unknowns);
+the answers agree to the solver tolerance (discharge to 2.5e-13). Exact Newton steps from the
+interpolated state itself (without the Picard solve at its viscosity) start at a residual of
+5-7 and took more steps; a pseudo-time start took 10 instead of 7 at refinement 16; reusing the
+factorisation as a GMRES preconditioner for the later steps took ~20 iterations a step, dearer
+than a factorisation (docs/solver_research.md).
 
 Not sequenced: the paper's law (its discrete problem has more than one solution, and the start
 picks one), inertia (not measured), a Coulomb wall (its own continuation in the slip), the
