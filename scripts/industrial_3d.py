@@ -37,8 +37,8 @@ def main(argv=None) -> int:
     text = projection(
         read_rows(args.bench),
         read_rows(args.grading),
-        args.diameter,
-        args.height,
+        diameter=args.diameter,
+        height=args.height,
         gb_per_rank=args.gb_per_rank,
     )
     args.out.mkdir(parents=True, exist_ok=True)

@@ -105,16 +105,11 @@ def project(
     return out, basis
 
 
-def projection(
-    rows_3d: list[dict],
-    grading_rows: list[dict],
-    diameter: float = 10.0,
-    height: float = 30.0,
-    levels: tuple[int, ...] = (4, 8, 16),
-    gb_per_rank: float = GB_PER_RANK,
-) -> str:
-    """Markdown of :func:`project`: the table and what limits it."""
-    rows, b = project(rows_3d, grading_rows, diameter, height, levels, gb_per_rank)
+def projection(rows_3d: list[dict], grading_rows: list[dict], **kwargs) -> str:
+    """Markdown of :func:`project` (same arguments): the table and what limits it."""
+    rows, b = project(rows_3d, grading_rows, **kwargs)
+    diameter, height = kwargs.get("diameter", 10.0), kwargs.get("height", 30.0)
+    gb_per_rank = kwargs.get("gb_per_rank", GB_PER_RANK)
     table = [
         [
             r["level"],
