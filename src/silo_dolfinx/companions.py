@@ -127,6 +127,15 @@ def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, ob
         except SolverError as exc:
             notes[name] = str(exc)
             continue
+        if comm.rank == 0:  # the run's own progress follows; say what the wait was
+            logger.info(
+                "companion mesh (counts %s): %d cells, %s in %d steps, %.1f s",
+                "halved" if name == "half" else "quartered",
+                coarse.problem.tagged.num_cells,
+                "converged" if coarse.solve.converged else "NOT converged",
+                coarse.solve.iterations,
+                coarse.wall_time_s,
+            )
         if coarse.solve.converged:
             companions[name], start = coarse, coarse.problem
         else:
