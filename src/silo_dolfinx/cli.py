@@ -183,15 +183,16 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     return case_scene(args.case, **params, **geo)
 
 
-#: Measured on the plane silo at 1.06M unknowns, 2 ranks: 2.3 GB peak per rank, 162 s.
-BYTES_PER_UNKNOWN = 4.5e3
+#: Measured on the plane silo at 1.06M unknowns, 2 ranks: 2.8 GB peak per rank when the run is
+#: started from its companion meshes (they stay in memory; 2.3 GB alone), docs/bench/bench.md.
+BYTES_PER_UNKNOWN = 5.5e3
 UNKNOWNS_PER_CELL = 12.0
 
 
 def check_size(geometry, allow_large: bool = False) -> None:
     """Refuse a built-in geometry whose estimated memory exceeds 80 % of this machine's.
 
-    The estimate: about 12 unknowns per cell and 4.5 kB per unknown over all ranks (measured).
+    The estimate: about 12 unknowns per cell and 5.5 kB per unknown over all ranks (measured).
     A user mesh (a path) is not estimated.
     """
     if not hasattr(geometry, "num_cells"):
