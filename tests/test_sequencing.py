@@ -97,14 +97,14 @@ def test_the_sequenced_line_search_takes_the_step_of_least_residual():
 
 
 def test_which_scenes_are_sequenced():
-    # The paper's law has more than one discrete solution (the start picks one), inertia is
-    # not measured, a Coulomb wall has its own continuation, the pointwise viscosity its own
-    # sequencing; a run without an error bar solves its companions first from refinement 12.
+    # The paper's law has more than one discrete solution (the start picks one), a Coulomb
+    # wall has its own continuation, the pointwise viscosity its own sequencing; a run without
+    # an error bar solves its companions first from refinement 12.
     assert sequencing.sequenced(case_scene("silo"))
     assert sequencing.sequenced(case_scene("hopper"))
+    assert sequencing.sequenced(case_scene("silo", inertia=True))
     for overrides in (
         {"law": "paper"},
-        {"inertia": True},
         {"wall_friction": "coulomb"},
         {"viscosity": "pointwise"},
         {"solver": "picard"},
@@ -113,7 +113,7 @@ def test_which_scenes_are_sequenced():
     fine = case_scene("silo", refinement=sequencing.SEQUENCE_FROM)
     coarse = case_scene("silo", refinement=sequencing.SEQUENCE_FROM - 1)
     assert starts_only(fine) and not starts_only(coarse)
-    assert not starts_only(dataclasses.replace(fine, inertia=True))
+    assert not starts_only(case_scene("silo", refinement=sequencing.SEQUENCE_FROM, law="paper"))
 
 
 def _square_state(n: int):

@@ -14,9 +14,13 @@ interpolated state itself (without the Picard solve at its viscosity) start at a
 factorisation as a GMRES preconditioner for the later steps took ~20 iterations a step, dearer
 than a factorisation (docs/solver_research.md).
 
+With inertia (the default law, ``--inertia on``) the chain to r = 16 took 0.67x the time of the
+single solve at gamma = 1 (11 fine steps against 24) and the chain to r = 8 0.38x at gamma = 10
+(13 against 41), the discharge equal to 8 digits.
+
 Not sequenced: the paper's law (its discrete problem has more than one solution, and the start
-picks one), inertia (not measured), a Coulomb wall (its own continuation in the slip), the
-pointwise viscosity and the floor continuation (they sequence on their own terms).
+picks one), a Coulomb wall (its own continuation in the slip), the pointwise viscosity and the
+floor continuation (they sequence on their own terms).
 """
 
 from __future__ import annotations
@@ -48,7 +52,6 @@ def sequenced(scene: Scene) -> bool:
         and num.viscosity == "cell"
         and num.continuation == "off"
         and scene.wall_friction != "coulomb"
-        and not scene.inertia
         and scene.bulk.uniqueness is None
         and (scene.wall is None or scene.wall.uniqueness is None)
     )
