@@ -99,7 +99,7 @@ def test_the_sequenced_line_search_takes_the_step_of_least_residual():
 def test_which_scenes_are_sequenced():
     # The paper's law has more than one discrete solution (the start picks one), a Coulomb
     # wall has its own continuation, the pointwise viscosity its own sequencing; a run without
-    # an error bar solves its companions first from refinement 12.
+    # an error bar solves its companions first from refinement 8.
     assert sequencing.sequenced(case_scene("silo"))
     assert sequencing.sequenced(case_scene("hopper"))
     assert sequencing.sequenced(case_scene("silo", inertia=True))

@@ -85,8 +85,8 @@ def starts_only(scene: Scene) -> bool:
     refinement 16.
 
     With the default solver (:func:`silo_dolfinx.sequencing.sequenced`) from refinement
-    :data:`~silo_dolfinx.sequencing.SEQUENCE_FROM`: the chain takes about half the time of the
-    run alone from refinement 16 on (docs/bench/bench.md).
+    :data:`~silo_dolfinx.sequencing.SEQUENCE_FROM`: the chain takes 0.63-0.66x the time of the
+    run alone at refinement 8 and about half from refinement 16 on (docs/bench/bench.md).
     """
     if sequencing.sequenced(scene):
         return _refinement(scene) >= sequencing.SEQUENCE_FROM
