@@ -81,10 +81,10 @@ def main(argv=None) -> int:
         if seq_levels:
             sequencing = bench_jobs.run_sequencing(seq_levels, args.timeout)
         args.out.mkdir(parents=True, exist_ok=True)
+        if args.append and sequencing_csv.exists():
+            sequencing = read_rows(sequencing_csv) + sequencing
         if sequencing:
             write_rows(sequencing, sequencing_csv)
-        elif args.append and sequencing_csv.exists():
-            sequencing = read_rows(sequencing_csv)
         if ceiling:
             write_rows(ceiling, ceiling_csv)
         elif args.append and ceiling_csv.exists():

@@ -36,8 +36,8 @@ from .scene import NewtonOptions, Numerics, Scene
 from .transfer import interpolate_state
 
 #: Refinement from which a run without an error bar still solves its companions as its start:
-#: at refinement 8 the chain takes 0.63x (silo, 5.6 s against 8.9 s) and 0.66x (hopper) of the
-#: single solve; below, a run takes a few seconds either way (measured, 2 ranks).
+#: at refinement 8 the chain takes 0.57-0.63x (silo: 5.3 s against 9.2 s in the bench) and 0.66x
+#: (hopper) of the single solve; below, a run takes a few seconds either way (2 ranks).
 SEQUENCE_FROM = 8
 #: Step limit of a sequenced default solve (4-11 measured at refinement 2-26); past it the solve
 #: from scratch follows.
