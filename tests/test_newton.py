@@ -16,7 +16,8 @@ from silo_dolfinx.meshes import ChannelGeometry
 from silo_dolfinx.meshes.groups import cell_nodes
 from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.newton import solve_newton
-from silo_dolfinx.scene import NewtonOptions, Scene
+from silo_dolfinx.newton_options import NewtonOptions
+from silo_dolfinx.scene import Scene
 from silo_dolfinx.simulation import build_mesh, run
 
 SMALL = dict(n_across=4, n_hopper=3, n_bin=3, row_grading=1.0)

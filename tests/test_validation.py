@@ -189,7 +189,7 @@ def test_every_numerics_field_is_a_flag():
 
     from silo_dolfinx.cli import parser, scene_from_args
     from silo_dolfinx.materials import Regularisation
-    from silo_dolfinx.scene import NewtonOptions
+    from silo_dolfinx.newton_options import NewtonOptions
 
     args = parser().parse_args(
         ["run", "silo", "--out", "x", "--newton-step", "direct", "--newton-exact-halvings", "5"]

@@ -19,7 +19,8 @@ from .errors import RangeError
 from .materials import REGISTRY, GrayStiles, Material, Regularisation, law_class
 from .materials.mu_i import GLASS_BEADS
 from .meshes import FlatSiloGeometry, HopperGeometry, SiloGeometry
-from .scene import ZETA_RANGE, NewtonOptions, Numerics, Scene
+from .newton_options import NewtonOptions
+from .scene import ZETA_RANGE, Numerics, Scene
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,10 @@ from .arguments import Parser, join_negative_numbers
 from .cases import CASES, SCENE_KEYS, case_scene
 from .errors import FLAGS, RangeError
 from .materials import REGISTRY, Regularisation
+from .newton_options import NewtonOptions, newton_flag
 from .options import add_dataclass_options, add_law_options
 from .outdir import check_out, remove_partials
-from .scene import NewtonOptions, Numerics, Scene, newton_flag
+from .scene import Numerics, Scene
 
 logger = logging.getLogger(__name__)
 

@@ -15,15 +15,8 @@ import re
 from .forms.kinematics import KINEMATICS
 from .materials import CAPS, REGISTRY, law_names
 from .materials.base import FLOORS
-from .scene import (
-    CELL_MEANS,
-    CONTINUATIONS,
-    LINE_SEARCHES,
-    SOLVERS,
-    STEP_LIMITS,
-    STEPS,
-    VISCOSITIES,
-)
+from .newton_options import LINE_SEARCHES, STEP_LIMITS, STEPS
+from .scene import CELL_MEANS, CONTINUATIONS, SOLVERS, VISCOSITIES
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
 CHOICES = {

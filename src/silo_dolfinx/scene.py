@@ -17,6 +17,7 @@ from .forms.kinematics import KINDS
 from .materials import Material
 from .meshes import ChannelGeometry, FlatSiloGeometry, HopperGeometry, SiloGeometry
 from .meshes.groups import FACET_GROUPS
+from .newton_options import NewtonOptions
 
 Geometry = SiloGeometry | HopperGeometry | FlatSiloGeometry | ChannelGeometry
 SOLVERS = ("newton", "picard")
@@ -46,109 +47,9 @@ def _real(value) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
 
 
-#: How a pseudo-time step of the Newton solver is solved.
-STEPS = ("auto", "krylov", "direct")
-#: How a pseudo-time step longer than max_log_step is limited.
-STEP_LIMITS = ("scale", "clip")
-#: Which step length the exact (u, p) Newton step's line search takes.
-LINE_SEARCHES = ("first", "best")
-
-
-@dataclass(frozen=True)
-class NewtonOptions:
-    """Knobs of the pseudo-transient Newton solver (:mod:`silo_dolfinx.newton`).
-
-    Attributes:
-        shift0: initial pseudo-time shift s_0 = 1 / dt_0, > 0 (0.7 gave the fewest solves over
-            the silo and hopper at r = 1 to 8).
-        krylov_rtol: largest relative tolerance of the GMRES solve of a step, 0 < x < 1
-            (Eisenstat-Walker forcing terms below it).
-        krylov_rtol_min: smallest forcing term, 0 < x <= krylov_rtol.
-        krylov_max: GMRES iteration limit per step, >= 1.
-        stall_window: stop as stalled when the best residual has not halved in this many
-            steps, >= 1.
-        switch: true residual below which exact Newton steps in (u, p) are taken, >= 0.
-        max_rejections: stop as diverged after this many rejected steps in a row, >= 0.
-        max_log_step: largest change of a log-viscosity in one step, > 0 (2: a factor 7.4).
-        step_limit: how a longer step is limited: scale (down as a whole) or clip (each cell
-            on its own, after the bounds of the viscosity; the default of the mu(I) law, whose
-            cells falling to the floor near a free outlet would stall a scaled step).
-        step: how a pseudo-time step is solved: ``krylov`` (GMRES, one back-substitution per
-            iteration), ``direct`` (Woodbury, one factorisation) or ``auto`` (Krylov until a
-            step needs more than ``direct_above`` iterations, then direct).
-        direct_above: Krylov iterations per step above which direct steps take over, >= 1.
-        backtracks: halvings of a step that more than doubles ||R|| before it is rejected,
-            >= 0.
-        exact_halvings: halvings of the exact (u, p) Newton step in its line search, >= 0.
-        line_search: which length it takes: first (the longest that lowers the residual) or
-            best (the one of least residual; a full step that halves it at once).
-    """
-
-    shift0: float = 0.7
-    krylov_rtol: float = 1e-2
-    krylov_rtol_min: float = 1e-4
-    krylov_max: int = 100
-    stall_window: int = 100
-    switch: float = 1e-2
-    max_rejections: int = 6
-    max_log_step: float = 2.0
-    step_limit: str = "scale"
-    step: str = "auto"
-    direct_above: int = 25
-    backtracks: int = 1
-    exact_halvings: int = 2
-    line_search: str = "first"
-
-    def __post_init__(self):
-        def check(name: str, ok: bool, allowed: str) -> None:
-            if not ok:
-                raise RangeError(name, getattr(self, name), allowed, flag=newton_flag(name))
-
-        def real(name):
-            value = getattr(self, name)
-            return (
-                isinstance(value, int | float)
-                and not isinstance(value, bool)
-                and (math.isfinite(value) or name == "max_log_step")
-            )
-
-        def integer(name, low):
-            value = getattr(self, name)
-            return isinstance(value, int) and not isinstance(value, bool) and value >= low
-
-        check("shift0", real("shift0") and self.shift0 > 0, "shift0 > 0")
-        check(
-            "krylov_rtol", real("krylov_rtol") and 0 < self.krylov_rtol < 1, "0 < krylov_rtol < 1"
-        )
-        check(
-            "krylov_rtol_min",
-            real("krylov_rtol_min") and 0 < self.krylov_rtol_min <= self.krylov_rtol,
-            "0 < krylov_rtol_min <= krylov_rtol",
-        )
-        check("switch", real("switch") and self.switch >= 0, "switch >= 0")
-        check("max_log_step", real("max_log_step") and self.max_log_step > 0, "max_log_step > 0")
-        check("step", self.step in STEPS, f"one of {STEPS}")
-        check("step_limit", self.step_limit in STEP_LIMITS, f"one of {STEP_LIMITS}")
-        check("line_search", self.line_search in LINE_SEARCHES, f"one of {LINE_SEARCHES}")
-        for name, low in (
-            ("krylov_max", 1),
-            ("stall_window", 1),
-            ("direct_above", 1),
-            ("max_rejections", 0),
-            ("backtracks", 0),
-            ("exact_halvings", 0),
-        ):
-            check(name, integer(name, low), f"an integer >= {low}")
-
-
 def stop_tolerance(rtol: float, atol: float, load_norm: float) -> float:
     """The relative residual at which a solve stops: rtol or atol / ||f||, at most RTOL_MAX."""
     return min(max(rtol, atol / load_norm if load_norm > 0 else 0.0), RTOL_MAX)
-
-
-def newton_flag(name: str) -> str:
-    """The command-line flag of a :class:`NewtonOptions` field."""
-    return "--newton-" + name.replace("_", "-")
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,8 @@ from collections.abc import Callable
 from .history import SolveResult
 from .mixed_problem import MixedProblem
 from .newton import solve_newton
-from .scene import NewtonOptions, Numerics, Scene
+from .newton_options import NewtonOptions
+from .scene import Numerics, Scene
 from .transfer import interpolate_state
 
 #: Refinement from which a run without an error bar still solves its companions as its start:
