@@ -11,12 +11,13 @@ solver applies Newton's method to R(y) = y - G(y), globalised by pseudo-transien
 with G' exact (:mod:`silo_dolfinx.fixed_point`: a step by GMRES on that operator, one
 back-substitution per iteration, or directly by the Woodbury identity, one factorisation; the
 default switches to direct once a step needs more iterations than a factorisation costs). A
-step changes no log-viscosity by more than 2 (scaled as a whole, or per cell: ``step_limit``);
-a step that more than doubles ||R|| is halved once, then rejected with a 4x larger shift. Close
-to the solution the solver takes exact Newton steps in (u, p) (J + C H at mu = M(w),
-quadratic). A warm start (``mu0=None``) begins from the problem's current state: the stages of a
-continuation. Newton in the velocity variables from far away overshoots badly, and PETSc's SNES
-was measured slower or failing on refined meshes; see docs/solver_research.md.
+step changes no log-viscosity by more than 2 (scaled as a whole, or per cell: ``step_limit``); a
+step that more than doubles ||R|| is halved once, then rejected with a 4x larger shift. Close to
+the solution the solver takes exact Newton steps in (u, p) (J + C H at mu = M(w), quadratic;
+:mod:`silo_dolfinx.exact_newton`). A warm start (``mu0=None``) begins from the problem's current
+state: the stages of a continuation. Newton in the velocity variables from far away overshoots
+badly, and PETSc's SNES was measured slower or failing on refined meshes; see
+docs/solver_research.md.
 """
 
 from __future__ import annotations
@@ -32,11 +33,13 @@ import numpy as np
 
 from .diagnosis import diagnose
 from .errors import SolverError
+from .exact_newton import exact_step
 from .finite import all_finite
 from .fixed_point import FixedPointJacobian
 from .history import PROGRESS_HEADER, Iteration, SolveResult, Stop
+from .newton_options import NewtonOptions
 from .protocols import NewtonProblem
-from .scene import NewtonOptions, stop_tolerance
+from .scene import stop_tolerance
 
 logger = logging.getLogger(__name__)
 
@@ -47,7 +50,7 @@ class PseudoTransientNewton:
     A solve is: :meth:`start` (the paper's first Picard step and one evaluation of G), then
     until a stop, :meth:`end_game` (exact Newton in (u, p), below ``options.switch``) or
     :meth:`pseudo_time_step`; every accepted step is recorded by :meth:`record`. The options
-    are those of :class:`~silo_dolfinx.scene.NewtonOptions`.
+    are those of :class:`~silo_dolfinx.newton_options.NewtonOptions`.
 
     Args:
         problem: the problem (the mixed one); its fields hold the result after :meth:`solve`.
@@ -205,43 +208,27 @@ class PseudoTransientNewton:
         return None
 
     def end_game(self) -> bool:
-        """One exact Newton step in (u, p) with a backtracking line search on the residual.
+        """One exact Newton step in (u, p) and its line search (:func:`exact_step`).
 
-        Trials cost a residual assembly each, no factorisation. Returns True if accepted;
-        otherwise the pseudo-time steps resume (and the switch is lowered).
+        Returns True if accepted; otherwise the pseudo-time steps resume (and the switch is
+        lowered).
         """
-        pb, x, corr, trial = self.pb, self.x, self._x_try, self._x_step
         tic = time.perf_counter()
-        x.copy(corr)
-        pb.newton_step(corr)
+        taken = exact_step(self.pb, self.x, self.res, self.opt, self._x_try, self._x_step)
         self.solves += 1
-        corr.aypx(-1.0, x)  # corr <- x - corr = the Newton correction dx
-        found = None  # (t, residual) of the step length taken
-        for t in 0.5 ** np.arange(1 + self.opt.exact_halvings):
-            x.copy(trial)
-            trial.axpy(-t, corr)
-            ok = all_finite(self.comm, trial.array_r)
-            res_try = pb.true_residual(trial) if ok else math.inf
-            if res_try < (1.0 - 1e-4 * t) * self.res and res_try < (found or (0, math.inf))[1]:
-                found = (float(t), res_try)
-                if self.opt.line_search == "first" or (t == 1 and res_try < 0.5 * self.res):
-                    break
-        if found is not None:
-            x.axpy(-found[0], corr)
-            pb.set_state(x)
-            self.means, self.res = pb.viscosity_means(), found[1]
-            self.y = np.clip(np.log(self.means), self.lo, self.hi)
-            self.stale = True  # the factorisation is no longer the Picard one at exp(y)
-            self.best.append(min(self.best[-1], self.res))
-            self.record("newton-w", math.inf, 0, tic, f"  step {found[0]:g}")
-            return True
-        if self.comm.rank == 0:
-            k = self.result.iterations + 1
-            logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
-        self.switch = 0.5 * self.res  # retry once pseudo-time steps have halved the residual
-        pb.set_state(x)
-        self.stale = True
-        return False
+        self.stale = True  # the factorisation is no longer the Picard one at exp(y)
+        if taken is None:
+            if self.comm.rank == 0:
+                k, t = self.result.iterations + 1, 0.5**self.opt.exact_halvings
+                logger.info("newton-w %3d  no decrease down to step %g: pseudo-time steps", k, t)
+            self.switch = 0.5 * self.res  # retry once pseudo-time steps have halved the residual
+            return False
+        t, self.res = taken
+        self.means = self.pb.viscosity_means()
+        self.y = np.clip(np.log(self.means), self.lo, self.hi)
+        self.best.append(min(self.best[-1], self.res))
+        self.record("newton-w", math.inf, 0, tic, f"  step {t:g}")
+        return True
 
     def _solve_step(self, k: int) -> tuple[np.ndarray, int, str]:
         """The Newton step dy of R at (y, w = S(exp y)): (dy, Krylov iterations, mode)."""
@@ -395,7 +382,7 @@ def solve_newton(
         rtol: tolerance on ||F(w; M(w))|| / ||f||.
         atol: absolute floor on ||F(w; M(w))||.
         max_iterations: limit on the steps.
-        options: the solver's knobs (default :class:`~silo_dolfinx.scene.NewtonOptions`).
+        options: the solver's knobs (default :class:`~silo_dolfinx.newton_options.NewtonOptions`).
 
     Returns:
         The convergence record; ``stop`` says why it ended.

@@ -108,7 +108,6 @@ def measure(
     if sequenced:
         info = result.error_bar or {}
         row.update(
-            sequenced=True,
             companion_s=comm.allreduce(info.get("companion_seconds", 0.0), op=MPI.MAX),
             companion_cells=";".join(str(v) for v in info.get("sequenced_from_cells", {}).values()),
         )
