@@ -51,7 +51,8 @@ def project(
 ) -> tuple[list[dict], dict]:
     """Per resolution and domain: unknowns, LU time and memory, ranks, solve time.
 
-    Returns the rows and the fitted basis (unknowns per cell, exponents, 1 -> 2 rank speed-up).
+    Returns the rows and the basis (unknowns per cell, exponents, 1 -> 2 rank speed-up, and
+    the silo and rank size asked for).
     """
     ok = [r for r in rows_3d if r.get("converged")]
     fits = {f["ranks"]: f for f in lu_fits(ok)}
@@ -68,6 +69,9 @@ def project(
         k_lu_1=fits[1]["k_lu"],
         k_mem=two["k_mem"],
         speedup=same["numeric_s_per_factorisation"] / t0,  # one doubling of the ranks
+        diameter=diameter,
+        height=height,
+        gb_per_rank=gb_per_rank,
     )
     silo = [r for r in grading_rows if r["case"] == "silo"]
     refs = grading.references(silo)
@@ -108,8 +112,7 @@ def project(
 def projection(rows_3d: list[dict], grading_rows: list[dict], **kwargs) -> str:
     """Markdown of :func:`project` (same arguments): the table and what limits it."""
     rows, b = project(rows_3d, grading_rows, **kwargs)
-    diameter, height = kwargs.get("diameter", 10.0), kwargs.get("height", 30.0)
-    gb_per_rank = kwargs.get("gb_per_rank", GB_PER_RANK)
+    diameter, height, gb_per_rank = b["diameter"], b["height"], b["gb_per_rank"]
     table = [
         [
             r["level"],
