@@ -14,7 +14,7 @@ from silo_dolfinx import quantities, sequencing
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.companions import starts_only
 from silo_dolfinx.continuation import solve_cell_mean
-from silo_dolfinx.mixed_problem import MixedProblem
+from silo_dolfinx.mixed_problem import MixedProblem, pressure_element
 from silo_dolfinx.simulation import build_mesh
 from silo_dolfinx.transfer import interpolate_state
 
@@ -116,12 +116,12 @@ def test_which_scenes_are_sequenced():
     assert not starts_only(case_scene("silo", refinement=sequencing.SEQUENCE_FROM, law="paper"))
 
 
-def _square_state(n: int):
-    """A stand-in for a problem: the Q2 x DQ1 state on the unit square with n x n cells."""
+def _square_state(n: int, pressure: str = "dq1"):
+    """A stand-in for a problem: the Q2 x DQ1 (or P1disc) state on the unit square, n x n cells."""
     comm = MPI.COMM_WORLD
     mesh = dolfinx.mesh.create_unit_square(comm, n, n, dolfinx.mesh.CellType.quadrilateral)
     el_u = basix.ufl.element("Lagrange", mesh.basix_cell(), 2, shape=(2,))
-    el_p = basix.ufl.element("DG", mesh.basix_cell(), 1)
+    el_p = pressure_element(mesh.basix_cell(), pressure)
     W = dolfinx.fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
     return SimpleNamespace(
         tagged=SimpleNamespace(mesh=mesh), W=W, w=dolfinx.fem.Function(W), comm=comm
@@ -135,12 +135,14 @@ def _centres(mesh):
     return dolfinx.mesh.compute_midpoints(mesh, 2, cells)
 
 
-def test_the_interpolated_pressure_does_not_depend_on_the_partition():
+@pytest.mark.parametrize("pressure", ["dq1", "p1"])
+def test_the_interpolated_pressure_does_not_depend_on_the_partition(pressure):
     # A coarse pressure that jumps between cells (the number of the coarse cell's column):
     # every fine cell lies in one coarse cell and must take its value. Evaluated at the fine
     # nodes, the nodes on a coarse cell's side took either neighbour's value, whichever the
-    # point search found (it depends on the partition). The velocity, a quadratic, is exact.
-    coarse, fine = _square_state(2), _square_state(4)
+    # point search found (it depends on the partition); P1disc's default nodes all lie on the
+    # cell's sides. The velocity, a quadratic, is exact.
+    coarse, fine = _square_state(2, pressure), _square_state(4, pressure)
     V, dofs = coarse.W.sub(1).collapse()
     p = dolfinx.fem.Function(V)
     for cell, centre in enumerate(_centres(V.mesh)):

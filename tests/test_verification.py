@@ -42,6 +42,22 @@ def test_mms_rates_in_3d():
     assert observed_rates(results, "p_l2")[-1] >= 1.8
 
 
+@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric", "3d"])
+def test_mms_rates_with_the_p1disc_pressure(kinematics):
+    # --pressure-element p1 (Q2 x P1disc), the law at the points: Q2's orders 3 and 2 and a
+    # second-order pressure (measured plane 3.03 / 2.01 / 2.20 at 8 -> 16, axisymmetric
+    # 3.01 / 2.02 / 2.30, 3D 3.07 / 2.04 / 2.53 at 3 -> 6). Caught: a P1disc pressure tested on
+    # a rule that does not integrate it exactly (a pressure order below 2).
+    sizes, zeta = ((3, 6), ZETA_3D) if kinematics == "3d" else ((8, 16), 1e12)
+    results = [
+        solve_mms(n, kinematics, viscosity="pointwise", zeta=zeta, pressure_element="p1")
+        for n in sizes
+    ]
+    assert abs(observed_rates(results, "u_l2")[-1] - 3.0) <= 0.2
+    assert abs(observed_rates(results, "u_h1")[-1] - 2.0) <= 0.2
+    assert observed_rates(results, "p_l2")[-1] >= 1.8
+
+
 def test_penalty_consistency_and_round_off():
     # u error falls as 1/zeta to the discretisation floor; the penalty form's pressure then
     # loses digits to round-off while the mixed form does not

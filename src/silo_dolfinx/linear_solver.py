@@ -56,6 +56,24 @@ FIELD_SPLIT_EXACT_U = {
 }
 
 
+#: FGMRES on the mixed system, upper Schur factorisation, the Schur complement by the
+#: diagonally scaled BFBT of PCLSC (S^-1 ~ L^-1 B D^-1 A D^-1 B^T L^-1, L = B D^-1 B^T,
+#: D = diag(A); May and Moresi 2008, Rudi et al. 2017): unlike the 1/mu-weighted mass it holds
+#: at the converged viscosity's contrast of 3e4 (docs/bench/krylov.md). One GAMG V-cycle (SOR
+#: smoothing) on the velocity block; L by MUMPS (one V-cycle of GAMG on L does not converge).
+FIELD_SPLIT_BFBT = {
+    **{k: v for k, v in FIELD_SPLIT.items() if not k.startswith("fieldsplit_p_")},
+    "pc_fieldsplit_schur_precondition": "self",
+    "fieldsplit_u_mg_levels_pc_type": "sor",
+    "fieldsplit_u_mg_levels_ksp_max_it": 3,
+    "fieldsplit_p_ksp_type": "preonly",
+    "fieldsplit_p_pc_type": "lsc",
+    "fieldsplit_p_pc_lsc_scale_diag": True,
+    "fieldsplit_p_lsc_pc_type": "lu",
+    "fieldsplit_p_lsc_pc_factor_mat_solver_type": "mumps",
+}
+
+
 class LinearSolver:
     """A KSP with operators ``A`` (and preconditioning matrix ``P``), options from a dict.
 

@@ -36,6 +36,11 @@ from .scene import Scene
 from .timing import PhaseTimes
 
 
+def pressure_element(cell, name: str = "dq1"):
+    """The pressure element: DQ1 (eq. 47's reduced integration) or P1disc (Q2-P1disc)."""
+    return basix.ufl.element("DG" if name == "dq1" else "DPC", cell, 1)
+
+
 class MixedProblem:
     """Q2 velocity x DQ1 pressure problem with a DG0 viscosity and its exact linearisation.
 
@@ -72,7 +77,7 @@ class MixedProblem:
         # Spaces: W = Q2 velocity x DQ1 pressure; DG0 viscosity; Q2 and DG0 fields for output.
         cell, gdim = mesh.basix_cell(), mesh.geometry.dim
         el_u = basix.ufl.element("Lagrange", cell, 2, shape=(gdim,))
-        el_p = basix.ufl.element("DG", cell, 1)
+        el_p = pressure_element(cell, scene.pressure_element)
         self.W = W = fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
         self.V, self._v_to_w = W.sub(0).collapse()
         Q = fem.functionspace(mesh, ("DG", 0))
@@ -157,9 +162,11 @@ class MixedProblem:
     def _build_linear_algebra(self) -> None:
         """Matrix, vectors and linear solver (MUMPS LU by default), created once.
 
-        An iterative field-split solver gets the velocity/pressure index sets and a
-        preconditioning matrix whose pressure block is the 1/mu-weighted pressure mass matrix,
-        the standard spectral match of the Schur complement for variable viscosity.
+        An iterative field-split solver gets the velocity/pressure index sets (the velocity's
+        with its rigid-body modes, for GAMG) and, with an ``a11`` Schur
+        preconditioner, a preconditioning matrix whose pressure block is the 1/mu-weighted
+        pressure mass matrix, the standard spectral match of the Schur complement for variable
+        viscosity.
         """
         W = self.W
         self.R = dolfinx.fem.petsc.create_vector(W)
@@ -174,11 +181,17 @@ class MixedProblem:
                 W, self.V, self._v_to_w, self._fields["u"], self.kin.axisymmetric
             )
             self._fields["u"].compose("nearnullspace", modes)
-            du, dp = ufl.TrialFunctions(W)
-            v, q = ufl.TestFunctions(W)
-            self._P_form = fem.form(
-                mixed.schur_preconditioner(self.kin, du, dp, v, q, self.mu, self.zeta, self.mu_s)
-            )
+            options = self.scene.numerics.petsc_options
+            if options.get("pc_fieldsplit_schur_precondition", "a11") == "a11":
+                # a separate Pmat only for an a11 Schur preconditioner; LSC (BFBT) and selfp
+                # build theirs from the system's own off-diagonal blocks
+                du, dp = ufl.TrialFunctions(W)
+                v, q = ufl.TestFunctions(W)
+                self._P_form = fem.form(
+                    mixed.schur_preconditioner(
+                        self.kin, du, dp, v, q, self.mu, self.zeta, self.mu_s
+                    )
+                )
         self.A = self.P = self.linear = None
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).

@@ -16,7 +16,7 @@ from .forms.kinematics import KINEMATICS
 from .materials import CAPS, REGISTRY, law_names
 from .materials.base import FLOORS
 from .newton_options import LINE_SEARCHES, STEP_LIMITS, STEPS
-from .scene import CELL_MEANS, CONTINUATIONS, SOLVERS, VISCOSITIES
+from .scene import CELL_MEANS, CONTINUATIONS, PRESSURE_ELEMENTS, SOLVERS, VISCOSITIES
 
 #: Choices of the str-valued dataclass fields that have a fixed set.
 CHOICES = {
@@ -30,6 +30,7 @@ CHOICES = {
     "viscosity": VISCOSITIES,
     "continuation": CONTINUATIONS,
     "kinematics": KINEMATICS,
+    "pressure_element": PRESSURE_ELEMENTS,
 }
 
 

@@ -23,6 +23,9 @@ Geometry = SiloGeometry | HopperGeometry | FlatSiloGeometry | ChannelGeometry
 SOLVERS = ("newton", "picard")
 #: The per-cell mean of the viscosity at the 4 reduced points (eq. 52 is the arithmetic one).
 CELL_MEANS = ("auto", "arithmetic", "geometric")
+#: Pressure elements of the mixed problem: auto (dq1 in 2D, p1 in 3D), the paper's (DQ1 at the
+#: 2x2 reduced points) and the inf-sup stable Q2-P1disc pair (:mod:`silo_dolfinx.mixed_problem`).
+PRESSURE_ELEMENTS = ("auto", "dq1", "p1")
 #: Where the viscosity lives: one value per cell (eq. 52), or the law at the quadrature points.
 VISCOSITIES = ("cell", "pointwise")
 #: Continuations of the pointwise solve.
@@ -85,6 +88,12 @@ class Numerics:
             law): the cell-mean start at a viscosity floor of 1e-2 kPa s, then pointwise Newton
             stages lowering the floor to the law's, each from the one before (a continuation in
             the Reynolds number of the near-inviscid flow at a free outlet).
+        pressure_element: the pressure of the mixed problem (newton solver): ``"auto"``
+            (default: dq1 in 2D, p1 in 3D), ``"dq1"`` (the discontinuous bilinear pressure that
+            is eq. 47's 2x2 reduced integration, Malkus and Hughes 1978: its inf-sup constant
+            halves with every refinement of the silo mesh, and on hexahedra it has spurious
+            pressure modes) or ``"p1"`` (discontinuous linear, Q2-P1disc: inf-sup stable in 2D
+            and 3D; a different discretisation of the same equations, docs/bench/krylov.md).
         newton: knobs of the Newton solver.
         petsc_options: extra PETSc options for the linear solver, without prefix (default
             MUMPS LU: ``{"ksp_type": "preonly", "pc_type": "lu",
@@ -102,6 +111,7 @@ class Numerics:
     cell_mean: str = "auto"
     viscosity: str = "cell"
     continuation: str = "off"
+    pressure_element: str = "auto"
     newton: NewtonOptions = field(default_factory=NewtonOptions)
 
     def __post_init__(self):
@@ -111,6 +121,14 @@ class Numerics:
             raise RangeError("viscosity", self.viscosity, f"one of {VISCOSITIES}")
         if self.continuation not in CONTINUATIONS:
             raise RangeError("continuation", self.continuation, f"one of {CONTINUATIONS}")
+        if self.pressure_element not in PRESSURE_ELEMENTS:
+            raise RangeError(
+                "pressure_element", self.pressure_element, f"one of {PRESSURE_ELEMENTS}"
+            )
+        if self.pressure_element == "p1" and self.solver != "newton":
+            raise RangeError(
+                "pressure_element", self.pressure_element, "'dq1' with --solver picard"
+            )
         if self.viscosity == "pointwise" and self.solver != "newton":
             raise RangeError("viscosity", self.viscosity, "'cell' with --solver picard")
         if self.solver not in SOLVERS:
@@ -253,6 +271,18 @@ class Scene:
         if angle is None:
             angle = (self.wall or self.bulk).friction_angle_deg
         return math.tan(math.radians(angle))
+
+    @property
+    def pressure_element(self) -> str:
+        """The mixed problem's pressure element, ``auto`` resolved: dq1 in 2D, p1 in 3D.
+
+        In 3D the paper's pair has spurious pressure modes (2n of them on the cube of n^3
+        hexahedra, docs/bench/krylov.md); P1disc keeps beta_h = 0.26.
+        """
+        chosen = self.numerics.pressure_element
+        if chosen != "auto":
+            return chosen
+        return "p1" if self.kinematics == "3d" else "dq1"
 
     @property
     def rho_g(self) -> float:

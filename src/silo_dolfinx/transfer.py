@@ -2,11 +2,11 @@
 
 The state (u, p) of a solved :class:`~silo_dolfinx.mixed_problem.MixedProblem` is interpolated onto
 another mesh of the same domain that need not be nested in it (graded meshes of different
-counts are not): dolfinx's non-matching interpolation evaluates the coarse Q2 velocity and DQ1
-pressure at the interpolation points of the fine spaces. The pointwise-viscosity Newton solve
-started there took 12-23 steps on the silo and 4-5 on the hopper at refinements 2-16, against
-30-35 and 15-17 for the cell-mean start plus the pointwise steps after it
-(docs/accuracy/grading.md). Units: m, kPa, s.
+counts are not): dolfinx's non-matching interpolation evaluates the coarse Q2 velocity and the
+discontinuous pressure (DQ1 or P1disc) at the interpolation points of the fine spaces. The
+pointwise-viscosity Newton solve started there took 12-23 steps on the silo and 4-5 on the
+hopper at refinements 2-16, against 30-35 and 15-17 for the cell-mean start plus the pointwise
+steps after it (docs/accuracy/grading.md). Units: m, kPa, s.
 """
 
 from __future__ import annotations
@@ -59,12 +59,18 @@ def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
 
 
 def _interior_points_space(V: fem.FunctionSpace) -> fem.FunctionSpace:
-    """The discontinuous Lagrange space of V's degree in its Legendre variant (interior points)."""
+    """V's discontinuous space in its Legendre variant, whose points are interior (Gauss).
+
+    DQ1 (``"DG"``) or P1disc (``"DPC"``, whose default nodes lie on the cell's sides).
+    """
     element = V.ufl_element()
-    legendre = basix.ufl.element(
-        "DG",
-        V.mesh.basix_cell(),
-        element.degree,
-        lagrange_variant=basix.LagrangeVariant.legendre,
-    )
+    cell, degree = V.mesh.basix_cell(), element.degree
+    if element.basix_element.family == basix.ElementFamily.DPC:
+        legendre = basix.ufl.element(
+            "DPC", cell, degree, dpc_variant=basix.DPCVariant.legendre, discontinuous=True
+        )
+    else:
+        legendre = basix.ufl.element(
+            "DG", cell, degree, lagrange_variant=basix.LagrangeVariant.legendre
+        )
     return fem.functionspace(V.mesh, legendre)

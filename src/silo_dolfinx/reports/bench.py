@@ -114,7 +114,7 @@ def measure(
     return row
 
 
-def _one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None):
+def one_linear_solve(tagged, scene, mu: np.ndarray, x: PETSc.Vec | None = None):
     """The Picard system at viscosity ``mu`` solved once with the scene's linear solver.
 
     Returns:
@@ -156,9 +156,9 @@ def measure_linear(refinement: int, comm: MPI.Comm = MPI.COMM_WORLD) -> list[dic
     }
     rows = []
     for name, mu in fields.items():
-        lu, x = _one_linear_solve(converged.tagged, lu_scene, mu)
-        fs, _ = _one_linear_solve(converged.tagged, fs_scene, mu, x)
-        ex, _ = _one_linear_solve(converged.tagged, ex_scene, mu, x)
+        lu, x = one_linear_solve(converged.tagged, lu_scene, mu)
+        fs, _ = one_linear_solve(converged.tagged, fs_scene, mu, x)
+        ex, _ = one_linear_solve(converged.tagged, ex_scene, mu, x)
         rows.append(
             dict(
                 refinement=refinement,

@@ -174,6 +174,7 @@ def solve_mms(
     viscosity: str = "arithmetic",
     density: float | None = None,
     solution: str = "manufactured",
+    pressure_element: str = "dq1",
 ) -> MMSResult:
     """Solve the manufactured problem on an n x n quadrilateral mesh and measure the errors.
 
@@ -190,6 +191,7 @@ def solve_mms(
         density: with inertia (the solver's convective term, mixed form), the density in
             kg/m^3; None: without.
         solution: one of :data:`SOLUTIONS`.
+        pressure_element: the mixed form's pressure, ``"dq1"`` or ``"p1"`` (P1disc).
     """
     _check_choices(solution, viscosity, formulation, material)
     if kinematics == "3d" and (solution, formulation) != ("manufactured", "mixed"):
@@ -215,15 +217,12 @@ def solve_mms(
     V = fem.functionspace(msh, ("Lagrange", 2, (msh.geometry.dim,)))
     exact_u = fem.Expression(u_ex, V.element.interpolation_points)
     if formulation == "mixed":
-        scene = Scene(
-            "mms",
+        scene = mms_scene(
             kinematics,
-            ChannelGeometry(width=1.0, height=1.0),
+            _numerics(zeta, viscosity, pressure_element),
+            exact_u,
             material,
-            numerics=_numerics(zeta, viscosity),
-            prescribed={"outlet": exact_u},
-            density=density or 1.0,
-            inertia=density is not None,
+            density,
         )
         pb = MixedProblem(tagged, scene, load=load)
         tic = time.perf_counter()
@@ -241,6 +240,28 @@ def solve_mms(
     return _solve_with_snes(n, tagged, kin, V, exact_u, u_ex, p_ex, zeta, material, load, dx_hi)
 
 
+def mms_scene(kinematics: str, numerics: Numerics, outlet, material=MMS_MATERIAL, density=None):
+    """The scene of the manufactured problem: the velocity ``outlet`` on all but the top.
+
+    Args:
+        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"``.
+        numerics: the solver's numerics.
+        outlet: the prescribed velocity (an Expression or a callable of x), m/s.
+        material: the law.
+        density: kg/m^3 with inertia; None: without.
+    """
+    return Scene(
+        "mms",
+        kinematics,
+        ChannelGeometry(width=1.0, height=1.0),
+        material,
+        numerics=numerics,
+        prescribed={"outlet": outlet},
+        density=density or 1.0,
+        inertia=density is not None,
+    )
+
+
 def _check_choices(solution: str, viscosity: str, formulation: str, material) -> None:
     """Raise ValueError for a solution, viscosity or formulation out of range."""
     if solution not in SOLUTIONS:
@@ -256,10 +277,11 @@ def _check_choices(solution: str, viscosity: str, formulation: str, material) ->
         )
 
 
-def _numerics(zeta: float, viscosity: str) -> Numerics:
+def _numerics(zeta: float, viscosity: str, pressure_element: str = "dq1") -> Numerics:
     """The solver's numerics for a viscosity of :data:`VISCOSITIES`."""
     pointwise = viscosity == "pointwise"
     return Numerics(
+        pressure_element=pressure_element,
         zeta=zeta,
         mu0=1.0,
         cell_mean="geometric" if pointwise else viscosity,

@@ -1,0 +1,67 @@
+"""Krylov solvers for the mixed system against MUMPS LU: inf-sup constants and iterations.
+
+``python scripts/bench_krylov.py --out DIR [--cases silo,hopper] [--levels 1,2,4,8]
+[--inf-sup-levels 1,2,4] [--cube-levels 2,4,6,8] [--timeout 1800]``
+
+The inf-sup constants (the cases' meshes and the 3D manufactured cube) run on 1 rank (a dense
+eigenproblem), the iteration counts on 2 ranks, each (case, refinement) as its own ``mpiexec``
+job. Writes ``krylov_inf_sup.csv``,
+``krylov.csv`` and ``krylov.md`` ([3d], #25, item 3).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+from silo_dolfinx.reports import bench_jobs, krylov
+from silo_dolfinx.tables import write_rows
+
+WORKER = "silo_dolfinx.reports.krylov"
+
+
+def _rows(result, **labels) -> list[dict]:
+    """A job's rows, or its failure as one row with its labels."""
+    return result if isinstance(result, list) else [{**labels, **result}]
+
+
+def main(argv=None) -> int:
+    """Entry point (serial: it launches the MPI jobs itself)."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--cases", default="silo,hopper")
+    ap.add_argument("--levels", default="1,2,4,8", help="refinements of the iteration counts")
+    ap.add_argument("--inf-sup-levels", default="1,2,4", help="refinements of beta_h")
+    ap.add_argument("--cube-levels", default="2,4,6,8", help="cells a side of the 3D cube")
+    ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per job")
+    args = ap.parse_args(argv)
+    cases = [c for c in args.cases.split(",") if c]
+    inf_sup, rows = [], []
+    for case in cases:
+        for level in (int(v) for v in args.inf_sup_levels.split(",") if v):
+            got = bench_jobs.run_one(
+                level, 1, args.timeout, worker=WORKER, kind="inf_sup", case=case
+            )
+            inf_sup += _rows(got, case=case, refinement=level)
+            print(f"bench_krylov: inf-sup {case} r {level}: {inf_sup[-2:]}", flush=True)
+        for level in (int(v) for v in args.levels.split(",") if v):
+            got = bench_jobs.run_one(level, 2, args.timeout, worker=WORKER, case=case)
+            rows += _rows(got, case=case, refinement=level)
+            print(f"bench_krylov: iterations {case} r {level} done", flush=True)
+    for n in (int(v) for v in args.cube_levels.split(",") if v):
+        got = bench_jobs.run_one(n, 1, args.timeout, worker=WORKER, kind="inf_sup_3d")
+        inf_sup += _rows(got, case="cube (3D)", refinement=n)
+        print(f"bench_krylov: inf-sup cube n {n}: {inf_sup[-2:]}", flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_rows(inf_sup, args.out / "krylov_inf_sup.csv")
+    write_rows(rows, args.out / "krylov.csv")
+    failed = [r for r in inf_sup + rows if "reason" in r]
+    good_is = [r for r in inf_sup if "beta" in r]
+    good = [r for r in rows if "ndofs" in r]
+    (args.out / "krylov.md").write_text(krylov.report(good_is, good))
+    for r in failed:
+        print(f"bench_krylov: failed {r}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

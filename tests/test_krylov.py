@@ -1,0 +1,88 @@
+"""The pressure element option and the iterative solvers' measured basis ([3d], #25 item 3)."""
+
+from mpi4py import MPI
+
+import pytest
+
+from silo_dolfinx.cases import case_scene
+from silo_dolfinx.errors import RangeError
+from silo_dolfinx.reports.bench import one_linear_solve
+from silo_dolfinx.reports.krylov import SOLVERS, inf_sup, zero_velocity
+from silo_dolfinx.reports.verification import mms_mesh, mms_scene
+from silo_dolfinx.scene import Numerics
+from silo_dolfinx.simulation import build_mesh, run
+
+
+@pytest.fixture(scope="module")
+def betas():
+    """beta_h of both pairs on the silo meshes of refinement 1 and 2."""
+    out = {}
+    for element in ("dq1", "p1"):
+        for level in (1, 2):
+            scene = case_scene("silo", refinement=level, pressure_element=element)
+            out[element, level] = inf_sup(build_mesh(scene, MPI.COMM_WORLD), scene)["beta"]
+    return out
+
+
+def test_the_paper_pair_loses_inf_sup_stability_and_p1disc_keeps_it(betas):
+    # Measured: DQ1 0.113 -> 0.064 (and 0.036 at r = 4), P1disc 0.210 -> 0.211 (0.202). Caught:
+    # an option that does not reach the element (the same beta for both), an eigenproblem on
+    # the wrong blocks (beta of the pressure mass alone is 1 on every mesh).
+    assert betas["dq1", 2] < 0.7 * betas["dq1", 1]
+    assert betas["p1", 2] > 0.9 * betas["p1", 1]
+    assert 0.0 < betas["dq1", 1] < betas["p1", 1] < 1.0
+
+
+def test_on_hexahedra_the_paper_pair_has_spurious_pressure_modes():
+    # The cube of 2^3 hexahedra, velocity given on all faces but the top: Q2 x DQ1 has 4
+    # pressures no velocity sees (6 at n = 3, 8 at n = 4: 2n), P1disc none (beta 0.264, and
+    # 0.265 at n = 4 and 6); the default pressure in 3D is P1disc. Caught: a 3D default that
+    # is DQ1, an option that does not reach the hexahedral element.
+    got = {}
+    for element in ("auto", "dq1"):
+        scene = mms_scene("3d", Numerics(pressure_element=element), zero_velocity)
+        got[element] = inf_sup(mms_mesh(2, "3d", MPI.COMM_WORLD), scene)
+    assert got["dq1"]["zero_modes"] == 4 and got["dq1"]["beta"] == 0.0
+    assert got["auto"]["zero_modes"] == 0 and got["auto"]["beta"] > 0.2
+
+
+def test_both_pairs_converge_to_the_same_discharge():
+    # The same equations, two discretisations: their discharges differ by +2.2 % at r = 1 and
+    # +1.3 % at r = 2 (halving with h, as the discharge's own error does). Caught: a P1disc
+    # pressure tested on the wrong rule or with the wrong weight (a difference that stays).
+    diffs = []
+    for level in (1, 2):
+        q = {}
+        for element in ("dq1", "p1"):
+            result = run(case_scene("silo", refinement=level, pressure_element=element))
+            assert result.solve.converged
+            q[element] = result.qoi["discharge"]
+        diffs.append(abs(q["p1"] - q["dq1"]) / q["dq1"])
+    assert 1e-4 < diffs[1] < 0.75 * diffs[0]
+
+
+@pytest.fixture(scope="module")
+def converged_silo():
+    scene = case_scene("silo", refinement=1, pressure_element="p1")
+    result = run(scene)
+    lu, x = one_linear_solve(result.problem.tagged, scene, result.problem.cell_viscosities())
+    return result.problem, x
+
+
+@pytest.mark.parametrize("label", ["bfbt_exact", "bfbt_gamg"])
+def test_bfbt_solves_the_picard_system_at_the_converged_viscosity(converged_silo, label):
+    # A viscosity contrast of 2e4: the scaled BFBT takes 32 outer iterations with exact blocks
+    # and 59 / 70 (1 / 2 ranks) with one GAMG V-cycle on the velocity, to the LU solution.
+    # Caught: LSC without its diagonal scaling (133 with exact blocks at r = 2).
+    problem, x = converged_silo
+    scene = case_scene("silo", refinement=1, pressure_element="p1", petsc_options=SOLVERS[label])
+    out, _ = one_linear_solve(problem.tagged, scene, problem.cell_viscosities(), x)
+    assert out["converged"] and out["difference"] < 1e-6
+    assert out["iterations"] <= (45 if label == "bfbt_exact" else 100)
+
+
+def test_the_pressure_element_is_checked_by_flag():
+    with pytest.raises(RangeError, match="pressure.element"):
+        case_scene("silo", pressure_element="p2")
+    with pytest.raises(RangeError, match="pressure.element.*picard"):
+        case_scene("silo", pressure_element="p1", solver="picard")
