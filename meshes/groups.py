@@ -17,8 +17,9 @@ CELL_GROUPS = ("bulk", "wall_layer")
 #: Facet groups: symmetry axis, no-slip wall, free top surface and outlet.
 FACET_GROUPS = ("axis", "wall", "top", "outlet")
 #: Optional facet groups: a no-slip floor (flat-bottomed silos), apart from the wall so that the
-#: wall pressures are those of the side wall.
-OPTIONAL_FACET_GROUPS = ("floor",)
+#: wall pressures are those of the side wall; frictionless planes normal to y in 3D (the front
+#: and back of a slab: u_y = 0, no shear).
+OPTIONAL_FACET_GROUPS = ("floor", "side")
 
 
 def cell_nodes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:
@@ -54,11 +55,11 @@ class TaggedMesh:
 
     def cells(self, name: str) -> np.ndarray:
         """Local cell indices of the cell group ``name`` (empty if the group is absent)."""
-        return self._entities(name, 2, self.cell_tags)
+        return self._entities(name, self.mesh.topology.dim, self.cell_tags)
 
     def facets(self, name: str) -> np.ndarray:
         """Local facet indices of the facet group ``name`` (empty if the group is absent)."""
-        return self._entities(name, 1, self.facet_tags)
+        return self._entities(name, self.mesh.topology.dim - 1, self.facet_tags)
 
     def _entities(self, name, dim, tags) -> np.ndarray:
         if name not in self.groups or tags is None:
@@ -79,9 +80,9 @@ class TaggedMesh:
             )
 
 
-def from_gmsh_model(comm: MPI.Comm, rank: int = 0) -> TaggedMesh:
-    """Hand the current gmsh model (built on ``rank``) to dolfinx as a 2D mesh."""
-    data = gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=2)
+def from_gmsh_model(comm: MPI.Comm, rank: int = 0, gdim: int = 2) -> TaggedMesh:
+    """Hand the current gmsh model (built on ``rank``) to dolfinx as a ``gdim``-D mesh."""
+    data = gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=gdim)
     groups = {name: (int(g.dim), int(g.tag)) for name, g in data.physical_groups.items()}
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
 

@@ -129,6 +129,23 @@ def mesh_profile(p: Profile, comm) -> TaggedMesh:
 
 def build_profile(p: Profile) -> None:
     """Build the gmsh model of ``p`` in the current gmsh session (call on one rank only)."""
+    blocks, curves = profile_geometry(p)
+    model = gmsh.model
+    for name, tags in blocks.items():
+        model.setPhysicalName(2, model.addPhysicalGroup(2, tags), name)
+    for name, tags in curves.items():
+        model.setPhysicalName(1, model.addPhysicalGroup(1, tags), name)
+    model.mesh.generate(2)
+    set_order(p.order)
+
+
+def profile_geometry(p: Profile) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
+    """The transfinite blocks of ``p`` in the current gmsh session, synchronised, not meshed.
+
+    Returns:
+        ({"bulk": surfaces, "wall_layer": surfaces}, {"axis" | "wall" | "top" | "outlet":
+        curves}).
+    """
     geo = gmsh.model.geo
     hh, hb, t = p.hopper_height, p.bin_height, p.layer_thickness
     has_bin = hb > 0
@@ -197,11 +214,5 @@ def build_profile(p: Profile) -> None:
     else:
         top = [dp, pj]
     geo.synchronize()
-
-    model = gmsh.model
-    for name, tags in (("bulk", bulk), ("wall_layer", layer)):
-        model.setPhysicalName(2, model.addPhysicalGroup(2, tags), name)
-    for name, tags in (("axis", axis), ("wall", wall), ("top", top), ("outlet", outlet)):
-        model.setPhysicalName(1, model.addPhysicalGroup(1, tags), name)
-    model.mesh.generate(2)
-    set_order(p.order)
+    blocks = {"bulk": bulk, "wall_layer": layer}
+    return blocks, {"axis": axis, "wall": wall, "top": top, "outlet": outlet}

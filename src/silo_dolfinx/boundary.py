@@ -41,6 +41,8 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     bcs = [condition(space.sub(0), "axis")]
     bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
     bcs += [condition(space, name) for name in ("floor",) if tagged.has(name)]
+    if tagged.has("side"):  # frictionless planes normal to y (3D): u_y = 0
+        bcs.append(condition(space.sub(1), "side"))
     if scene.wall_friction != "coulomb":  # the Coulomb wall is a weak condition (forms)
         bcs.append(condition(space, "wall"))
     return bcs

@@ -160,7 +160,8 @@ def mms_mesh(n: int, kinematics: str, comm: MPI.Comm) -> TaggedMesh:
     tags = np.where(mid[:, tdim - 1] > y1 - 1e-12, 2, 1).astype(np.int32)
     cell_tags = mesh.meshtags(msh, tdim, cells, np.ones_like(cells))
     facet_tags = mesh.meshtags(msh, tdim - 1, facets, tags)
-    groups = {"bulk": (2, 1), "outlet": (1, 1), "top": (1, 2), "axis": (1, 3), "wall": (1, 4)}
+    f = tdim - 1
+    groups = {"bulk": (tdim, 1), "outlet": (f, 1), "top": (f, 2), "axis": (f, 3), "wall": (f, 4)}
     return TaggedMesh(msh, cell_tags, facet_tags, groups)
 
 
