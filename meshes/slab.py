@@ -51,6 +51,11 @@ class SlabGeometry(SiloGeometry):
         """Number of cells the mesh will have."""
         return self.profile().num_cells * self.n_depth
 
+    @property
+    def flux_factor(self) -> float:
+        """Both halves' flux per unit depth over the half slab's (m^-1): as the plane silo's."""
+        return 2.0 / self.depth
+
 
 def build_slab(geometry: SlabGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the slab with gmsh on rank 0, distribute it and name its faces by position."""

@@ -166,6 +166,9 @@ def facet_frames(mesh, facets: np.ndarray, cells: np.ndarray):
 def axis_velocity(problem: SolvedProblem) -> np.ndarray:
     """Vertical velocity at the velocity nodes on the symmetry axis.
 
+    In 3D the ``axis`` group is the symmetry plane x = 0: its nodes on the line x = y = 0
+    (the axis of the circular silo; the slab's front edge of that plane).
+
     Returns:
         Array of rows (height y, u_y), sorted by height; u_y < 0 is downward flow.
     """
@@ -175,8 +178,11 @@ def axis_velocity(problem: SolvedProblem) -> np.ndarray:
     dofs = fem.locate_dofs_topological(vertical, tdim - 1, problem.tagged.facets("axis"))
     bs = V.dofmap.index_map_bs
     dofs = dofs[dofs // bs < V.dofmap.index_map.size_local]
-    y = V.tabulate_dof_coordinates()[dofs // bs, gdim - 1]
-    return _gather_sorted(problem.comm, [y, problem.u.x.array[dofs]])
+    x = V.tabulate_dof_coordinates()[dofs // bs]
+    if gdim == 3:
+        on_line = np.all(np.abs(x[:, :2]) < 1e-9 * max(np.abs(x).max(initial=0.0), 1.0), axis=1)
+        dofs, x = dofs[on_line], x[on_line]
+    return _gather_sorted(problem.comm, [x[:, gdim - 1], problem.u.x.array[dofs]])
 
 
 #: A wall-layer cell slower than this fraction of the axis speed at its height is stagnant.
@@ -247,14 +253,18 @@ def boundary_flux(problem: SolvedProblem, group: str) -> float:
     """Outward volume flux through a facet group of the full body.
 
     Plane: 2 * int u.n ds (both halves, per unit depth), m^2/s. Axisymmetric: 2 pi int u.n r ds,
-    m^3/s.
+    m^3/s. 3D: the geometry's ``flux_factor`` times int u.n ds (the circular silo's quarter
+    times 4, m^3/s; the slab's half times 2 per unit depth, m^2/s, as the plane silo).
     """
     mesh = problem.tagged.mesh
     (dim, tag) = problem.tagged.groups[group]
     ds = ufl.Measure("ds", domain=mesh, subdomain_data=problem.tagged.facet_tags)(tag)
     n = ufl.FacetNormal(mesh)
     w = problem.kin.weight(mesh)
-    factor = 2 * math.pi if problem.kin.axisymmetric else 2.0
+    if mesh.geometry.dim == 3:
+        factor = problem.scene.geometry.flux_factor
+    else:
+        factor = 2 * math.pi if problem.kin.axisymmetric else 2.0
     local = fem.assemble_scalar(fem.form(ufl.inner(problem.u, n) * w * ds))
     return factor * problem.comm.allreduce(local)
 

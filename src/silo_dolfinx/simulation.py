@@ -31,6 +31,8 @@ from .meshes import (
     build_silo,
     read_msh,
 )
+from .meshes.circular import CircularGeometry, build_circular
+from .meshes.slab import SlabGeometry, build_slab
 from .mixed_problem import MixedProblem
 from .penalty_problem import PenaltyProblem
 from .picard import solve_picard
@@ -102,6 +104,10 @@ class RunResult:
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
     """Mesh of the scene's geometry, or the user's ``.msh`` file."""
     g = scene.geometry
+    if isinstance(g, SlabGeometry):  # before its base, SiloGeometry
+        return build_slab(g, comm)
+    if isinstance(g, CircularGeometry):  # before its base, HopperGeometry
+        return build_circular(g, comm)
     if isinstance(g, SiloGeometry):
         return build_silo(g, comm)
     if isinstance(g, HopperGeometry):
