@@ -23,7 +23,7 @@ import dolfinx.mesh
 import gmsh
 import numpy as np
 
-from .groups import GmshSession, TaggedMesh
+from .groups import GmshSession, TaggedMesh, facets_by_position
 from .hopper import HopperGeometry
 from .profile import Profile, profile_geometry
 
@@ -178,21 +178,16 @@ def _name(mesh, marker: np.ndarray, geometry: CircularGeometry) -> TaggedMesh:
     original = np.asarray(mesh.topology.original_cell_index)[:n]
     cells = np.arange(n, dtype=np.int32)
     cell_tags = dolfinx.mesh.meshtags(mesh, tdim, cells, marker[original])
-    mesh.topology.create_connectivity(tdim - 1, tdim)
-    facets = dolfinx.mesh.exterior_facet_indices(mesh.topology)
-    mid = dolfinx.mesh.compute_midpoints(mesh, tdim - 1, facets)
-    tol = 1e-9 * max(geometry.height, 1.0)
-    tags = np.full(facets.size, CIRCULAR_FACETS.index("wall") + 1, dtype=np.int32)
-    for name, on in reversed(
+    tol, height = 1e-9 * max(geometry.height, 1.0), geometry.height
+    facet_tags, facet_groups = facets_by_position(
+        mesh,
+        CIRCULAR_FACETS,
         (
-            ("axis", np.abs(mid[:, 0]) < tol),
-            ("side", np.abs(mid[:, 1]) < tol),
-            ("outlet", np.abs(mid[:, 2]) < tol),
-            ("top", np.abs(mid[:, 2] - geometry.height) < tol),
-        )
-    ):
-        tags[on] = CIRCULAR_FACETS.index(name) + 1
-    facet_tags = dolfinx.mesh.meshtags(mesh, tdim - 1, facets, tags)
+            ("axis", lambda m: np.abs(m[:, 0]) < tol),
+            ("side", lambda m: np.abs(m[:, 1]) < tol),
+            ("outlet", lambda m: np.abs(m[:, 2]) < tol),
+            ("top", lambda m: np.abs(m[:, 2] - height) < tol),
+        ),
+    )
     groups = {name: (tdim, i + 1) for i, name in enumerate(CIRCULAR_CELLS)}
-    groups.update({name: (tdim - 1, i + 1) for i, name in enumerate(CIRCULAR_FACETS)})
-    return TaggedMesh(mesh, cell_tags, facet_tags, groups)
+    return TaggedMesh(mesh, cell_tags, facet_tags, {**groups, **facet_groups})

@@ -80,6 +80,29 @@ class TaggedMesh:
             )
 
 
+def facets_by_position(mesh, names: tuple[str, ...], rules) -> tuple:
+    """Facet tags of the boundary named by where each face lies (3D meshes built here).
+
+    Args:
+        mesh: the mesh.
+        names: the facet group names, tagged 1, 2, ... in this order; the last one takes every
+            boundary facet that no rule claims.
+        rules: (name, midpoints -> bool array) pairs; at a shared edge the first listed wins.
+
+    Returns:
+        (facet meshtags, {name: (tdim - 1, tag)}).
+    """
+    tdim = mesh.topology.dim
+    mesh.topology.create_connectivity(tdim - 1, tdim)
+    facets = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+    mid = dolfinx.mesh.compute_midpoints(mesh, tdim - 1, facets)
+    tags = np.full(facets.size, len(names), dtype=np.int32)
+    for name, on in reversed(rules):
+        tags[on(mid)] = names.index(name) + 1
+    groups = {name: (tdim - 1, i + 1) for i, name in enumerate(names)}
+    return dolfinx.mesh.meshtags(mesh, tdim - 1, facets, tags), groups
+
+
 def from_gmsh_model(comm: MPI.Comm, rank: int = 0, gdim: int = 2) -> TaggedMesh:
     """Hand the current gmsh model (built on ``rank``) to dolfinx as a ``gdim``-D mesh."""
     data = gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=gdim)

@@ -15,12 +15,11 @@ from dataclasses import dataclass
 
 from mpi4py import MPI
 
-import dolfinx.mesh
 import gmsh
 import numpy as np
 
 from . import checks
-from .groups import GmshSession, TaggedMesh, from_gmsh_model, set_order
+from .groups import GmshSession, TaggedMesh, facets_by_position, from_gmsh_model, set_order
 from .profile import profile_geometry
 from .silo import SiloGeometry
 
@@ -84,24 +83,17 @@ def build_slab(geometry: SlabGeometry, comm: MPI.Comm) -> TaggedMesh:
 def _name_faces(tagged: TaggedMesh, geometry: SlabGeometry) -> TaggedMesh:
     """Tag the boundary faces of the slab by position (:data:`SLAB_FACETS`)."""
     mesh = tagged.mesh
-    tdim = mesh.topology.dim
-    mesh.topology.create_connectivity(tdim - 1, tdim)
-    facets = dolfinx.mesh.exterior_facet_indices(mesh.topology)
-    mid = dolfinx.mesh.compute_midpoints(mesh, tdim - 1, facets)
     tol = 1e-9 * max(geometry.height, geometry.depth, 1.0)
-    x, y, z = mid[:, 0], mid[:, 1], mid[:, 2]
-    tags = np.full(facets.size, SLAB_FACETS.index("wall") + 1, dtype=np.int32)
-    for name, on in reversed(
+    depth, height = geometry.depth, geometry.height
+    facet_tags, facet_groups = facets_by_position(
+        mesh,
+        SLAB_FACETS,
         (
-            ("side", (np.abs(y) < tol) | (np.abs(y - geometry.depth) < tol)),
-            ("axis", np.abs(x) < tol),
-            ("outlet", np.abs(z) < tol),
-            ("top", np.abs(z - geometry.height) < tol),
-        )
-    ):
-        tags[on] = SLAB_FACETS.index(name) + 1  # the first name listed wins at an edge
-    order = np.argsort(facets)
-    facet_tags = dolfinx.mesh.meshtags(mesh, tdim - 1, facets[order], tags[order])
-    groups = {n: g for n, g in tagged.groups.items() if g[0] == tdim}
-    groups.update({name: (tdim - 1, i + 1) for i, name in enumerate(SLAB_FACETS)})
-    return TaggedMesh(mesh, tagged.cell_tags, facet_tags, groups)
+            ("side", lambda m: (np.abs(m[:, 1]) < tol) | (np.abs(m[:, 1] - depth) < tol)),
+            ("axis", lambda m: np.abs(m[:, 0]) < tol),
+            ("outlet", lambda m: np.abs(m[:, 2]) < tol),
+            ("top", lambda m: np.abs(m[:, 2] - height) < tol),
+        ),
+    )
+    groups = {n: g for n, g in tagged.groups.items() if g[0] == mesh.topology.dim}
+    return TaggedMesh(mesh, tagged.cell_tags, facet_tags, {**groups, **facet_groups})

@@ -1,7 +1,7 @@
 """The 3D scenes against the 2D ones: the circular silo and the slab ([3d], #25 item 2).
 
-``mpiexec -n 2 python scripts/checks_3d.py --out DIR [--circular-levels 1,2] [--levels 1,2]
-[--laws paper,wellposed] [--pressure-elements dq1,p1]``
+``mpiexec -n 2 python scripts/checks_3d.py --out DIR [--circular-levels 1,2] [--bin-heights 0,1]
+[--levels 1,2] [--laws paper,wellposed] [--pressure-elements dq1,p1]``
 
 The centric circular silo (a quarter in hexahedra) against the axisymmetric hopper with its
 error bar; the plane silo extruded between frictionless walls (the slab) against the plane
@@ -23,21 +23,24 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--circular-levels", default="1,2")
+    ap.add_argument("--bin-heights", default="0,1", help="m; 0: the cone alone")
     ap.add_argument("--levels", default="1,2", help="refinements of the slab")
     ap.add_argument("--laws", default="paper,wellposed", help="--law values of the slab")
     ap.add_argument("--pressure-elements", default="dq1,p1")
     args = ap.parse_args(argv)
     comm = MPI.COMM_WORLD
     circular = []
-    for level in (int(v) for v in args.circular_levels.split(",") if v):
-        circular.append(checks_3d.measure_circular(level, comm))
-        if comm.rank == 0:
-            c = circular[-1]
-            print(
-                f"checks_3d: circular r {level}: {c['circular_seconds']:.1f} s, discharge "
-                f"{100 * c['difference_discharge']:+.2f} %",
-                flush=True,
-            )
+    for height in (float(v) for v in args.bin_heights.split(",") if v):
+        for level in (int(v) for v in args.circular_levels.split(",") if v):
+            circular.append(checks_3d.measure_circular(level, comm, height))
+            if comm.rank == 0:
+                c = circular[-1]
+                print(
+                    f"checks_3d: circular bin {height:g} m r {level}: "
+                    f"{c['circular_seconds']:.1f} s, discharge "
+                    f"{100 * c['difference_discharge']:+.2f} %",
+                    flush=True,
+                )
     rows = []
     for law in args.laws.split(","):
         for element in args.pressure_elements.split(","):

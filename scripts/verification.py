@@ -7,7 +7,7 @@ itself (its mixed residual, boundary conditions, eq. 52 cell means and Newton so
 arithmetic (eq. 52) and geometric cell means, and for the law at the quadrature points as a
 separate row; the same with inertia, and two exact Navier-Stokes flows; then the error against
 zeta for the penalty and the mixed form; and the same manufactured solution in 3D on hexahedra
-([3d], the forms only: no 3D scene yet).
+([3d], the forms on the cube; the 3D scenes: scripts/checks_3d.py).
 """
 
 import argparse

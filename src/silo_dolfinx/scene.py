@@ -162,7 +162,8 @@ class Scene:
 
     Attributes:
         name: label of the scene (``silo``, ``hopper``, ...), written to summary.json.
-        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (3D: given a 3D mesh; no scene yet).
+        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (3D: with a 3D geometry, the slab or
+            the circular silo of :mod:`silo_dolfinx.meshes`; Python API only).
         geometry: a parametric geometry, or the path of a gmsh ``.msh`` file with the named
             groups of :mod:`silo_dolfinx.meshes.groups`.
         bulk: material of the ``bulk`` cells.

@@ -84,10 +84,10 @@ def measure(refinement: int, law: str, pressure_element: str, comm: MPI.Comm) ->
     return row
 
 
-def measure_circular(refinement: int, comm: MPI.Comm) -> dict:
-    """One row: the axisymmetric hopper with its error bar and the circular silo (3D, run)."""
-    axi = case_scene("hopper", refinement=refinement)
-    row = dict(refinement=refinement)
+def measure_circular(refinement: int, comm: MPI.Comm, bin_height: float = 0.0) -> dict:
+    """One row: the axisymmetric hopper (with a bin) with its error bar and its circular silo."""
+    axi = case_scene("hopper", refinement=refinement, bin_height=bin_height)
+    row = dict(refinement=refinement, bin_height=bin_height)
     tic = time.perf_counter()
     ref = run_with_error_bar(axi, comm, mode="on")
     row["axi_seconds"] = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
@@ -122,18 +122,27 @@ def report(rows: list[dict], circular: list[dict] | None = None) -> str:
             "## The centric circular silo against the axisymmetric scene",
             "",
             "The default hopper (cone of 20°, outlet radius 0.15 m, 3.5 m high, wall layer of",
-            "0.02 m with φ_w = 15°, the well-posed law: κ = 3 in both kinematics) and a quarter",
+            "0.02 m with φ_w = 15°, the well-posed law: κ = 3 in both kinematics), alone and under",
+            "a cylindrical bin (a circular silo), and a quarter",
             "of it in hexahedra (O-grid sections on the axisymmetric mesh's rows, symmetry planes",
             "x = 0 and y = 0, the wall a polygon of 2·n_core sides), both run by `run`; the",
             "axisymmetric run with its error bar (`--error-bar on`). Different meshes of one",
             "domain: they must agree within the discretisation error.",
             "",
         ]
-        head = ["r", "cells (3D)", "unknowns axi / 3D", "steps axi / 3D", "s axi (with bar) / 3D"]
+        head = [
+            "bin height (m)",
+            "r",
+            "cells (3D)",
+            "unknowns axi / 3D",
+            "steps axi / 3D",
+            "s axi (with bar) / 3D",
+        ]
         head += [f"{k}: axi ± bar, 3D, difference" for k in QOI]
         table = []
         for r in circular:
             cells = [
+                f"{r['bin_height']:g}",
                 r["refinement"],
                 r["circular_cells"],
                 f"{r['axi_ndofs']} / {r['circular_ndofs']}",
