@@ -28,6 +28,9 @@ class ChannelGeometry:
         order: geometric order of the gmsh cells, 1 or 2.
     """
 
+    #: The exact-solution studies also stand it for the unit cube they build in 3D.
+    GDIM = None
+
     width: float = 0.5
     height: float = 1.0
     nx: int = 4

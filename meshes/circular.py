@@ -43,6 +43,9 @@ class CircularGeometry(HopperGeometry):
     round(0.45 n_across) and the ring's ``n_across - n_core``.
     """
 
+    #: Dimension of the mesh it builds (the 2D geometries: 2).
+    GDIM = 3
+
     @property
     def num_cells(self) -> int:
         """Number of cells the mesh will have."""

@@ -37,6 +37,9 @@ class SlabGeometry(SiloGeometry):
             solution is constant in depth).
     """
 
+    #: Dimension of the mesh it builds (the 2D geometries: 2).
+    GDIM = 3
+
     depth: float = 0.1
     n_depth: int = 1
 

@@ -1,10 +1,13 @@
 """The 3D scenes against the 2D ones: the slab against the plane silo, the circle the hopper."""
 
+import dataclasses
+
 from mpi4py import MPI
 
 import pytest
 
 from silo_dolfinx.cases import case_scene
+from silo_dolfinx.errors import RangeError
 from silo_dolfinx.meshes.slab import SlabGeometry
 from silo_dolfinx.reports.checks_3d import QOI, circular_scene, slab_scene, solve_qoi
 from silo_dolfinx.simulation import run
@@ -49,3 +52,11 @@ def test_the_centric_circular_silo_matches_the_axisymmetric_hopper():
     assert got.qoi["axis_velocity_outlet_m_s"] == pytest.approx(
         expected.qoi["axis_velocity_outlet_m_s"], rel=0.05
     )
+
+
+def test_a_geometry_of_the_other_dimension_is_refused_before_any_mesh():
+    # Caught: a 3D kinematics on a plane mesh (or the reverse) reaching the mesh builder.
+    with pytest.raises(RangeError, match="plane or axisymmetric for a 2D geometry"):
+        dataclasses.replace(case_scene("silo"), kinematics="3d")
+    with pytest.raises(RangeError, match="3d for a 3D geometry"):
+        dataclasses.replace(circular_scene(case_scene("hopper")), kinematics="axisymmetric")

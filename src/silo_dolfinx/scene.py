@@ -229,6 +229,11 @@ class Scene:
             )
         if self.kinematics not in KINDS:
             raise RangeError("kinematics", self.kinematics, f"one of {KINDS}")
+        if not isinstance(self.geometry, str | Path):  # a user's .msh: checked on its mesh
+            dim = getattr(type(self.geometry), "GDIM", 2)
+            if dim is not None and (dim == 3) != (self.kinematics == "3d"):
+                allowed = "3d" if dim == 3 else "plane or axisymmetric"
+                raise RangeError("kinematics", self.kinematics, f"{allowed} for a {dim}D geometry")
         for name in ("density", "gravity"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
