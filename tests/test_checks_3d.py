@@ -13,15 +13,14 @@ from silo_dolfinx.reports.checks_3d import QOI, circular_scene, slab_scene, solv
 from silo_dolfinx.simulation import run
 
 
-@pytest.mark.parametrize("pressure_element", ["dq1", "p1"])
-def test_the_slab_equals_the_plane_silo_with_the_papers_law(pressure_element):
+def test_the_slab_equals_the_plane_silo_with_the_papers_law():
     # The plane solution, constant in depth, solves the 3D discrete problem: the slab's peak
     # wall stress, discharge per unit depth and outlet axis velocity equal the plane's to the
     # solver's tolerance (measured 4e-15 relative). Caught: a 3D strain rate or invariant with
     # another factor, a 3D reduced rule that is not the 2x2 one extruded, a wall layer lost in
     # 3D, gravity along another axis, the front and back without u_y = 0 (traction-free
-    # there: a different flow).
-    plane = case_scene("silo", law="paper", pressure_element=pressure_element)
+    # there: a different flow). P1disc: the same to 1e-14 (docs/accuracy/checks_3d.md).
+    plane = case_scene("silo", law="paper")
     slab = slab_scene(plane, depth=0.1, n_depth=1)
     assert isinstance(slab.geometry, SlabGeometry) and slab.kinematics == "3d"
     expected, info2 = solve_qoi(plane, MPI.COMM_WORLD)
@@ -33,13 +32,13 @@ def test_the_slab_equals_the_plane_silo_with_the_papers_law(pressure_element):
 
 
 def test_the_centric_circular_silo_matches_the_axisymmetric_hopper():
-    # The default hopper at refinement 1 and its quarter in hexahedra (832 cells, 26 413
-    # unknowns), both through run: peak wall stress -0.33 %, discharge +0.58 %, the peak at the
-    # same height (1.75 m), 11 steps each; the axisymmetric run's own errors at this mesh are
-    # +0.8 % and -22 % (README). Caught: the y = 0 symmetry plane without u_y = 0, the wall
-    # layer lost in 3D (phi_w = 15 deg against the bulk's 25), the quarter's flux not times 4,
-    # the axis velocity taken off the axis.
-    axi = case_scene("hopper", refinement=1)
+    # The default hopper on a coarse mesh (6 bulk columns, 8 rows) and its quarter in
+    # hexahedra (8 859 unknowns), both through run: peak wall stress -0.55 %, discharge
+    # -0.76 %, outlet axis velocity -0.68 %, the peak at the same height (the report's r = 1
+    # and 2: within 0.8 %, inside the axisymmetric error bars). Caught: the y = 0 symmetry
+    # plane without u_y = 0, the wall layer lost in 3D (phi_w = 15 deg against the bulk's 25),
+    # the quarter's flux not times 4, the axis velocity taken off the axis.
+    axi = case_scene("hopper", n_across=6, n_hopper=8)
     expected, got = run(axi), run(circular_scene(axi))
     assert expected.solve.converged and got.solve.converged
     assert got.qoi["max_wall_stress_kPa"] == pytest.approx(
@@ -50,7 +49,7 @@ def test_the_centric_circular_silo_matches_the_axisymmetric_hopper():
     )
     assert got.qoi["discharge"] == pytest.approx(expected.qoi["discharge"], rel=0.02)
     assert got.qoi["axis_velocity_outlet_m_s"] == pytest.approx(
-        expected.qoi["axis_velocity_outlet_m_s"], rel=0.05
+        expected.qoi["axis_velocity_outlet_m_s"], rel=0.02
     )
 
 

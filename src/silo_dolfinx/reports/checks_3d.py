@@ -37,14 +37,23 @@ QOI = ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s")
 
 
 def slab_scene(plane: Scene, depth: float = 0.1, n_depth: int = 1) -> Scene:
-    """The slab of a plane silo scene: the same law, numerics and profile, in 3D."""
+    """The slab of a plane silo scene: the same law, numerics and profile, in 3D.
+
+    The pressure element is the plane scene's (``auto`` would be P1disc in 3D): the same
+    discretisation, so that the slab can equal the plane.
+    """
     fields = {f.name: getattr(plane.geometry, f.name) for f in dataclasses.fields(plane.geometry)}
     geometry = SlabGeometry(**fields, depth=depth, n_depth=n_depth)
-    return dataclasses.replace(plane, kinematics="3d", geometry=geometry)
+    numerics = dataclasses.replace(plane.numerics, pressure_element=plane.pressure_element)
+    return dataclasses.replace(plane, kinematics="3d", geometry=geometry, numerics=numerics)
 
 
 def circular_scene(axisymmetric: Scene) -> Scene:
-    """The centric circular silo of an axisymmetric hopper scene, in 3D (a quarter)."""
+    """The centric circular silo of an axisymmetric hopper scene, in 3D (a quarter).
+
+    Its pressure element is the scene's choice; ``auto`` gives P1disc in 3D (and DQ1 in the
+    axisymmetric scene).
+    """
     fields = {
         f.name: getattr(axisymmetric.geometry, f.name)
         for f in dataclasses.fields(axisymmetric.geometry)
@@ -126,7 +135,8 @@ def report(rows: list[dict], circular: list[dict] | None = None) -> str:
             "a cylindrical bin (a circular silo), and a quarter",
             "of it in hexahedra (O-grid sections on the axisymmetric mesh's rows, symmetry planes",
             "x = 0 and y = 0, the wall a polygon of 2·n_core sides), both run by `run`; the",
-            "axisymmetric run with its error bar (`--error-bar on`). Different meshes of one",
+            "axisymmetric run with its error bar (`--error-bar on`), each with its default",
+            "pressure (DQ1 axisymmetric, P1disc in 3D). Different meshes and elements of one",
             "domain: they must agree within the discretisation error.",
             "",
         ]
