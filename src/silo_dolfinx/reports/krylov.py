@@ -35,8 +35,9 @@ from dolfinx import fem
 from ..boundary import velocity_bcs
 from ..cases import case_scene
 from ..forms import terms
+from ..forms.kinematics import Kinematics
 from ..linear_solver import FIELD_SPLIT_BFBT, FIELD_SPLIT_EXACT_U
-from ..mixed_problem import MixedProblem, pressure_element
+from ..mixed_problem import pressure_element
 from ..scene import Numerics
 from ..simulation import build_mesh, run
 from ..tables import markdown_table
@@ -93,9 +94,9 @@ def inf_sup(tagged, scene) -> dict:
         1e-10 of the largest: pressures that no velocity sees) and ``beta_nonzero`` (beta_h on
         the rest).
     """
-    problem = MixedProblem(tagged, scene)
-    mesh, kin, comm = tagged.mesh, problem.kin, tagged.mesh.comm
-    V = problem.V
+    mesh, comm = tagged.mesh, tagged.mesh.comm
+    kin = Kinematics(scene.kinematics)
+    V = fem.functionspace(mesh, ("Lagrange", 2, (mesh.geometry.dim,)))
     Q = fem.functionspace(mesh, pressure_element(mesh.basix_cell(), scene.pressure_element))
     bcs = velocity_bcs(tagged, scene, V)
     u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
