@@ -45,6 +45,8 @@ class CircularGeometry(HopperGeometry):
 
     #: Dimension of the mesh it builds (the 2D geometries: 2).
     GDIM = 3
+    #: Directions its counts refine: all three (the error bar's size ratio).
+    REFINED_DIMS = 3
 
     @property
     def num_cells(self) -> int:

@@ -6,8 +6,10 @@ from mpi4py import MPI
 
 import pytest
 
+from silo_dolfinx import error_bar
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import RangeError
+from silo_dolfinx.meshes.circular import CircularGeometry
 from silo_dolfinx.meshes.slab import SlabGeometry
 from silo_dolfinx.reports.checks_3d import QOI, circular_scene, slab_scene, solve_qoi
 from silo_dolfinx.simulation import run
@@ -59,3 +61,16 @@ def test_a_geometry_of_the_other_dimension_is_refused_before_any_mesh():
         dataclasses.replace(case_scene("silo"), kinematics="3d")
     with pytest.raises(RangeError, match="3d for a 3D geometry"):
         dataclasses.replace(circular_scene(case_scene("hopper")), kinematics="axisymmetric")
+
+
+def test_the_circular_silos_companion_halves_the_cell_size_in_all_three_directions():
+    # The error bar's companion of the circular silo halves every count: 8x fewer cells, a
+    # cell-size ratio of 2 (the cube root; the square root of the 2D meshes would say 2.83 and
+    # shrink the bar). Caught: a 3D run with a 2D size ratio, or without a companion.
+    fine = circular_scene(case_scene("hopper", refinement=2)).geometry
+    half = error_bar.companion_geometry(fine)
+    assert isinstance(half, CircularGeometry) and fine.num_cells == 8 * half.num_cells
+    ratio = error_bar.size_ratio(fine.num_cells, half.num_cells, error_bar.refined_dims(fine))
+    assert ratio == pytest.approx(2.0, rel=1e-12)
+    slab = slab_scene(case_scene("silo", refinement=2)).geometry
+    assert error_bar.refined_dims(slab) == 2  # one fixed layer in depth

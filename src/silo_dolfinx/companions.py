@@ -158,7 +158,8 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
         if result.problem.comm.rank == 0:
             logger.warning("warning: no error bar: %s", result.error_bar["why"])
         return
-    ratio = error_bar.size_ratio(fine, cells["half"])
+    dims = error_bar.refined_dims(result.scene.geometry)
+    ratio = error_bar.size_ratio(fine, cells["half"], dims)
     if result.flow_pattern and companions["half"].flow_pattern:
         result.flow_pattern = assessment.flow_verdict(
             result.flow_pattern, companions["half"].flow_pattern, ratio
@@ -178,7 +179,7 @@ def _attach(result: RunResult, companions: dict, notes: dict, companion_s: float
         if extrapolated(result.scene):
             result.error_bar["why_not_extrapolated"] = why
         return
-    ratio_coarse = error_bar.size_ratio(cells["half"], cells["quarter"])
+    ratio_coarse = error_bar.size_ratio(cells["half"], cells["quarter"], dims)
     mid, coarse = companions["half"].qoi, companions["quarter"].qoi
     result.qoi_error, orders = error_bar.sharpened(result.qoi, mid, coarse, ratio, ratio_coarse)
     result.error_bar.update(

@@ -62,6 +62,8 @@ EXTRAPOLATED_WITH = ("pointwise",)
 _COUNTS = {
     "SiloGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "HopperGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
+    "CircularGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
+    "SlabGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "ChannelGeometry": ("nx", "ny"),
     "FlatSiloGeometry": ("n_orifice", "n_floor", "n_height", "n_jet", "layer_rows"),
 }
@@ -111,9 +113,18 @@ def companion_geometry(geometry):
     return dataclasses.replace(geometry, **halved)
 
 
-def size_ratio(fine_cells: int, coarse_cells: int) -> float:
-    """Ratio of the cell sizes of two 2D meshes of the same domain: sqrt of the cell counts."""
-    return math.sqrt(fine_cells / coarse_cells)
+def size_ratio(fine_cells: int, coarse_cells: int, dims: int = 2) -> float:
+    """Ratio of the cell sizes of two meshes of the same domain refined in ``dims`` directions.
+
+    The cell counts' ratio to the power 1/dims: 2 for the plane and axisymmetric meshes and the
+    slab (one fixed layer in depth), 3 for the circular silo (:attr:`REFINED_DIMS`).
+    """
+    return (fine_cells / coarse_cells) ** (1.0 / dims)
+
+
+def refined_dims(geometry) -> int:
+    """The number of directions in which the geometry's counts refine the mesh (2 unless set)."""
+    return getattr(type(geometry), "REFINED_DIMS", 2)
 
 
 def grid_convergence_index(

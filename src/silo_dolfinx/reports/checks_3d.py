@@ -29,7 +29,7 @@ from ..meshes.circular import CircularGeometry
 from ..meshes.slab import SlabGeometry
 from ..mixed_problem import MixedProblem
 from ..scene import Scene
-from ..simulation import build_mesh, run
+from ..simulation import build_mesh
 from ..tables import markdown_table
 
 #: The qoi compared (the plane discharge is per unit depth; the slab's is divided by its depth).
@@ -102,7 +102,7 @@ def measure_circular(refinement: int, comm: MPI.Comm, bin_height: float = 0.0) -
     row["axi_seconds"] = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
     row["axi_ndofs"] = ref.problem.ndofs_total
     tic = time.perf_counter()
-    got = run(circular_scene(axi), comm)
+    got = run_with_error_bar(circular_scene(axi), comm, mode="on")
     row["circular_seconds"] = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
     row["circular_ndofs"] = got.problem.ndofs_total
     row["circular_cells"] = got.problem.tagged.num_cells
@@ -111,9 +111,11 @@ def measure_circular(refinement: int, comm: MPI.Comm, bin_height: float = 0.0) -
     for key in QOI:
         a, b = ref.qoi[key], got.qoi[key]
         err = (ref.qoi_error or {}).get(key, math.nan)
+        err3 = (got.qoi_error or {}).get(key, math.nan)
         row.update({f"axi_{key}": a, f"axi_{key}_error": err, f"circular_{key}": b})
+        row[f"circular_{key}_error"] = err3
         row[f"difference_{key}"] = (b - a) / abs(a)
-        row[f"within_{key}"] = bool(abs(b - a) <= err)
+        row[f"within_{key}"] = bool(abs(b - a) <= min(err, err3))
     return row
 
 
@@ -135,7 +137,8 @@ def report(rows: list[dict], circular: list[dict] | None = None) -> str:
             "a cylindrical bin (a circular silo), and a quarter",
             "of it in hexahedra (O-grid sections on the axisymmetric mesh's rows, symmetry planes",
             "x = 0 and y = 0, the wall a polygon of 2·n_core sides), both run by `run`; the",
-            "axisymmetric run with its error bar (`--error-bar on`), each with its default",
+            "two runs each with its error bar (`--error-bar on`; the 3D companions halve every",
+            "count, a cell-size ratio of the cube root of the cell counts), each with its default",
             "pressure (DQ1 axisymmetric, P1disc in 3D). Different meshes and elements of one",
             "domain: they must agree within the discretisation error.",
             "",
@@ -146,9 +149,9 @@ def report(rows: list[dict], circular: list[dict] | None = None) -> str:
             "cells (3D)",
             "unknowns axi / 3D",
             "steps axi / 3D",
-            "s axi (with bar) / 3D",
+            "s axi / 3D (each with its bar)",
         ]
-        head += [f"{k}: axi ± bar, 3D, difference" for k in QOI]
+        head += [f"{k}: axi ± bar, 3D ± bar, difference" for k in QOI]
         table = []
         for r in circular:
             cells = [
@@ -160,10 +163,11 @@ def report(rows: list[dict], circular: list[dict] | None = None) -> str:
                 f"{r['axi_seconds']:.1f} / {r['circular_seconds']:.1f}",
             ]
             for key in QOI:
-                inside = "inside" if r[f"within_{key}"] else "OUTSIDE"
+                inside = "inside both bars" if r[f"within_{key}"] else "OUTSIDE a bar"
                 cells.append(
                     f"{r[f'axi_{key}']:.5g} ± {r[f'axi_{key}_error']:.2g}, "
-                    f"{r[f'circular_{key}']:.5g}, {100 * r[f'difference_{key}']:+.2f} % ({inside})"
+                    f"{r[f'circular_{key}']:.5g} ± {r[f'circular_{key}_error']:.2g}, "
+                    f"{100 * r[f'difference_{key}']:+.2f} % ({inside})"
                 )
             table.append(cells)
         lines += markdown_table(head, table) + [""]
