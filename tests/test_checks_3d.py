@@ -53,6 +53,8 @@ def test_the_centric_circular_silo_matches_the_axisymmetric_hopper():
     assert got.qoi["axis_velocity_outlet_m_s"] == pytest.approx(
         expected.qoi["axis_velocity_outlet_m_s"], rel=0.02
     )
+    # the wall ratios' sections are 2D: none in 3D rather than NaN resultants
+    assert got.wall_ratios is None and expected.wall_ratios is not None
 
 
 def test_a_geometry_of_the_other_dimension_is_refused_before_any_mesh():

@@ -168,7 +168,9 @@ def run(
         logger.info("building the forms (compiled on the first run only, then cached: ~6 s)")
     problem, solve = _solve(tagged, scene, start)
     wall = quantities.wall_stress(problem)
-    wall = np.column_stack([wall, wall_ratios.wall_ratios(problem, wall)])
+    planar = tagged.mesh.geometry.dim == 2  # the wall ratios' sections are 2D (none in 3D yet)
+    ratios = wall_ratios.wall_ratios(problem, wall) if planar else np.full((len(wall), 2), np.nan)
+    wall = np.column_stack([wall, ratios])
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
@@ -198,7 +200,9 @@ def run(
         rigid,
         inertia,
         flow_pattern=flow,
-        wall_ratios=wall_ratios.section_averages(wall, problem.kin.axisymmetric),
+        wall_ratios=wall_ratios.section_averages(wall, problem.kin.axisymmetric)
+        if planar
+        else None,
     )
 
 
