@@ -23,7 +23,7 @@ import dolfinx.mesh
 import gmsh
 import numpy as np
 
-from .groups import GmshSession, TaggedMesh, facets_by_position
+from .groups import GmshSession, TaggedMesh, facets_by_position, upright_rules
 from .hopper import HopperGeometry
 from .profile import Profile, profile_geometry
 
@@ -136,11 +136,10 @@ def _unit_section(n_core: int, n_ring: int, n_layer: int):
 
 def _radii(p: Profile, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Wall radius and the layer's inner radius (the wall offset by the layer's thickness)."""
-    slope = (p.bin_half - p.outlet_half) / p.hopper_height
-    cos_a = 1.0 / math.hypot(1.0, slope)
-    cone = p.outlet_half + slope * z
+    along, up = p.wall_direction  # the hopper wall's unit vector: its slope is along / up
+    cone = p.outlet_half + along / up * z
     wall = np.minimum(cone, p.bin_half)
-    inner = np.minimum(cone - p.layer_thickness / cos_a, p.bin_half - p.layer_thickness)
+    inner = np.minimum(cone - p.layer_thickness / up, p.bin_half - p.layer_thickness)
     return wall, inner
 
 
@@ -187,12 +186,7 @@ def _name(mesh, marker: np.ndarray, geometry: CircularGeometry) -> TaggedMesh:
     facet_tags, facet_groups = facets_by_position(
         mesh,
         CIRCULAR_FACETS,
-        (
-            ("axis", lambda m: np.abs(m[:, 0]) < tol),
-            ("side", lambda m: np.abs(m[:, 1]) < tol),
-            ("outlet", lambda m: np.abs(m[:, 2]) < tol),
-            ("top", lambda m: np.abs(m[:, 2] - height) < tol),
-        ),
+        (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(height, tol)),
     )
     groups = {name: (tdim, i + 1) for i, name in enumerate(CIRCULAR_CELLS)}
     return TaggedMesh(mesh, cell_tags, facet_tags, {**groups, **facet_groups})

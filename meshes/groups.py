@@ -103,6 +103,18 @@ def facets_by_position(mesh, names: tuple[str, ...], rules) -> tuple:
     return dolfinx.mesh.meshtags(mesh, tdim - 1, facets, tags), groups
 
 
+def upright_rules(height: float, tol: float) -> tuple:
+    """The :func:`facets_by_position` rules shared by the upright 3D silos.
+
+    ``axis`` (the symmetry plane x = 0), ``outlet`` (z = 0) and ``top`` (z = height).
+    """
+    return (
+        ("axis", lambda m: np.abs(m[:, 0]) < tol),
+        ("outlet", lambda m: np.abs(m[:, 2]) < tol),
+        ("top", lambda m: np.abs(m[:, 2] - height) < tol),
+    )
+
+
 def from_gmsh_model(comm: MPI.Comm, rank: int = 0, gdim: int = 2) -> TaggedMesh:
     """Hand the current gmsh model (built on ``rank``) to dolfinx as a ``gdim``-D mesh."""
     data = gmshio.model_to_mesh(gmsh.model, comm, rank, gdim=gdim)

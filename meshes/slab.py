@@ -19,7 +19,14 @@ import gmsh
 import numpy as np
 
 from . import checks
-from .groups import GmshSession, TaggedMesh, facets_by_position, from_gmsh_model, set_order
+from .groups import (
+    GmshSession,
+    TaggedMesh,
+    facets_by_position,
+    from_gmsh_model,
+    set_order,
+    upright_rules,
+)
 from .profile import profile_geometry
 from .silo import SiloGeometry
 
@@ -93,9 +100,7 @@ def _name_faces(tagged: TaggedMesh, geometry: SlabGeometry) -> TaggedMesh:
         SLAB_FACETS,
         (
             ("side", lambda m: (np.abs(m[:, 1]) < tol) | (np.abs(m[:, 1] - depth) < tol)),
-            ("axis", lambda m: np.abs(m[:, 0]) < tol),
-            ("outlet", lambda m: np.abs(m[:, 2]) < tol),
-            ("top", lambda m: np.abs(m[:, 2] - height) < tol),
+            *upright_rules(height, tol),
         ),
     )
     groups = {n: g for n, g in tagged.groups.items() if g[0] == mesh.topology.dim}

@@ -2,15 +2,14 @@
 
 The centric circular silo (:mod:`silo_dolfinx.meshes.circular`, a quarter in hexahedra) against
 the axisymmetric scene of the same profile: different meshes of the same domain, so the two
-agree to within their discretisation errors; the comparison is against the axisymmetric run's
-error bar. A slab is the plane silo extruded in depth between frictionless front and back walls
+agree to within their discretisation errors: each run carries its own error bar. A slab is the
+plane silo extruded in depth between frictionless front and back walls
 (:mod:`silo_dolfinx.meshes.slab`). The plane solution, constant in depth, also solves the 3D
 discrete problem when the law is the same in both: the slab's qoi then equal the plane's to
 the solver's tolerance. The well-posed law is not the same: its ellipticity guard takes the
 worst case of its kinematics, kappa = 4 in the plane and 3 in 3D (docs/wellposedness.md), so
-its slab differs by what that guard changes. Everything runs through the solver's own problem
-(:class:`~silo_dolfinx.mixed_problem.MixedProblem`) and solve
-(:func:`~silo_dolfinx.continuation.solve_cell_mean`). Units: m, kPa, s.
+its slab differs by what that guard changes. Every scene runs through
+:func:`~silo_dolfinx.simulation.run`. Units: m, kPa, s.
 """
 
 from __future__ import annotations
@@ -21,15 +20,12 @@ import time
 
 from mpi4py import MPI
 
-from .. import quantities
 from ..cases import case_scene
 from ..companions import run_with_error_bar
-from ..continuation import solve_cell_mean
 from ..meshes.circular import CircularGeometry
 from ..meshes.slab import SlabGeometry
-from ..mixed_problem import MixedProblem
 from ..scene import Scene
-from ..simulation import build_mesh
+from ..simulation import run
 from ..tables import markdown_table
 
 #: The qoi compared (the plane discharge is per unit depth; the slab's is divided by its depth).
@@ -62,22 +58,17 @@ def circular_scene(axisymmetric: Scene) -> Scene:
 
 
 def solve_qoi(scene: Scene, comm: MPI.Comm) -> tuple[dict, dict]:
-    """Solve a scene by the solver's cell-mean Newton solve; its qoi and solve record."""
+    """Run a scene (:func:`~silo_dolfinx.simulation.run`); its qoi and solve record."""
     tic = time.perf_counter()
-    tagged = build_mesh(scene, comm)
-    problem = MixedProblem(tagged, scene)
-    record = solve_cell_mean(problem, scene.numerics)
-    wall, axis = quantities.wall_stress(problem), quantities.axis_velocity(problem)
-    flux = quantities.boundary_flux(problem, "outlet")
-    qoi = quantities.quantities_of_interest(wall, axis, flux, problem.kin.axisymmetric)
+    result = run(scene, comm)
     info = dict(
-        converged=record.converged,
-        steps=record.iterations,
-        residual=record.residual,
-        ndofs=problem.ndofs_total,
+        converged=result.solve.converged,
+        steps=result.solve.iterations,
+        residual=result.solve.residual,
+        ndofs=result.problem.ndofs_total,
         seconds=comm.allreduce(time.perf_counter() - tic, op=MPI.MAX),
     )
-    return qoi, info
+    return result.qoi, info
 
 
 def measure(refinement: int, law: str, pressure_element: str, comm: MPI.Comm) -> dict:
