@@ -127,20 +127,21 @@ def inf_sup(tagged, scene) -> dict:
     return comm.bcast(out, root=0)
 
 
+def _inf_sup_rows(case: str, level: int, tagged, scene_of) -> list[dict]:
+    """beta_h of both pressure elements on one mesh; ``scene_of(element)`` gives the scene."""
+    return [
+        dict(case=case, refinement=level, pressure_element=e, **inf_sup(tagged, scene_of(e)))
+        for e in ("dq1", "p1")
+    ]
+
+
 def measure_inf_sup(refinement: int, comm: MPI.Comm, case: str = "silo") -> list[dict]:
     """beta_h of both pressure elements on the case's mesh at this refinement (collective)."""
-    rows = []
-    for element in ("dq1", "p1"):
-        scene = case_scene(case, refinement=refinement, pressure_element=element)
-        rows.append(
-            dict(
-                case=case,
-                refinement=refinement,
-                pressure_element=element,
-                **inf_sup(build_mesh(scene, comm), scene),
-            )
-        )
-    return rows
+
+    def scene_of(element):
+        return case_scene(case, refinement=refinement, pressure_element=element)
+
+    return _inf_sup_rows(case, refinement, build_mesh(scene_of("dq1"), comm), scene_of)
 
 
 def measure_inf_sup_3d(n: int, comm: MPI.Comm) -> list[dict]:
@@ -148,18 +149,11 @@ def measure_inf_sup_3d(n: int, comm: MPI.Comm) -> list[dict]:
 
     The manufactured problem's cube and conditions (velocity given on all but the top).
     """
-    rows = []
-    for element in ("dq1", "p1"):
-        scene = mms_scene("3d", Numerics(pressure_element=element), zero_velocity)
-        rows.append(
-            dict(
-                case="cube (3D)",
-                refinement=n,
-                pressure_element=element,
-                **inf_sup(mms_mesh(n, "3d", comm), scene),
-            )
-        )
-    return rows
+
+    def scene_of(element):
+        return mms_scene("3d", Numerics(pressure_element=element), zero_velocity)
+
+    return _inf_sup_rows("cube (3D)", n, mms_mesh(n, "3d", comm), scene_of)
 
 
 def zero_velocity(x):
