@@ -1,13 +1,17 @@
-"""A circular silo in 3D: a quarter of a cone (optionally under a cylinder) in hexahedra.
+"""A circular silo in 3D: a cone, optionally under a cylinder, its outlet centric or eccentric.
 
 The axisymmetric hopper's profile (:class:`~silo_dolfinx.meshes.hopper.HopperGeometry`: the
 outlet, the cone, an optional bin and the wall layer of normal thickness ``layer_thickness``)
-turned about the vertical z axis through a quarter turn, x >= 0 and y >= 0, the outlet centred
-on the axis. Each horizontal section is an O-grid of the quarter disk: a square core, two ring
-blocks from the core to the layer's inner circle, and the wall layer's ring; the rows are the
-axisymmetric mesh's rows on its axis (the same grading). Hexahedra with 8 nodes (planar faces:
-the wall is a polygon of ``2 n_core`` sides). Faces are named by where they lie: ``axis``
-(x = 0) and ``side`` (y = 0), the two symmetry planes (no normal velocity, no shear),
+turned about the vertical z axis. With the outlet centred on the axis, a quarter turn: x >= 0
+and y >= 0. With an eccentric outlet (``eccentricity`` e > 0: its centre at x = e R, R the
+silo's radius), half a turn, y >= 0, and the cone is oblique: the section at height z is the
+circle of the centric cone's radius centred at x = e R (1 - z / cone_height), on the axis at
+the top of the cone and in the bin. Each horizontal section is an O-grid of the quarter disk
+(mirrored about x = 0 for the half): a square core, two ring blocks from the core to the
+layer's inner circle, and the wall layer's ring; the rows are the axisymmetric mesh's rows on
+its axis (the same grading). Hexahedra with 8 nodes (planar faces: the wall is a polygon of
+``2 n_core`` sides per quarter turn). Faces are named by where they lie: ``side`` (y = 0) and,
+for the quarter, ``axis`` (x = 0), the symmetry planes (no normal velocity, no shear);
 ``outlet`` (z = 0), ``top`` and ``wall``.
 """
 
@@ -23,6 +27,7 @@ import dolfinx.mesh
 import gmsh
 import numpy as np
 
+from ..errors import RangeError
 from .groups import GmshSession, TaggedMesh, facets_by_position, upright_rules
 from .hopper import HopperGeometry
 from .profile import Profile, profile_geometry
@@ -37,10 +42,15 @@ CORE = 0.5
 
 @dataclass(frozen=True)
 class CircularGeometry(HopperGeometry):
-    """A quarter of the conical hopper (and bin) in 3D; lengths in m.
+    """The conical hopper (and bin) in 3D, a quarter or (eccentric) a half; lengths in m.
 
     The ``n_across`` bulk cells across the radius split into the core's ``n_core`` =
     round(0.45 n_across) and the ring's ``n_across - n_core``.
+
+    Attributes:
+        eccentricity: the outlet centre's distance from the silo axis over the silo's radius R
+            (the cone's top radius), in [0, 1 - outlet_radius / R): 0 centric (a quarter is
+            meshed), else a half (y >= 0).
     """
 
     #: Dimension of the mesh it builds (the 2D geometries: 2).
@@ -48,13 +58,36 @@ class CircularGeometry(HopperGeometry):
     #: Directions its counts refine: all three (the error bar's size ratio).
     REFINED_DIMS = 3
 
+    eccentricity: float = 0.0
+
+    def __post_init__(self):
+        super().__post_init__()
+        e, top = self.eccentricity, 1.0 - self.outlet_radius / self.top_radius
+        if not (math.isfinite(e) and 0 <= e < top):
+            raise RangeError(
+                "eccentricity",
+                e,
+                f"0 <= eccentricity < 1 - outlet_radius / R = {top:.4g} (R = {self.top_radius:.4g}"
+                " m, the silo's radius: the outlet stays inside the silo)",
+            )
+
+    @property
+    def turns(self) -> int:
+        """Quarter turns meshed: 1 (centric) or 2 (eccentric: a half, y >= 0)."""
+        return 2 if self.eccentricity > 0 else 1
+
     @property
     def num_cells(self) -> int:
         """Number of cells the mesh will have."""
         p = self.profile()
         core, ring = _split(p.n_across)
         rows = p.n_hopper + (p.n_bin if p.bin_height > 0 else 0)
-        return (core * core + 2 * core * ring + 2 * core * p.layer_rows) * rows
+        return (core * core + 2 * core * ring + 2 * core * p.layer_rows) * rows * self.turns
+
+    def outlet_centre(self, z: np.ndarray) -> np.ndarray:
+        """The section centres at heights ``z``: x = e R at the outlet, 0 in the bin, m."""
+        z = np.asarray(z, dtype=float)
+        return self.eccentricity * self.top_radius * np.clip(1.0 - z / self.cone_height, 0, 1)
 
     @property
     def height(self) -> float:
@@ -63,8 +96,13 @@ class CircularGeometry(HopperGeometry):
 
     @property
     def flux_factor(self) -> float:
-        """The whole silo's flux over the quarter's (the two symmetry planes)."""
-        return 4.0
+        """The whole silo's flux over the meshed part's: 4 (a quarter) or 2 (a half)."""
+        return 4.0 / self.turns
+
+    @property
+    def symmetry_axis(self) -> bool:
+        """Whether the mesh has the ``axis`` plane x = 0 (the quarter only)."""
+        return self.turns == 1
 
 
 def _split(n_across: int) -> tuple[int, int]:
@@ -81,12 +119,13 @@ def _row_heights(p: Profile) -> np.ndarray:
     return np.unique(np.round(np.concatenate(z), 12))
 
 
-def _unit_section(n_core: int, n_ring: int, n_layer: int):
+def _unit_section(n_core: int, n_ring: int, n_layer: int, turns: int = 1):
     """Nodes (unit positions) and quadrilaterals of the quarter-disk O-grid section.
 
     Bulk nodes lie in the unit disk; a layer node at depth m / n_layer into the layer has the
-    unit position (1 + m / n_layer) times its direction. Returns (nodes (n, 2), quads (q, 4) in
-    dolfinx's tensor-product order, layer flag per quad).
+    unit position (1 + m / n_layer) times its direction. ``turns`` 2: the half disk y >= 0, the
+    quarter and its mirror image about x = 0. Returns (nodes (n, 2), quads (q, 4) in dolfinx's
+    tensor-product order, layer flag per quad).
     """
     index: dict[tuple[float, float], int] = {}
     nodes: list[tuple[float, float]] = []
@@ -131,6 +170,11 @@ def _unit_section(n_core: int, n_ring: int, n_layer: int):
         for t in angles
     ]
     block(ring, True)
+    if turns == 2:  # the mirror image; swapping along the first axis keeps the orientation
+        mirrored = [
+            [node(-nodes[i][0], nodes[i][1]) for i in (q[1], q[0], q[3], q[2])] for q in quads
+        ]
+        quads, layer = quads + mirrored, layer + layer
     return np.array(nodes), np.array(quads, dtype=np.int64), np.array(layer)
 
 
@@ -151,19 +195,20 @@ def build_circular(geometry: CircularGeometry, comm: MPI.Comm) -> TaggedMesh:
     marker = np.empty(0, dtype=np.int32)
     if comm.rank == 0:
         heights = _row_heights(p)
-        unit, quads, layer = _unit_section(*_split(p.n_across), p.layer_rows)
+        unit, quads, layer = _unit_section(*_split(p.n_across), p.layer_rows, geometry.turns)
         radius = np.linalg.norm(unit, axis=1)
         direction = unit / np.maximum(radius, 1e-300)[:, None]
         wall, inner = _radii(p, heights)
         sections = []
-        for z, r_wall, r_in in zip(heights, wall, inner, strict=True):
+        centre = geometry.outlet_centre(heights)
+        for z, r_wall, r_in, c in zip(heights, wall, inner, centre, strict=True):
             depth = np.clip(radius - 1.0, 0.0, None)  # into the layer, 0 in the bulk
             xy = np.where(
                 (radius <= 1.0 + 1e-12)[:, None],
                 r_in * unit,
                 (r_in + depth * (r_wall - r_in))[:, None] * direction,
             )
-            sections.append(np.column_stack([xy, np.full(len(unit), z)]))
+            sections.append(np.column_stack([xy[:, 0] + c, xy[:, 1], np.full(len(unit), z)]))
         x = np.concatenate(sections)
         n = len(unit)
         cells = np.concatenate(
@@ -183,10 +228,10 @@ def _name(mesh, marker: np.ndarray, geometry: CircularGeometry) -> TaggedMesh:
     cells = np.arange(n, dtype=np.int32)
     cell_tags = dolfinx.mesh.meshtags(mesh, tdim, cells, marker[original])
     tol, height = 1e-9 * max(geometry.height, 1.0), geometry.height
-    facet_tags, facet_groups = facets_by_position(
-        mesh,
-        CIRCULAR_FACETS,
-        (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(height, tol)),
-    )
+    rules = (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(height, tol))
+    if not geometry.symmetry_axis:  # the half silo: x = 0 is inside
+        rules = tuple(r for r in rules if r[0] != "axis")
+    names = tuple(n for n in CIRCULAR_FACETS if n != "axis" or geometry.symmetry_axis)
+    facet_tags, facet_groups = facets_by_position(mesh, names, rules)
     groups = {name: (tdim, i + 1) for i, name in enumerate(CIRCULAR_CELLS)}
     return TaggedMesh(mesh, cell_tags, facet_tags, {**groups, **facet_groups})

@@ -46,6 +46,8 @@ class SlabGeometry(SiloGeometry):
 
     #: Dimension of the mesh it builds (the 2D geometries: 2).
     GDIM = 3
+    #: Its discharge is per unit depth, as the plane silo's.
+    DISCHARGE_UNIT = "m^2/s"
 
     depth: float = 0.1
     n_depth: int = 1

@@ -38,7 +38,7 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
         dofs = fem.locate_dofs_topological((sub, collapsed), fdim, facets)
         return fem.dirichletbc(values, dofs, sub)
 
-    bcs = [condition(space.sub(0), "axis")]
+    bcs = [condition(space.sub(0), "axis")] if tagged.has("axis") else []
     bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
     bcs += [condition(space, name) for name in ("floor",) if tagged.has(name)]
     if tagged.has("side"):  # frictionless planes normal to y (3D): u_y = 0

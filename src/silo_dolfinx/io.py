@@ -61,7 +61,7 @@ def summary(result: RunResult) -> dict:
         "qoi_error": result.qoi_error,
         "qoi_extrapolated": result.qoi_extrapolated,
         "error_bar": result.error_bar,
-        "discharge_unit": quantities.discharge_unit(result.problem.kin.axisymmetric),
+        "discharge_unit": quantities.discharge_unit(result.scene),
         "wellposedness": result.wellposedness,
         "rigidity": result.rigidity,
         "inertia": result.inertia,
@@ -106,6 +106,18 @@ WALL_COLUMNS = [
 ]
 _W = quantities.WALL
 WALL_KEPT = [_W.height, _W.x, _W.sigma_n, _W.p, _W.tau, _W.slip, _W.friction, _W.K]
+#: In 3D also the wall facet's y and its angle about the silo axis from the x axis (the plane
+#: of the eccentric outlet), degrees.
+WALL_COLUMNS_3D = [*WALL_COLUMNS, "y_m", "angle_deg"]
+
+
+def wall_rows(result: RunResult) -> tuple[list[str], np.ndarray]:
+    """The wall.csv header and rows of a run (the angle about the axis in 3D)."""
+    rows = result.wall[:, WALL_KEPT]
+    if result.problem.tagged.mesh.geometry.dim == 2:
+        return WALL_COLUMNS, rows
+    x, y = result.wall[:, _W.x], result.wall[:, _W.y]
+    return WALL_COLUMNS_3D, np.column_stack([rows, y, np.degrees(np.arctan2(y, x))])
 
 
 def _blank_nan(rows: np.ndarray) -> list[list]:
@@ -196,7 +208,8 @@ def _write_fields(result: RunResult, folder: Path) -> None:
 
 def _write_rank0(result: RunResult, folder: Path, outputs: tuple[str, ...]) -> None:
     if "csv" in outputs:
-        _write_csv(folder / "wall.csv", WALL_COLUMNS, _blank_nan(result.wall[:, WALL_KEPT]))
+        header, rows = wall_rows(result)
+        _write_csv(folder / "wall.csv", header, _blank_nan(rows))
         _write_csv(folder / "axis.csv", ["height_m", "u_y_m_s"], result.axis)
         _write_csv(
             folder / "history.csv",
@@ -257,7 +270,7 @@ def run_label(result: RunResult) -> str:
 
 def qoi_lines(result: RunResult) -> list[str]:
     """The qoi as text lines, each with its error bar and extrapolated value when there are."""
-    unit = {"discharge": " " + quantities.discharge_unit(result.problem.kin.axisymmetric)}
+    unit = {"discharge": " " + quantities.discharge_unit(result.scene)}
     err, ext = result.qoi_error or {}, result.qoi_extrapolated or {}
     lines = []
     for k, v in result.qoi.items():
@@ -334,7 +347,7 @@ def _error_caption(result: RunResult) -> str:
     if not err:
         return "\nno error bar (summary.json: error_bar)" + _warning_caption(result)
     q = result.qoi
-    unit = quantities.discharge_unit(result.problem.kin.axisymmetric)
+    unit = quantities.discharge_unit(result.scene)
     ext = (result.qoi_extrapolated or {}).get("discharge")
     extrapolated = f", extrapolated {ext['value']:.3g} ± {ext['error']:.2g}" if ext else ""
     return (

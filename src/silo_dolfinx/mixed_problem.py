@@ -31,7 +31,7 @@ from .cell_law import CellLaw, CellMean
 from .forms import mixed, terms
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
-from .meshes.groups import FACET_GROUPS, TaggedMesh
+from .meshes.groups import TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
 
@@ -64,7 +64,7 @@ class MixedProblem:
         reuse: bool = True,
         load: Callable[[ufl.Argument], ufl.Form] | None = None,
     ):
-        tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
+        tagged.require(cells=scene.cell_groups, facets=scene.facet_groups)
         self.tagged, self.scene, self.reuse = tagged, scene, reuse
         self.times = PhaseTimes()
         mesh = tagged.mesh

@@ -22,7 +22,7 @@ from .cell_law import CellLaw, CellMean
 from .forms import penalty, terms
 from .forms.kinematics import Kinematics
 from .linear_solver import LinearSolver
-from .meshes.groups import FACET_GROUPS, TaggedMesh
+from .meshes.groups import TaggedMesh
 from .scene import Scene
 from .timing import PhaseTimes
 
@@ -36,7 +36,7 @@ class PenaltyProblem:
     """
 
     def __init__(self, tagged: TaggedMesh, scene: Scene):
-        tagged.require(cells=scene.cell_groups, facets=FACET_GROUPS)
+        tagged.require(cells=scene.cell_groups, facets=scene.facet_groups)
         self.tagged, self.scene = tagged, scene
         self.times = PhaseTimes()
         mesh = tagged.mesh

@@ -26,7 +26,9 @@ from .protocols import SolvedProblem
 #: :func:`silo_dolfinx.wall_ratios.wall_ratios` (tau / sigma_n and K) that a run appends.
 #: A wall facet whose outward normal has a vertical component below this is vertical (a bin).
 VERTICAL = 1e-3
-WALL = SimpleNamespace(height=0, x=1, sigma_n=2, p=3, tau=4, n_y=5, dii=6, slip=7, friction=8, K=9)
+WALL = SimpleNamespace(
+    height=0, x=1, sigma_n=2, p=3, tau=4, n_y=5, dii=6, slip=7, y=8, friction=9, K=10
+)
 
 
 def _gather_sorted(comm, columns: list[np.ndarray]) -> np.ndarray:
@@ -46,8 +48,9 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     the wall facet itself (:func:`facet_tractions`), the traction the weak condition sets.
 
     Returns:
-        Array of rows (height y, distance x from the axis, sigma_n, p, tau, n_y, D_II, slip)
-        at the facet midpoints, sorted by height (columns :data:`WALL`); tau = t.S.n is the
+        Array of rows (height, x, sigma_n, p, tau, n_y, D_II, slip, y) at the facet
+        midpoints, sorted by height (columns :data:`WALL`): x is the distance from the axis in
+        2D, and (x, y) the horizontal position in 3D (y = 0 in 2D); tau = t.S.n is the
         wall shear traction on the material along the upward wall tangent t (kPa; positive
         where the wall holds back a downward flow), n_y the vertical component of the outward
         normal (0 on a vertical wall), D_II (1/s^2) the wall cell's, averaged as S, and slip
@@ -74,7 +77,8 @@ def wall_stress(problem: SolvedProblem) -> np.ndarray:
     else:
         p, sigma_n, tau = _cell_tractions(problem, cells, normal, tangent, points)
     return _gather_sorted(
-        problem.comm, [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii, slip]
+        problem.comm,
+        [mid[:, -1], mid[:, 0], sigma_n, p, tau, normal[:, -1], dii, slip, mid[:, 1] * (gdim == 3)],
     )
 
 
@@ -175,12 +179,16 @@ def axis_velocity(problem: SolvedProblem) -> np.ndarray:
     V = problem.V
     tdim, gdim = V.mesh.topology.dim, V.mesh.geometry.dim
     vertical = V.sub(gdim - 1)
-    dofs = fem.locate_dofs_topological(vertical, tdim - 1, problem.tagged.facets("axis"))
+    plane = "axis" if problem.tagged.has("axis") else "side"  # the eccentric half: y = 0
+    dofs = fem.locate_dofs_topological(vertical, tdim - 1, problem.tagged.facets(plane))
     bs = V.dofmap.index_map_bs
     dofs = dofs[dofs // bs < V.dofmap.index_map.size_local]
     x = V.tabulate_dof_coordinates()[dofs // bs]
-    if gdim == 3:
-        on_line = np.all(np.abs(x[:, :2]) < 1e-9 * max(np.abs(x).max(initial=0.0), 1.0), axis=1)
+    if gdim == 3:  # the line through the section centres (x = y = 0 when centric)
+        centre = getattr(problem.scene.geometry, "outlet_centre", None)
+        offset = centre(x[:, 2]) if centre is not None else 0.0
+        tol = 1e-9 * max(np.abs(x).max(initial=0.0), 1.0)
+        on_line = (np.abs(x[:, 0] - offset) < tol) & (np.abs(x[:, 1]) < tol)
         dofs, x = dofs[on_line], x[on_line]
     return _gather_sorted(problem.comm, [x[:, gdim - 1], problem.u.x.array[dofs]])
 
@@ -274,7 +282,12 @@ def outlet_size(problem: SolvedProblem) -> float:
     mesh = problem.tagged.mesh
     facets = problem.tagged.facets("outlet")
     nodes = dolfinx.mesh.entities_to_geometry(mesh, mesh.topology.dim - 1, facets).reshape(-1)
-    reach = np.abs(mesh.geometry.x[nodes, 0]).max(initial=0.0)
+    x = mesh.geometry.x[nodes, 0]
+    if not problem.tagged.has("axis"):  # the whole outlet's width in x (the eccentric half)
+        high = problem.comm.allreduce(float(x.max(initial=-np.inf)), op=MPI.MAX)
+        low = problem.comm.allreduce(float(x.min(initial=np.inf)), op=MPI.MIN)
+        return high - low
+    reach = np.abs(x).max(initial=0.0)
     return 2.0 * problem.comm.allreduce(float(reach), op=MPI.MAX)
 
 
@@ -316,9 +329,14 @@ def corner_facets(wall: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([[0, wall.shape[0] - 1], bend, bend + 1]))
 
 
-def discharge_unit(axisymmetric: bool) -> str:
-    """Unit of the discharge: m^3/s (axisymmetric) or m^2/s per unit depth, full width."""
-    return "m^3/s" if axisymmetric else "m^2/s"
+def discharge_unit(scene) -> str:
+    """Unit of a scene's discharge: m^3/s (axisymmetric, 3D silos) or m^2/s per unit depth.
+
+    The plane discharge is that of the full width per unit depth, as is the slab's.
+    """
+    if scene.kinematics == "3d":
+        return getattr(scene.geometry, "DISCHARGE_UNIT", "m^3/s")
+    return "m^3/s" if scene.kinematics == "axisymmetric" else "m^2/s"
 
 
 def _owned_quadrilaterals(mesh) -> np.ndarray:
@@ -326,6 +344,18 @@ def _owned_quadrilaterals(mesh) -> np.ndarray:
     n = mesh.topology.index_map(mesh.topology.dim).size_local
     nodes = cell_nodes(mesh)[:n, :4][:, [0, 1, 3, 2]]  # tensor-product -> cyclic order
     return mesh.geometry.x[nodes][..., :2]
+
+
+#: dolfinx's tensor-product hexahedron -> VTK's (each face's corners in cyclic order).
+HEX_TO_VTK = [0, 1, 3, 2, 4, 5, 7, 6]
+
+
+def _owned_corners(mesh) -> np.ndarray:
+    """Corners of the owned cells in VTK order, m: (n, 4, 2) quadrilaterals, (n, 8, 3) hexes."""
+    if mesh.geometry.dim == 2:
+        return _owned_quadrilaterals(mesh)
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
+    return mesh.geometry.x[cell_nodes(mesh)[:n, :8][:, HEX_TO_VTK]]
 
 
 def cell_polygons(problem: SolvedProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -346,8 +376,9 @@ def cell_fields(problem: SolvedProblem, ellipticity) -> dict[str, np.ndarray] | 
     """Per-cell fields gathered on rank 0 (None on the other ranks), for a VTU file.
 
     Returns:
-        ``polygons`` (ncells, 4, 2) in m, ``u`` (ncells, 2) the velocity at the cell centre in
-        m/s, ``p`` kPa, ``mu`` kPa s and ``ellipticity`` (the cell indicator, < 0 elliptic).
+        ``polygons`` the cell corners in VTK order in m, (ncells, 4, 2) quadrilaterals or
+        (ncells, 8, 3) hexahedra, ``u`` (ncells, gdim) the velocity at the cell centre in m/s,
+        ``p`` kPa, ``mu`` kPa s and ``ellipticity`` (the cell indicator, < 0 elliptic).
     """
     mesh = problem.tagged.mesh
     n = mesh.topology.index_map(mesh.topology.dim).size_local
@@ -355,7 +386,7 @@ def cell_fields(problem: SolvedProblem, ellipticity) -> dict[str, np.ndarray] | 
     centre = fem.Expression(problem.u, terms.cell_centre(mesh.basix_cell()), comm=problem.comm)
     dof = problem.mu.function_space.dofmap.list[:n, 0]
     local = {
-        "polygons": _owned_quadrilaterals(mesh),
+        "polygons": _owned_corners(mesh),
         "u": centre.eval(mesh, cells).reshape(n, mesh.geometry.dim),
         "p": problem.p.x.array[dof],
         "mu": problem.mu.x.array[dof],

@@ -316,6 +316,15 @@ class Scene:
         """Cell groups the mesh must have."""
         return tuple(self.materials)
 
+    @property
+    def facet_groups(self) -> tuple[str, ...]:
+        """Facet groups the mesh must have: all, but ``axis`` where the geometry has none.
+
+        The eccentric circular silo is meshed as a half: its plane x = 0 lies inside.
+        """
+        axis = getattr(self.geometry, "symmetry_axis", True)
+        return tuple(g for g in FACET_GROUPS if g != "axis" or axis)
+
     def parameters(self) -> dict:
         """All parameters as plain data, for summary.json."""
 
