@@ -62,6 +62,8 @@ class CircularGeometry(HopperGeometry):
 
     def __post_init__(self):
         super().__post_init__()
+        if self.order != 1:
+            raise RangeError("order", self.order, "1 in 3D (8-node hexahedra)")
         e, top = self.eccentricity, 1.0 - self.outlet_radius / self.top_radius
         if not (math.isfinite(e) and 0 <= e < top):
             raise RangeError(

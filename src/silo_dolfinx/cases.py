@@ -19,6 +19,8 @@ from .errors import RangeError
 from .materials import REGISTRY, GrayStiles, Material, Regularisation, law_class
 from .materials.mu_i import GLASS_BEADS
 from .meshes import FlatSiloGeometry, HopperGeometry, SiloGeometry
+from .meshes.circular import CircularGeometry
+from .meshes.rectangular import RectangularGeometry
 from .newton_options import NewtonOptions
 from .scene import ZETA_RANGE, Numerics, Scene
 
@@ -29,12 +31,13 @@ class Case:
 
     Attributes:
         geometry: the geometry dataclass.
-        kinematics: ``"plane"`` or ``"axisymmetric"``.
+        kinematics: ``"plane"`` or ``"axisymmetric"`` (``--kinematics 3d``: geometry_3d).
         density: bulk density, kg/m^3 (for laws that do not fix it).
         law: the default ``--law``.
         material: default parameters per law class (fields and ``<field>_wall``).
         description: one line for ``--help``.
         inertia: the default of ``--inertia``.
+        geometry_3d: the geometry dataclass of ``--kinematics 3d`` (None: no 3D scene).
     """
 
     geometry: type
@@ -44,6 +47,24 @@ class Case:
     material: dict[type, dict] = field(default_factory=dict)
     description: str = ""
     inertia: bool = False
+    geometry_3d: type | None = None
+
+    def geometry_class(self, kinematics: str) -> type:
+        """The geometry dataclass of a kinematics (RangeError: no 3D scene for this case)."""
+        if kinematics != "3d":
+            return self.geometry
+        if self.geometry_3d is None:
+            raise RangeError(
+                "kinematics", "3d", "plane or axisymmetric for this case (3D: silo and hopper)"
+            )
+        return self.geometry_3d
+
+    def only_3d(self) -> tuple[str, ...]:
+        """The geometry fields of the 3D scene alone (``--eccentricity``, ``--depth``, ...)."""
+        if self.geometry_3d is None:
+            return ()
+        own = {f.name for f in dataclasses.fields(self.geometry)}
+        return tuple(f.name for f in dataclasses.fields(self.geometry_3d) if f.name not in own)
 
 
 #: The paper's Sec. 5 cases (hopper density as printed in the paper), and a flat-bottomed silo.
@@ -55,6 +76,7 @@ CASES = {
         "wellposed",
         {GrayStiles: dict(phi=33.0, phi_wall=33.0, m=0.65, gamma=1.0)},
         "the paper's plane silo (Sec. 5.1): a bin over a wedge hopper",
+        geometry_3d=RectangularGeometry,
     ),
     "hopper": Case(
         HopperGeometry,
@@ -63,6 +85,7 @@ CASES = {
         "wellposed",
         {GrayStiles: dict(phi=25.0, phi_wall=15.0, m=1.5, gamma=1.0)},
         "the paper's axisymmetric conical hopper (Sec. 5.2)",
+        geometry_3d=CircularGeometry,
     ),
     "flat": Case(
         FlatSiloGeometry,
@@ -115,7 +138,13 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
     c = CASES[case]
     law = overrides.pop("law", c.law)
     cls = law_class(law)
-    geo_keys = {f.name for f in dataclasses.fields(c.geometry)}
+    kinematics = overrides.get("kinematics", c.kinematics)
+    geometry_class = c.geometry_class(kinematics)
+    geo_keys = {f.name for f in dataclasses.fields(geometry_class)}
+    flat = sorted(set(overrides) & set(c.only_3d()) - geo_keys)
+    if flat:
+        flags = ", ".join("--" + k.replace("_", "-") for k in flat)
+        raise ValueError(f"{flags}: a parameter of the 3D scene (--kinematics 3d) only")
     mine = set(material_keys(cls))
     known = mine | set(SCENE_KEYS) | set(REGULARISATION_KEYS) | set(NUMERICS_KEYS)
     unknown = set(overrides) - known - set(NEWTON_KEYS) - geo_keys
@@ -131,7 +160,7 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
     overrides = {**cls.OPTION_DEFAULTS, **overrides}
     bulk, wall = _materials(cls, law, c.material.get(cls, {}), overrides)
     if geometry is None:
-        geometry = c.geometry(**{k: v for k, v in overrides.items() if k in geo_keys})
+        geometry = geometry_class(**{k: v for k, v in overrides.items() if k in geo_keys})
     scene = {SCENE_KEYS[k]: v for k, v in overrides.items() if k in SCENE_KEYS}
     if bulk.density is not None:
         if "density" in scene:

@@ -154,6 +154,17 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
     add_dataclass_options(
         p.add_argument_group(f"geometry ({c.geometry.__name__}, lengths in m)"), c.geometry, "geo_"
     )
+    if c.geometry_3d is not None:
+        add_dataclass_options(
+            p.add_argument_group(
+                f"3D geometry (--kinematics 3d: {c.geometry_3d.__name__}, lengths in m)",
+                (c.geometry_3d.__doc__ or "").splitlines()[0],
+            ),
+            c.geometry_3d,
+            "geo_",
+            skip=tuple(f.name for f in dataclasses.fields(c.geometry)),
+            suppress=True,
+        )
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
@@ -175,7 +186,9 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
     params = {**scene, **given("mat_"), **given("reg_"), **given("num_"), **newton}
     params["petsc_options"] = dict(args.petsc)
     if args.mesh is not None:
-        defaults = {f.name: f.default for f in dataclasses.fields(CASES[args.case].geometry)}
+        c = CASES[args.case]
+        classes = (c.geometry, c.geometry_3d) if c.geometry_3d else (c.geometry,)
+        defaults = {f.name: f.default for g in classes for f in dataclasses.fields(g)}
         changed = sorted(k for k, v in geo.items() if v != defaults[k])
         if changed:
             flags = ", ".join("--" + k.replace("_", "-") for k in changed)
@@ -188,19 +201,37 @@ def scene_from_args(args: argparse.Namespace) -> Scene:
 #: started from its companion meshes (they stay in memory; 2.3 GB alone), docs/bench/bench.md.
 BYTES_PER_UNKNOWN = 5.5e3
 UNKNOWNS_PER_CELL = 12.0
+#: In 3D (MUMPS LU on hexahedra, docs/bench/bench_3d.md): 30 kB per unknown over 2 ranks at
+#: 1.4e5 unknowns, growing as unknowns^0.35 (the fill of nested dissection); Q2 x P1disc has
+#: about 30 unknowns per cell (the circular silo: 198 503 on 6 656 cells).
+BYTES_PER_UNKNOWN_3D = 30e3
+UNKNOWNS_3D_MEASURED = 1.4e5
+MEMORY_GROWTH_3D = 0.35
+UNKNOWNS_PER_CELL_3D = 30.0
+
+
+def estimate_memory(geometry) -> tuple[float, float]:
+    """(unknowns, bytes over all ranks) a built-in geometry's run is estimated to take."""
+    cells = geometry.num_cells
+    if getattr(type(geometry), "GDIM", 2) == 3:
+        unknowns = UNKNOWNS_PER_CELL_3D * cells
+        growth = max(1.0, unknowns / UNKNOWNS_3D_MEASURED) ** MEMORY_GROWTH_3D
+        return unknowns, BYTES_PER_UNKNOWN_3D * unknowns * growth
+    unknowns = UNKNOWNS_PER_CELL * cells
+    return unknowns, BYTES_PER_UNKNOWN * unknowns
 
 
 def check_size(geometry, allow_large: bool = False) -> None:
     """Refuse a built-in geometry whose estimated memory exceeds 80 % of this machine's.
 
-    The estimate: about 12 unknowns per cell and 5.5 kB per unknown over all ranks (measured).
-    A user mesh (a path) is not estimated.
+    The estimate (:func:`estimate_memory`, measured): in 2D about 12 unknowns per cell and
+    5.5 kB per unknown over all ranks; in 3D about 30 unknowns per cell and 30 kB per unknown,
+    growing with the size. A user mesh (a path) is not estimated.
     """
     if not hasattr(geometry, "num_cells"):
         return
     cells = geometry.num_cells
-    unknowns = UNKNOWNS_PER_CELL * cells
-    need = BYTES_PER_UNKNOWN * unknowns
+    unknowns, need = estimate_memory(geometry)
     have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     if need > 0.8 * have and not allow_large:
         raise ValueError(

@@ -38,10 +38,11 @@ def run_with_error_bar(
     bar: both are said in ``error_bar`` and on the console.
     """
     want = error_bar.wanted(scene.geometry, mode)
-    half = error_bar.companion_geometry(scene.geometry)
+    g = scene.geometry
+    half = error_bar.companion_geometry(g)
     if half is None or not (want or starts_only(scene)):
         result = run(scene, comm)
-        why = error_bar.why_not(mode) if not want else "no companion mesh for a user mesh"
+        why = "no companion mesh for a user mesh" if want else error_bar.why_not(mode, g)
         result.error_bar = {"method": "none", "why": why}
         return result
     # Coarsest first, each started from the one before; a missing one says why in ``notes``.
@@ -62,7 +63,7 @@ def run_with_error_bar(
         cells = {k: c.problem.tagged.num_cells for k, c in companions.items()}
         result.error_bar = {
             "method": "none",
-            "why": error_bar.why_not(mode),
+            "why": error_bar.why_not(mode, scene.geometry),
             "companion_seconds": companion_s,
             "sequenced_from_cells": cells,
         }

@@ -78,21 +78,32 @@ AUTO_FROM_REFINEMENT = 4
 MODES = ("auto", "on", "off")
 
 
+#: In 3D from refinement 2: the companions have 1/8 and 1/64 of the cells, and r = 2 is about
+#: the largest 3D run this machine's memory holds (the --allow-large estimate refuses r = 3).
+AUTO_FROM_REFINEMENT_3D = 2
+
+
+def auto_from(geometry) -> int:
+    """The refinement from which ``auto`` computes the error bar of a geometry."""
+    three = getattr(type(geometry), "GDIM", 2) == 3
+    return AUTO_FROM_REFINEMENT_3D if three else AUTO_FROM_REFINEMENT
+
+
 def wanted(geometry, mode: str) -> bool:
-    """Whether to compute the error bar: ``on``, ``off``, or ``auto`` (on from refinement 4)."""
+    """Whether to compute the error bar: ``on``, ``off``, or ``auto`` (:func:`auto_from`)."""
     if mode not in MODES:
         raise ValueError(f"error_bar = {mode!r} is out of range: allowed one of {MODES}")
     if mode == "auto":
-        return getattr(geometry, "refinement", 0) >= AUTO_FROM_REFINEMENT
+        return getattr(geometry, "refinement", 0) >= auto_from(geometry)
     return mode == "on"
 
 
-def why_not(mode: str) -> str:
+def why_not(mode: str, geometry=None) -> str:
     """Why a run in ``mode`` has no error bar (for ``summary.json`` and the console)."""
     if mode == "off":
         return "--error-bar off"
     return (
-        f"--error-bar auto computes it from --refinement {AUTO_FROM_REFINEMENT} (below, the "
+        f"--error-bar auto computes it from --refinement {auto_from(geometry)} (below, the "
         "companion costs 38-132 % of a run of a few seconds); use --error-bar on"
     )
 

@@ -12,7 +12,7 @@ import argparse
 import dataclasses
 import re
 
-from .forms.kinematics import KINEMATICS
+from .forms.kinematics import KINDS
 from .materials import CAPS, REGISTRY, law_names
 from .materials.base import FLOORS
 from .newton_options import LINE_SEARCHES, STEP_LIMITS, STEPS
@@ -29,7 +29,7 @@ CHOICES = {
     "line_search": LINE_SEARCHES,
     "viscosity": VISCOSITIES,
     "continuation": CONTINUATIONS,
-    "kinematics": KINEMATICS,
+    "kinematics": KINDS,
     "pressure_element": PRESSURE_ELEMENTS,
 }
 

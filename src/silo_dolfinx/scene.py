@@ -162,8 +162,9 @@ class Scene:
 
     Attributes:
         name: label of the scene (``silo``, ``hopper``, ...), written to summary.json.
-        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (3D: with a 3D geometry, the slab or
-            the circular silo of :mod:`silo_dolfinx.meshes`; Python API only).
+        kinematics: ``"plane"``, ``"axisymmetric"`` or ``"3d"`` (hexahedra: the silo case as a
+            rectangular silo, a box over a wedge hopper; the hopper case as a circular silo,
+            its outlet centric or eccentric).
         geometry: a parametric geometry, or the path of a gmsh ``.msh`` file with the named
             groups of :mod:`silo_dolfinx.meshes.groups`.
         bulk: material of the ``bulk`` cells.

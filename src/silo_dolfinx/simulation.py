@@ -32,6 +32,7 @@ from .meshes import (
     read_msh,
 )
 from .meshes.circular import CircularGeometry, build_circular
+from .meshes.rectangular import RectangularGeometry, build_rectangular
 from .meshes.slab import SlabGeometry, build_slab
 from .mixed_problem import MixedProblem
 from .penalty_problem import PenaltyProblem
@@ -106,6 +107,8 @@ def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
     g = scene.geometry
     if isinstance(g, SlabGeometry):  # before its base, SiloGeometry
         return build_slab(g, comm)
+    if isinstance(g, RectangularGeometry):  # before its base, SiloGeometry
+        return build_rectangular(g, comm)
     if isinstance(g, CircularGeometry):  # before its base, HopperGeometry
         return build_circular(g, comm)
     if isinstance(g, SiloGeometry):

@@ -1,0 +1,176 @@
+"""The 3D scenes of the command line: the eccentric circular silo and the rectangular silo."""
+
+import csv
+import dataclasses
+import json
+import math
+
+from mpi4py import MPI
+
+import dolfinx
+import numpy as np
+import pytest
+import ufl
+
+from silo_dolfinx.cases import case_scene
+from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.meshes.circular import CircularGeometry
+from silo_dolfinx.meshes.rectangular import RectangularGeometry
+from silo_dolfinx.simulation import build_mesh, run
+
+COMM = MPI.COMM_WORLD
+#: A coarse hopper: 4 bulk columns (a core of 2), 5 rows.
+COARSE_HOPPER = dict(n_across=4, n_hopper=5)
+#: A coarse plane silo profile, and its box 4 layers deep.
+COARSE_SILO = dict(n_across=4, n_hopper=3, n_bin=4, n_depth=4)
+
+
+def _volume(tagged, group: str | None = None) -> float:
+    dx = ufl.Measure("dx", domain=tagged.mesh, subdomain_data=tagged.cell_tags)
+    measure = dx(tagged.groups[group][1]) if group else dx
+    form = dolfinx.fem.form(dolfinx.fem.Constant(tagged.mesh, 1.0) * measure)
+    return COMM.allreduce(dolfinx.fem.assemble_scalar(form))
+
+
+def _outlet_centroid(tagged) -> float:
+    ds = ufl.Measure("ds", domain=tagged.mesh, subdomain_data=tagged.facet_tags)
+    x = ufl.SpatialCoordinate(tagged.mesh)
+    tag = tagged.groups["outlet"][1]
+    moment, area = (
+        COMM.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(f * ds(tag))))
+        for f in (x[0], dolfinx.fem.Constant(tagged.mesh, 1.0))
+    )
+    return moment / area
+
+
+class _HalfAtZero(CircularGeometry):
+    """The centric silo meshed as a half (the eccentric mesh at e = 0)."""
+
+    @property
+    def turns(self) -> int:
+        return 2
+
+
+def test_the_eccentric_mesh_is_the_centric_one_sheared():
+    # Each section of the oblique cone is the centric section moved by e R (1 - z / h): the
+    # half's volume is twice the quarter's to round-off (Cavalieri), the outlet's centroid
+    # lies at e R, and the x = 0 plane is no boundary group. Caught: the offset applied to the
+    # radius instead of the centre, a mirrored quarter missing or doubled, the axis plane
+    # claimed inside the half.
+    axi = case_scene("hopper", **COARSE_HOPPER).geometry
+    fields = {f.name: getattr(axi, f.name) for f in dataclasses.fields(axi)}
+    quarter = build_mesh(
+        case_scene("hopper", kinematics="3d", **COARSE_HOPPER), COMM
+    )  # the case's 3D geometry
+    geometry = CircularGeometry(**fields, eccentricity=0.5)
+    half = build_mesh(case_scene("hopper", kinematics="3d", eccentricity=0.5, **fields), COMM)
+    assert half.num_cells == geometry.num_cells == 2 * quarter.num_cells
+    assert _volume(half) == pytest.approx(2 * _volume(quarter), rel=1e-12)
+    assert _volume(half, "wall_layer") == pytest.approx(2 * _volume(quarter, "wall_layer"), 1e-12)
+    assert _outlet_centroid(half) == pytest.approx(0.5 * geometry.top_radius, rel=1e-12)
+    assert "axis" not in half.groups and "axis" in quarter.groups
+
+
+def test_the_half_silo_at_zero_eccentricity_equals_the_quarter():
+    # The same discrete problem mirrored: every qoi equal to the solver's tolerance. Caught:
+    # a mirrored cell of the wrong orientation, the half's flux not times 2, the axis velocity
+    # not taken on the section centres in the y = 0 plane, the outlet diameter (and so the
+    # Froude number) taken as twice its reach from x = 0.
+    quarter = case_scene("hopper", kinematics="3d", **COARSE_HOPPER)
+    fields = {f.name: getattr(quarter.geometry, f.name) for f in dataclasses.fields(_HalfAtZero)}
+    half = dataclasses.replace(quarter, geometry=_HalfAtZero(**fields))
+    expected, got = run(quarter, COMM), run(half, COMM)
+    assert expected.solve.converged and got.solve.converged
+    assert got.problem.tagged.num_cells == 2 * expected.problem.tagged.num_cells
+    for key in ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s"):
+        assert got.qoi[key] == pytest.approx(expected.qoi[key], rel=1e-7), key
+    assert got.inertia["outlet_froude"] == pytest.approx(expected.inertia["outlet_froude"], 1e-7)
+
+
+def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
+    # The quarter box: the profile's area times the half depth; the wall layer: the sloping
+    # and bin walls' layer along the bulk depth, and the whole profile across the end wall's
+    # layer. Caught: the end wall without its layer, the depth's layers not graded to fill it.
+    scene = case_scene("silo", kinematics="3d", depth=0.8, **COARSE_SILO)
+    g = scene.geometry
+    assert isinstance(g, RectangularGeometry)
+    tagged = build_mesh(scene, COMM)
+    plane = build_mesh(
+        case_scene("silo", **{k: v for k, v in COARSE_SILO.items() if k != "n_depth"}), COMM
+    )
+    area, layer = _volume(plane), _volume(plane, "wall_layer")
+    half, t = g.depth / 2, g.layer_thickness
+    assert tagged.num_cells == g.num_cells
+    assert _volume(tagged) == pytest.approx(area * half, rel=1e-12)
+    assert _volume(tagged, "wall_layer") == pytest.approx(layer * (half - t) + area * t, 1e-12)
+    assert {"axis", "side", "outlet", "top", "wall"} <= set(tagged.groups)
+
+
+def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():
+    # The box's discharge per unit depth against the plane silo's (its width is the same):
+    # the no-slip end walls with their layer slow the flow, less so in a deeper box. Caught:
+    # the end wall left frictionless (the slab: the plane's discharge), the quarter's flux not
+    # times 4 (a quarter of it).
+    plane = run(case_scene("silo", **{k: v for k, v in COARSE_SILO.items() if k != "n_depth"}))
+    q = {}
+    for depth in (0.5, 2.0):
+        box = run(case_scene("silo", kinematics="3d", depth=depth, **COARSE_SILO), COMM)
+        assert box.solve.converged
+        q[depth] = box.qoi["discharge"] / depth
+    assert plane.solve.converged
+    assert q[0.5] < q[2.0] < plane.qoi["discharge"]
+    assert q[2.0] > 0.5 * plane.qoi["discharge"]
+
+
+def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capfd):
+    # What a user gets: the run, wall.csv with the wall's angle about the axis over the half
+    # turn, cells.vtu with the hexahedra, and the pictures of the section and the slice.
+    pv = pytest.importorskip("pyvista")
+    out = mpi_tmp_path / "r"
+    args = ["run", "hopper", "--kinematics", "3d", "--eccentricity", "0.5", "--out", str(out)]
+    args += ["--n-across", "4", "--n-hopper", "5", "--outputs", "csv,summary,fields"]
+    assert cli_main(args) == 0
+    if COMM.rank == 0:
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["parameters"]["kinematics"] == "3d"
+        assert summary["discharge_unit"] == "m^3/s"
+        # the outlet lets out what the top takes in (measured 2e-5 apart: the penalty)
+        assert summary["top_inflow"] == pytest.approx(summary["qoi"]["discharge"], rel=1e-4)
+        with open(out / "wall.csv") as f:
+            rows = list(csv.DictReader(f))
+        angles = np.array([float(r["angle_deg"]) for r in rows])
+        assert angles.min() < 10 and angles.max() > 170
+        x, y = (np.array([float(r[k]) for r in rows]) for k in ("x_m", "y_m"))
+        assert np.allclose(np.degrees(np.arctan2(y, x)), angles)
+        grid = pv.read(str(out / "cells.vtu"))
+        assert grid.n_cells == summary["ncells"]
+        volume = grid.compute_cell_sizes(length=False, area=False).cell_data["Volume"].sum()
+        g = CircularGeometry(**COARSE_HOPPER)
+        cone = math.pi / 2 * g.cone_height / 3
+        r0, r1 = g.outlet_radius, g.top_radius
+        assert volume == pytest.approx(cone * (r0**2 + r0 * r1 + r1**2), rel=0.05)  # polygons
+        assert grid.cell_data["mu"].min() > 0 and grid.cell_data["u"].shape[1] == 3
+    COMM.Barrier()
+    capfd.readouterr()
+    assert cli_main(["show", str(out)]) == 0
+    if COMM.rank == 0:
+        for name in ("speed", "p", "log10_mu", "ellipticity"):
+            assert (out / f"show_{name}.png").stat().st_size > 10_000, name
+
+
+def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
+    # --eccentricity without --kinematics 3d, the flat case in 3D, and a 3D run whose memory
+    # estimate (30 kB per unknown, growing) exceeds the machine's while the 2D estimate of the
+    # same cell count would pass. Caught: a 3D option silently ignored; the 2D estimate in 3D.
+    out = mpi_tmp_path / "r"
+    cases = [
+        (["hopper", "--eccentricity", "0.3"], "--eccentricity: a parameter of the 3D scene"),
+        (["flat", "--kinematics", "3d"], "--kinematics = '3d' is out of range"),
+        (["hopper", "--kinematics", "3d", "--eccentricity", "0.95"], "< 1 - outlet_radius / R"),
+        (["hopper", "--kinematics", "3d", "--refinement", "4"], "--refinement 4 gives about"),
+    ]
+    for args, text in cases:
+        assert cli_main(["run", *args, "--out", str(out)]) == 2
+        assert not out.exists()
+        if COMM.rank == 0:
+            assert text in capsys.readouterr().err
