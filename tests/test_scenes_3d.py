@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 import ufl
 
+from silo_dolfinx import error_bar
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
 from silo_dolfinx.meshes.circular import CircularGeometry
@@ -90,7 +91,8 @@ def test_the_half_silo_at_zero_eccentricity_equals_the_quarter():
 def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
     # The quarter box: the profile's area times the half depth; the wall layer: the sloping
     # and bin walls' layer along the bulk depth, and the whole profile across the end wall's
-    # layer. Caught: the end wall without its layer, the depth's layers not graded to fill it.
+    # layer. Caught: the end wall without its layer, the depth's layers not graded to fill it,
+    # a box without an error bar (no companion) or with a 2D size ratio.
     scene = case_scene("silo", kinematics="3d", depth=0.8, **COARSE_SILO)
     g = scene.geometry
     assert isinstance(g, RectangularGeometry)
@@ -104,6 +106,11 @@ def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
     assert _volume(tagged) == pytest.approx(area * half, rel=1e-12)
     assert _volume(tagged, "wall_layer") == pytest.approx(layer * (half - t) + area * t, 1e-12)
     assert {"axis", "side", "outlet", "top", "wall"} <= set(tagged.groups)
+    # its error bar's companion halves every count, the depth's too: 8x fewer cells
+    fine = case_scene("silo", kinematics="3d", refinement=2).geometry
+    half = error_bar.companion_geometry(fine)
+    assert isinstance(half, RectangularGeometry) and fine.num_cells == 8 * half.num_cells
+    assert error_bar.refined_dims(fine) == 3
 
 
 def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():

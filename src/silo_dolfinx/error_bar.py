@@ -64,6 +64,7 @@ _COUNTS = {
     "HopperGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "CircularGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
     "SlabGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows"),
+    "RectangularGeometry": ("n_across", "n_hopper", "n_bin", "layer_rows", "n_depth"),
     "ChannelGeometry": ("nx", "ny"),
     "FlatSiloGeometry": ("n_orifice", "n_floor", "n_height", "n_jet", "layer_rows"),
 }

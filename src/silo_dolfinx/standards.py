@@ -218,13 +218,32 @@ def _hopper_curves(scene, beta, outlet_half, height, top_pressure, conical):
     return out, slices
 
 
+def _circular(scene) -> bool:
+    """Whether the scene's silo is circular: axisymmetric, or the 3D circular silo."""
+    from .meshes.circular import CircularGeometry
+
+    return scene.kinematics == "axisymmetric" or isinstance(scene.geometry, CircularGeometry)
+
+
+def _hydraulic_radius(scene, half: float) -> float:
+    """The bin's hydraulic radius A/U, m.
+
+    The half-width of a plane bin, R/2 of a circular one, ab / (2 (a + b)) of a rectangular
+    one (width a, depth b).
+    """
+    from .meshes.rectangular import RectangularGeometry
+
+    g = scene.geometry
+    if isinstance(g, RectangularGeometry):
+        return g.bin_width * g.depth / (2 * (g.bin_width + g.depth))
+    return half / 2 if _circular(scene) else half
+
+
 def _bin_curves(scene, half: float, bottom: float, height: float) -> tuple[list, float, str]:
     """Janssen's filling and discharge curves over a bin: (curves, p_v at its bottom, note)."""
     phi = scene.bulk.friction_angle_deg
     phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
-    conical = scene.kinematics == "axisymmetric"
-    # hydraulic radius A/U: half-width of a plane bin, D/4 = R/2 of a circular one
-    j = JanssenBin(scene.rho_g, phi, phi_wall, half / 2 if conical else half)
+    j = JanssenBin(scene.rho_g, phi, phi_wall, _hydraulic_radius(scene, half))
     y = np.linspace(bottom, bottom + height, 60)
     z = bottom + height - y
     curves = [
@@ -257,7 +276,7 @@ def reference_curves(scene) -> tuple[list, str]:
         return curves, note + "Flat bottom: no hopper curves."
     phi = scene.bulk.friction_angle_deg
     phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
-    conical = scene.kinematics == "axisymmetric"
+    conical = _circular(scene)
     if isinstance(g, SiloGeometry):
         half, outlet_half, hopper_h, bin_h = (
             g.bin_width / 2,
