@@ -29,8 +29,9 @@ def test_long_captions_fit_both_figures(mpi_tmp_path):
         wall = np.column_stack([heights, 0 * heights, 10 + heights, 8 + heights, 2 + heights])
         assert plots.axis_plot(axis, mpi_tmp_path / "axis.png", CAPTION)
         assert plots.wall_plot(wall, mpi_tmp_path / "wall.png", CAPTION)
-        # with the slip, tau / sigma_n and K columns: two panels under one caption
-        ratios = np.column_stack([0 * heights, 0 * heights, 0 * heights, 0.3 + 0 * heights])
+        # with the slip, y, tau / sigma_n and K columns: two panels under one caption
+        zero = 0 * heights
+        ratios = np.column_stack([zero, zero, zero, zero, 0.3 + zero])
         two = np.column_stack([wall, ratios, 0.5 + 0 * heights])
         assert two.shape[1] == WALL.K + 1
         assert plots.wall_plot(two, mpi_tmp_path / "wall2.png", CAPTION, ratios=(0.36, 0.5))

@@ -130,8 +130,10 @@ def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():
 
 
 def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capfd):
-    # What a user gets: the run, wall.csv with the wall's angle about the axis over the half
-    # turn, cells.vtu with the hexahedra, and the pictures of the section and the slice.
+    # What a user gets: the run, wall.csv with the wall's angle about its section's centre
+    # over the half turn, cells.vtu with the hexahedra, the pictures of the section and the
+    # slice. Caught: the angle about the silo axis in the oblique cone (0-17 deg at its
+    # outlet), the hexahedra written as quadrilaterals.
     pv = pytest.importorskip("pyvista")
     out = mpi_tmp_path / "r"
     args = ["run", "hopper", "--kinematics", "3d", "--eccentricity", "0.5", "--out", str(out)]
@@ -146,9 +148,12 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
         with open(out / "wall.csv") as f:
             rows = list(csv.DictReader(f))
         angles = np.array([float(r["angle_deg"]) for r in rows])
-        assert angles.min() < 10 and angles.max() > 170
-        x, y = (np.array([float(r[k]) for r in rows]) for k in ("x_m", "y_m"))
-        assert np.allclose(np.degrees(np.arctan2(y, x)), angles)
+        assert angles.min() < 15 and angles.max() > 165
+        # about the section's centre: x = e R (1 - z / h) in the cone
+        x, y, z = (np.array([float(r[k]) for r in rows]) for k in ("x_m", "y_m", "height_m"))
+        g = CircularGeometry(**COARSE_HOPPER, eccentricity=0.5)
+        centre = 0.5 * g.top_radius * (1 - z / g.cone_height)
+        assert np.allclose(np.degrees(np.arctan2(y, x - centre)), angles)
         grid = pv.read(str(out / "cells.vtu"))
         assert grid.n_cells == summary["ncells"]
         volume = grid.compute_cell_sizes(length=False, area=False).cell_data["Volume"].sum()

@@ -106,17 +106,20 @@ WALL_COLUMNS = [
 ]
 _W = quantities.WALL
 WALL_KEPT = [_W.height, _W.x, _W.sigma_n, _W.p, _W.tau, _W.slip, _W.friction, _W.K]
-#: In 3D also the wall facet's y and its angle about the silo axis from the x axis (the plane
-#: of the eccentric outlet), degrees.
+#: In 3D also the wall facet's y and its angle from the x axis (the side of an eccentric
+#: outlet) about the centre of its horizontal section (the silo axis in a bin, the centre of
+#: the oblique cone's section in its hopper), degrees.
 WALL_COLUMNS_3D = [*WALL_COLUMNS, "y_m", "angle_deg"]
 
 
 def wall_rows(result: RunResult) -> tuple[list[str], np.ndarray]:
-    """The wall.csv header and rows of a run (the angle about the axis in 3D)."""
+    """The wall.csv header and rows of a run (in 3D with y and the angle about the section)."""
     rows = result.wall[:, WALL_KEPT]
     if result.problem.tagged.mesh.geometry.dim == 2:
         return WALL_COLUMNS, rows
     x, y = result.wall[:, _W.x], result.wall[:, _W.y]
+    centre = getattr(result.scene.geometry, "outlet_centre", None)
+    x = x - centre(result.wall[:, _W.height]) if centre is not None else x
     return WALL_COLUMNS_3D, np.column_stack([rows, y, np.degrees(np.arctan2(y, x))])
 
 

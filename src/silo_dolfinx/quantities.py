@@ -355,7 +355,13 @@ def _owned_corners(mesh) -> np.ndarray:
     if mesh.geometry.dim == 2:
         return _owned_quadrilaterals(mesh)
     n = mesh.topology.index_map(mesh.topology.dim).size_local
-    return mesh.geometry.x[cell_nodes(mesh)[:n, :8][:, HEX_TO_VTK]]
+    x = mesh.geometry.x[cell_nodes(mesh)[:n, :8][:, HEX_TO_VTK]]
+    # VTK wants the bottom face counter-clockwise seen from the top; dolfinx takes either
+    # orientation (the circular silo's O-grid blocks have both): flip the left-handed cells
+    edges = x[:, [1, 3, 4]] - x[:, [0]]
+    left = np.einsum("ci,ci->c", np.cross(edges[:, 0], edges[:, 1]), edges[:, 2]) < 0
+    x[left] = x[left][:, [4, 5, 6, 7, 0, 1, 2, 3]]
+    return x
 
 
 def cell_polygons(problem: SolvedProblem) -> tuple[np.ndarray, np.ndarray]:

@@ -3,9 +3,9 @@
 Reads the runs of ``scripts/studies/eccentric.toml`` (the circular silo, a cylindrical bin over
 a cone, its outlet at several eccentricities e: the outlet centre at x = e R): per run its
 ``summary.json``, ``wall.csv`` (each wall facet's height, angle about the silo axis and normal
-stress sigma_n) and ``cells.vtu`` (the speed per cell). The angle is measured about the silo
-axis from the x axis, the direction of the outlet's offset: 0 deg is the wall nearest the
-outlet. Units: m, kPa, s, degrees.
+stress sigma_n) and ``cells.vtu`` (the speed per cell). The angle is measured from the x
+axis, the direction of the outlet's offset, about the centre of the wall's horizontal section
+(the silo axis in the bin): 0 deg is the side of the outlet. Units: m, kPa, s, degrees.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..meshes.circular import CircularGeometry  # noqa: E402
 from ..tables import markdown_table, read_rows  # noqa: E402
 
 
@@ -29,15 +30,14 @@ def load(sweep: Path) -> list[dict]:
     for row in read_rows(sweep / "sweep.csv"):
         folder = sweep / "runs" / row["run"]
         summary = json.loads((folder / "summary.json").read_text())
-        wall = read_rows(folder / "wall.csv")
+        rows = read_rows(folder / "wall.csv")
+        wall = {k: np.array([float(w[k]) for w in rows]) for k in rows[0]}
+        fields = {k: v for k, v in summary["parameters"]["geometry"].items() if k != "type"}
+        geometry = CircularGeometry(**fields)
+        centre = geometry.outlet_centre(wall["height_m"])  # the angle about the section's centre
+        wall["angle_deg"] = np.degrees(np.arctan2(wall["y_m"], wall["x_m"] - centre))
         runs.append(
-            dict(
-                e=float(row["eccentricity"]),
-                row=row,
-                summary=summary,
-                wall={k: np.array([float(w[k]) for w in wall]) for k in wall[0]},
-                folder=folder,
-            )
+            dict(e=geometry.eccentricity, row=row, summary=summary, wall=wall, folder=folder)
         )
     return sorted(runs, key=lambda r: r["e"])
 
@@ -195,8 +195,9 @@ def report(runs: list[dict], heights: list[float], figures: dict[str, str]) -> s
         "law with the hopper case's material (φ = 25°, wall layer φ_w = 15°, ρ = 150 kg/m³,",
         "inertia off). With the outlet centre at x = e R the cone is oblique: each section is the",
         "centric section moved by e R (1 − z / h_cone). The centric silo is meshed as a quarter,",
-        "the eccentric ones as the half y ≥ 0 (its symmetry plane). The angle is measured about",
-        "the silo axis from the outlet's side (0°) to the far side (180°).",
+        "the eccentric ones as the half y ≥ 0 (its symmetry plane). The angle runs from the",
+        "outlet's side (0°) to the far side (180°) about the centre of the wall's horizontal",
+        "section (the silo axis in the bin).",
         "",
         "## Runs",
         "",
@@ -245,9 +246,9 @@ def report(runs: list[dict], heights: list[float], figures: dict[str, str]) -> s
         "",
         f"- At e = {last:g} the wall pressure round a ring varies by up to "
         f"{100 * in_hopper:.0f} % in the hopper and {100 * in_bin:.1f} % in the bin: the",
-        "  eccentric outlet changes the pressures only in the cone, lowest on the wall the outlet",
-        "  lies against (0–5°) and highest beside it or on the far side; the bin above flows as",
-        "  a whole and its pressure stays round-symmetric. The flow channel of the model stays in",
+        "  eccentric outlet changes the pressures only in the cone, where they are lowest on the",
+        "  outlet's side and highest on the far side (the angles in the table); the bin above",
+        "  flows as a whole and its pressure stays round-symmetric. The flow channel stays in",
         "  the cone (figure above): it never reaches the bin wall, which is the load case of",
         "  EN 1991-4's eccentric discharge.",
         "- The runs are at refinement 1 (the largest 3D mesh with its bar that runs in minutes),",
