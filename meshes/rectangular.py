@@ -12,25 +12,16 @@ sloping and vertical walls and the end wall).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from mpi4py import MPI
 
-import gmsh
 import numpy as np
 
 from ..errors import RangeError
 from . import checks
-from .groups import (
-    GmshSession,
-    TaggedMesh,
-    facets_by_position,
-    from_gmsh_model,
-    set_order,
-    upright_rules,
-)
-from .profile import profile_geometry
+from .extrude import extrude_profile, name_faces
+from .groups import TaggedMesh, upright_rules
 from .silo import SiloGeometry
 
 #: Facet groups of the quarter box, tagged in this order from 1.
@@ -85,34 +76,19 @@ def _layers(n: int, grading: float) -> list[float]:
 def build_rectangular(geometry: RectangularGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the quarter box with gmsh on rank 0, distribute it and name its faces."""
     p = geometry.profile()
-    half, t, r = geometry.depth / 2, geometry.layer_thickness, geometry.refinement
-    with GmshSession(comm) as active:
-        if active:
-            blocks, _ = profile_geometry(p)
-            geo, model = gmsh.model.geo, gmsh.model
-            surfaces = [(2, s) for tags in blocks.values() for s in tags]
-            geo.rotate(surfaces, 0, 0, 0, 1, 0, 0, math.pi / 2)  # (x, y, 0) -> (x, 0, y)
-            volumes = {"bulk": [], "wall_layer": []}
-            n, heights = geometry.n_depth * r, _layers(geometry.n_depth * r, p.column_grading)
-            for name, tags in blocks.items():
-                for s in tags:  # the bulk depth, then the end wall's layer
-                    out = geo.extrude([(2, s)], 0, half - t, 0, [1] * n, heights, recombine=True)
-                    volumes[name] += [tag for dim, tag in out if dim == 3]
-                    end = [(dim, tag) for dim, tag in out if dim == 2][:1]
-                    out = geo.extrude(end, 0, t, 0, [p.layer_rows], recombine=True)
-                    volumes["wall_layer"] += [tag for dim, tag in out if dim == 3]
-            geo.synchronize()
-            for name, tags in volumes.items():
-                model.setPhysicalName(3, model.addPhysicalGroup(3, tags), name)
-            model.mesh.generate(3)
-            set_order(p.order)
-        tagged = from_gmsh_model(comm, gdim=3)
-    mesh = tagged.mesh
+    half, t, n = (
+        geometry.depth / 2,
+        geometry.layer_thickness,
+        geometry.n_depth * geometry.refinement,
+    )
+    stages = [  # the bulk depth, then the end wall's layer
+        (half - t, n, _layers(n, p.column_grading), None),
+        (t, p.layer_rows, None, "wall_layer"),
+    ]
+    tagged = extrude_profile(p, comm, stages)
     tol = 1e-9 * max(geometry.height, geometry.depth, 1.0)
-    facet_tags, facet_groups = facets_by_position(
-        mesh,
+    return name_faces(
+        tagged,
         RECTANGULAR_FACETS,
         (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(geometry.height, tol)),
     )
-    groups = {n: g for n, g in tagged.groups.items() if g[0] == mesh.topology.dim}
-    return TaggedMesh(mesh, tagged.cell_tags, facet_tags, {**groups, **facet_groups})

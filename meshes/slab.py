@@ -10,24 +10,15 @@ symmetry plane), ``outlet`` (z = 0), ``top`` (z = height) and ``wall`` (the rest
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 from mpi4py import MPI
 
-import gmsh
 import numpy as np
 
 from . import checks
-from .groups import (
-    GmshSession,
-    TaggedMesh,
-    facets_by_position,
-    from_gmsh_model,
-    set_order,
-    upright_rules,
-)
-from .profile import profile_geometry
+from .extrude import extrude_profile, name_faces
+from .groups import TaggedMesh, upright_rules
 from .silo import SiloGeometry
 
 #: Facet groups of the slab, tagged in this order from 1.
@@ -70,40 +61,16 @@ class SlabGeometry(SiloGeometry):
 
 def build_slab(geometry: SlabGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the slab with gmsh on rank 0, distribute it and name its faces by position."""
-    p = geometry.profile()
-    with GmshSession(comm) as active:
-        if active:
-            blocks, _ = profile_geometry(p)
-            geo, model = gmsh.model.geo, gmsh.model
-            surfaces = [(2, s) for tags in blocks.values() for s in tags]
-            geo.rotate(surfaces, 0, 0, 0, 1, 0, 0, math.pi / 2)  # (x, y, 0) -> (x, 0, y)
-            volumes = {}
-            for name, tags in blocks.items():
-                out = geo.extrude(
-                    [(2, s) for s in tags], 0, geometry.depth, 0, [geometry.n_depth], recombine=True
-                )
-                volumes[name] = [tag for dim, tag in out if dim == 3]
-            geo.synchronize()
-            for name, tags in volumes.items():
-                model.setPhysicalName(3, model.addPhysicalGroup(3, tags), name)
-            model.mesh.generate(3)
-            set_order(p.order)
-        tagged = from_gmsh_model(comm, gdim=3)
-    return _name_faces(tagged, geometry)
-
-
-def _name_faces(tagged: TaggedMesh, geometry: SlabGeometry) -> TaggedMesh:
-    """Tag the boundary faces of the slab by position (:data:`SLAB_FACETS`)."""
-    mesh = tagged.mesh
+    tagged = extrude_profile(
+        geometry.profile(), comm, [(geometry.depth, geometry.n_depth, None, None)]
+    )
     tol = 1e-9 * max(geometry.height, geometry.depth, 1.0)
-    depth, height = geometry.depth, geometry.height
-    facet_tags, facet_groups = facets_by_position(
-        mesh,
+    depth = geometry.depth
+    return name_faces(
+        tagged,
         SLAB_FACETS,
         (
             ("side", lambda m: (np.abs(m[:, 1]) < tol) | (np.abs(m[:, 1] - depth) < tol)),
-            *upright_rules(height, tol),
+            *upright_rules(geometry.height, tol),
         ),
     )
-    groups = {n: g for n, g in tagged.groups.items() if g[0] == mesh.topology.dim}
-    return TaggedMesh(mesh, tagged.cell_tags, facet_tags, {**groups, **facet_groups})
