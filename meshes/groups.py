@@ -124,15 +124,20 @@ def from_gmsh_model(comm: MPI.Comm, rank: int = 0, gdim: int = 2) -> TaggedMesh:
 
 #: gmsh element types of the supported cells: 4-node and 9-node quadrilaterals.
 QUADRILATERALS = (3, 10)
+#: ... and in 3D 8-node and 27-node hexahedra.
+HEXAHEDRA = (5, 12)
 
 
-def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
-    """Read a user's gmsh ``.msh`` file (first or second order quadrilaterals).
+def read_msh(path: str | Path, comm: MPI.Comm, gdim: int = 2) -> TaggedMesh:
+    """Read a user's gmsh ``.msh`` file: quadrilaterals (``gdim`` 2) or hexahedra (3).
 
     Raises:
         FileNotFoundError: if ``path`` does not exist (raised on every rank).
-        ValueError: if gmsh cannot read it, or it holds no 2D cells (raised on every rank).
+        ValueError: if gmsh cannot read it, or it holds no cells of the supported kind of
+            that dimension (raised on every rank).
     """
+    kinds = QUADRILATERALS if gdim == 2 else HEXAHEDRA
+    wanted = "4- and 9-node quadrilaterals" if gdim == 2 else "8- and 27-node hexahedra"
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {str(path)!r} (--mesh) does not exist")
@@ -143,21 +148,24 @@ def read_msh(path: str | Path, comm: MPI.Comm) -> TaggedMesh:
         if active:
             try:
                 gmsh.open(str(path))
-                types = [int(t) for t in gmsh.model.mesh.getElements(2)[0]]
+                types = [int(t) for t in gmsh.model.mesh.getElements(gdim)[0]]
                 names = [gmsh.model.mesh.getElementProperties(t)[0] for t in types]
-                if not types:
-                    problem = "it holds no 2D cells"
-                elif any(t not in QUADRILATERALS for t in types):
+                if gdim == 2 and len(gmsh.model.mesh.getElements(3)[0]):
+                    problem = "it holds 3D cells (a 3D mesh needs --kinematics 3d)"
+                elif not types:
+                    other = "a 3D mesh needs --kinematics 3d" if gdim == 2 else "3D needs hexahedra"
+                    problem = f"it holds no {gdim}D cells ({other})"
+                elif any(t not in kinds for t in types):
                     problem = (
-                        f"it holds {', '.join(names)} cells; supported: 4- and 9-node "
-                        "quadrilaterals only (recombine the mesh, e.g. Mesh.RecombineAll = 1)"
+                        f"it holds {', '.join(names)} cells; supported: {wanted} only "
+                        "(recombine the mesh, e.g. Mesh.RecombineAll = 1, transfinite in 3D)"
                     )
             except Exception as exc:  # noqa: BLE001 - reported on every rank below
                 problem = f"gmsh cannot read it ({exc})"
     problem = comm.bcast(problem, root=0)
     if problem is not None:
         raise ValueError(f"mesh file {str(path)!r} (--mesh): {problem}")
-    data = gmshio.read_from_msh(str(path), comm, 0, gdim=2)
+    data = gmshio.read_from_msh(str(path), comm, 0, gdim=gdim)
     groups = {name: (int(g.dim), int(g.tag)) for name, g in data.physical_groups.items()}
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, groups)
 

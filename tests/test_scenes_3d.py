@@ -186,3 +186,68 @@ def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
         assert not out.exists()
         if COMM.rank == 0:
             assert text in capsys.readouterr().err
+
+
+def _write_box_msh(path, groups: tuple[str, ...], x0: float = 0.0) -> None:
+    """A quarter duct 1 x 1 x 2 m in 8-node hexahedra: symmetry planes x = x0 and y = 0."""
+    import gmsh
+
+    if COMM.rank == 0:
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        geo = gmsh.model.geo
+        corners = [geo.addPoint(x0 + x, y, 0) for x, y in ((0, 0), (1, 0), (1, 1), (0, 1))]
+        lines = [geo.addLine(corners[i], corners[(i + 1) % 4]) for i in range(4)]
+        for line in lines:
+            geo.mesh.setTransfiniteCurve(line, 4)
+        square = geo.addPlaneSurface([geo.addCurveLoop(lines)])
+        geo.mesh.setTransfiniteSurface(square)
+        geo.mesh.setRecombine(2, square)
+        out = geo.extrude([(2, square)], 0, 0, 2, [4], recombine=True)
+        geo.synchronize()
+        volume = [t for d, t in out if d == 3]
+        gmsh.model.setPhysicalName(3, gmsh.model.addPhysicalGroup(3, volume), "bulk")
+        faces: dict[str, list[int]] = {}
+        for _, tag in gmsh.model.getBoundary([(3, v) for v in volume], oriented=False):
+            _, _, low, high_x, high_y, high = gmsh.model.getBoundingBox(2, tag)
+            at = {"outlet": high < 1e-6, "top": low > 2 - 1e-6, "axis": high_x < x0 + 1e-6}
+            at["side"] = high_y < 1e-6
+            name = next((k for k, v in at.items() if v), "wall")
+            faces.setdefault(name, []).append(tag)
+        for name in groups:
+            gmsh.model.setPhysicalName(2, gmsh.model.addPhysicalGroup(2, faces[name]), name)
+        gmsh.model.mesh.generate(3)
+        gmsh.write(str(path))
+        gmsh.finalize()
+    COMM.Barrier()
+
+
+def test_a_users_hexahedral_mesh_runs_with_its_symmetry_planes(mpi_tmp_path):
+    # A user's 3D mesh with the 2D group names: a quarter duct (planes axis x = 0, side
+    # y = 0), Newtonian, no slip on the outer walls. The whole duct's discharge is 4 times the
+    # quarter's outlet flux and equals the top's inflow. Caught: a user mesh read as 2D, its
+    # symmetry planes without their factor 2 each, a plane off x = 0 taken as a symmetry plane.
+    from dolfinx import fem
+
+    from silo_dolfinx.materials import Newtonian
+    from silo_dolfinx.scene import Numerics, Scene
+
+    path = mpi_tmp_path / "box.msh"
+    _write_box_msh(path, ("axis", "side", "wall", "top", "outlet"))
+    scene = Scene("user", "3d", path, Newtonian(1.0), numerics=Numerics(max_iterations=5))
+    result = run(scene, COMM)
+    assert result.solve.converged and result.problem.tagged.num_cells == 36
+    n = ufl.FacetNormal(result.problem.tagged.mesh)
+    ds = ufl.Measure("ds", subdomain_data=result.problem.tagged.facet_tags)
+    outlet = ds(result.problem.tagged.groups["outlet"][1])
+    raw = COMM.allreduce(fem.assemble_scalar(fem.form(ufl.dot(result.problem.u, n) * outlet)))
+    assert result.qoi["discharge"] == pytest.approx(4 * raw, rel=1e-12) and raw > 0
+    assert result.qoi["discharge"] == pytest.approx(result.top_flux, rel=1e-5)
+    assert result.qoi["axis_velocity_outlet_m_s"] > 0  # on the line x = y = 0
+    # a symmetry plane off x = 0, and a 3D mesh in a plane scene, are refused naming --mesh
+    off = mpi_tmp_path / "off.msh"
+    _write_box_msh(off, ("axis", "side", "wall", "top", "outlet"), x0=0.5)
+    with pytest.raises(ValueError, match="--mesh: in a 3D scene the 'axis' group"):
+        run(Scene("user", "3d", off, Newtonian(1.0)), COMM)
+    with pytest.raises(ValueError, match="--mesh.*3D cells .a 3D mesh needs --kinematics 3d"):
+        run(Scene("user", "plane", path, Newtonian(1.0)), COMM)

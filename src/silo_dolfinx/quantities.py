@@ -262,15 +262,17 @@ def boundary_flux(problem: SolvedProblem, group: str) -> float:
 
     Plane: 2 * int u.n ds (both halves, per unit depth), m^2/s. Axisymmetric: 2 pi int u.n r ds,
     m^3/s. 3D: the geometry's ``flux_factor`` times int u.n ds (the circular silo's quarter
-    times 4, m^3/s; the slab's half times 2 per unit depth, m^2/s, as the plane silo).
+    times 4, m^3/s; the slab's half times 2 per unit depth, m^2/s, as the plane silo); a
+    user's mesh: 2 per symmetry plane it has (``axis`` x = 0, ``side`` y = 0), m^3/s.
     """
     mesh = problem.tagged.mesh
     (dim, tag) = problem.tagged.groups[group]
     ds = ufl.Measure("ds", domain=mesh, subdomain_data=problem.tagged.facet_tags)(tag)
     n = ufl.FacetNormal(mesh)
     w = problem.kin.weight(mesh)
-    if mesh.geometry.dim == 3:
-        factor = problem.scene.geometry.flux_factor
+    if mesh.geometry.dim == 3:  # a user's mesh: each symmetry plane halves the body
+        planes = problem.tagged.has("axis") + problem.tagged.has("side")
+        factor = getattr(problem.scene.geometry, "flux_factor", 2.0**planes)
     else:
         factor = 2 * math.pi if problem.kin.axisymmetric else 2.0
     local = fem.assemble_scalar(fem.form(ufl.inner(problem.u, n) * w * ds))

@@ -119,7 +119,7 @@ def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
         return build_channel(g, comm)
     if isinstance(g, FlatSiloGeometry):
         return build_flat(g, comm)
-    return read_msh(Path(g), comm)
+    return read_msh(Path(g), comm, 3 if scene.kinematics == "3d" else 2)
 
 
 def check_axis(tagged: TaggedMesh, scene: Scene) -> None:
@@ -127,6 +127,10 @@ def check_axis(tagged: TaggedMesh, scene: Scene) -> None:
 
     Raises ValueError on every rank (collective) otherwise.
     """
+    if scene.kinematics == "3d":  # a user's mesh: its planes (ours are named by position)
+        if isinstance(scene.geometry, str | Path):
+            _check_planes(tagged)
+        return
     if scene.kinematics != "axisymmetric" or "axis" not in tagged.groups:
         return
     mesh, comm = tagged.mesh, tagged.mesh.comm
@@ -144,6 +148,23 @@ def check_axis(tagged: TaggedMesh, scene: Scene) -> None:
             f"mesh in x >= 0; its axis reaches |x| = {on_axis:.4g} m and the mesh x = "
             f"{lowest:.4g} m"
         )
+
+
+def _check_planes(tagged: TaggedMesh) -> None:
+    """3D: the symmetry planes ``axis`` and ``side`` must lie on x = 0 and y = 0 (collective)."""
+    mesh, comm = tagged.mesh, tagged.mesh.comm
+    extent = comm.allreduce(float(np.abs(mesh.geometry.x).max(initial=0.0)), op=MPI.MAX)
+    for name, axis in (("axis", 0), ("side", 1)):
+        if name not in tagged.groups:
+            continue
+        facets = tagged.facets(name)
+        nodes = dolfinx.mesh.entities_to_geometry(mesh, mesh.topology.dim - 1, facets).reshape(-1)
+        off = comm.allreduce(float(np.abs(mesh.geometry.x[nodes, axis]).max(initial=0.0)), MPI.MAX)
+        if off > 1e-9 * max(extent, 1.0):
+            raise ValueError(
+                f"--mesh: in a 3D scene the '{name}' group is a symmetry plane and must lie on "
+                f"{'xy'[axis]} = 0; it reaches |{'xy'[axis]}| = {off:.4g} m"
+            )
 
 
 def run(
