@@ -20,8 +20,8 @@ from silo_dolfinx.meshes.rectangular import RectangularGeometry
 from silo_dolfinx.simulation import build_mesh, run
 
 COMM = MPI.COMM_WORLD
-#: A coarse hopper: 4 bulk columns (a core of 2), 5 rows.
-COARSE_HOPPER = dict(n_across=4, n_hopper=5)
+#: A coarse hopper: 3 bulk columns (a core of 1), 4 rows.
+COARSE_HOPPER = dict(n_across=3, n_hopper=4)
 #: A coarse plane silo profile, and its box 4 layers deep.
 COARSE_SILO = dict(n_across=4, n_hopper=3, n_bin=4, n_depth=4)
 
@@ -137,7 +137,7 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
     pv = pytest.importorskip("pyvista")
     out = mpi_tmp_path / "r"
     args = ["run", "hopper", "--kinematics", "3d", "--eccentricity", "0.5", "--out", str(out)]
-    args += ["--n-across", "4", "--n-hopper", "5", "--outputs", "csv,summary,fields"]
+    args += ["--n-across", "3", "--n-hopper", "4", "--outputs", "csv,summary,fields"]
     assert cli_main(args) == 0
     if COMM.rank == 0:
         summary = json.loads((out / "summary.json").read_text())
@@ -157,10 +157,13 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
         grid = pv.read(str(out / "cells.vtu"))
         assert grid.n_cells == summary["ncells"]
         volume = grid.compute_cell_sizes(length=False, area=False).cell_data["Volume"].sum()
-        g = CircularGeometry(**COARSE_HOPPER)
-        cone = math.pi / 2 * g.cone_height / 3
+        # the wall is a regular polygon of 8 n_core sides (n_core = 1), its sections similar:
+        # the half of a polygonal frustum, whatever the shear (all cells right-handed)
+        g, sides = CircularGeometry(**COARSE_HOPPER), 8
+        polygon = sides / 2 * math.sin(2 * math.pi / sides)  # area over radius^2
         r0, r1 = g.outlet_radius, g.top_radius
-        assert volume == pytest.approx(cone * (r0**2 + r0 * r1 + r1**2), rel=0.05)  # polygons
+        frustum = polygon / 2 * g.cone_height / 3 * (r0**2 + r0 * r1 + r1**2)
+        assert volume == pytest.approx(frustum, rel=1e-9)
         assert grid.cell_data["mu"].min() > 0 and grid.cell_data["u"].shape[1] == 3
     COMM.Barrier()
     capfd.readouterr()

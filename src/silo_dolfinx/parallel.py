@@ -2,10 +2,33 @@
 
 from __future__ import annotations
 
+import gc
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from mpi4py import MPI
+from petsc4py import PETSc
+
+
+def run_comms(result) -> list[MPI.Comm]:
+    """The communicators of a run's PETSc objects: the run's and its mesh's own duplicate."""
+    comms = (result.problem.comm, result.problem.tagged.mesh.comm)
+    return list({id(c): c for c in comms}.values())
+
+
+def release_petsc(comms: Sequence[MPI.Comm]) -> None:
+    """Destroy the PETSc objects that dropped runs left on ``comms`` (collective on each).
+
+    petsc4py defers the destruction of a parallel object to ``PETSc.garbage_cleanup`` on its
+    communicator, and dolfinx gives every mesh its own duplicate: without this a sweep keeps
+    its earlier runs' matrices and factors (measured on 2 ranks: a 3D sweep of 272k-unknown
+    runs, 5.2 GB per rank in a fresh process, reached 12.3 GB at its fourth run and ran out of
+    memory; four 3D runs of 13k unknowns with their error bars peak at 1.28 GB per rank
+    without, 0.60 GB with). Call it after the last reference to the runs is gone.
+    """
+    gc.collect()
+    for comm in comms:
+        PETSc.garbage_cleanup(comm)
 
 
 def check_ranks_per_run(comm: MPI.Comm, ranks_per_run: int) -> None:

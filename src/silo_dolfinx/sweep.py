@@ -22,7 +22,7 @@ from mpi4py import MPI
 from .companions import run_with_error_bar
 from .errors import SolverError
 from .io import write_results
-from .parallel import check_ranks_per_run, map_runs
+from .parallel import check_ranks_per_run, map_runs, release_petsc, run_comms
 from .simulation import error_bar_row, quiet_progress, run_row
 from .study_file import Run, Study, StudyFileError
 from .tables import write_rows
@@ -110,7 +110,9 @@ def run_one(r: Run, comm: MPI.Comm, out: Path, study: Study) -> dict:
         result = run_with_error_bar(r.scene, comm, study.error_bar)
         row = _row(result, r, time.perf_counter() - tic)
         write_results(result, folder, study.outputs)
+        comms = run_comms(result)
         del result
+        release_petsc(comms)  # else each run's factors stay until the sweep ends
     except Exception as exc:  # noqa: BLE001 - a failed run is a row; the other groups go on
         kind = "error" if isinstance(exc, SolverError | ValueError) else UNEXPECTED
         row = {
