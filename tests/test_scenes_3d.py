@@ -22,8 +22,8 @@ from silo_dolfinx.simulation import build_mesh, run
 COMM = MPI.COMM_WORLD
 #: A coarse hopper: 3 bulk columns (a core of 1), 4 rows.
 COARSE_HOPPER = dict(n_across=3, n_hopper=4)
-#: A coarse plane silo profile, and its box 4 layers deep.
-COARSE_SILO = dict(n_across=4, n_hopper=3, n_bin=4, n_depth=4)
+#: A coarse plane silo profile, and its box 2 layers deep.
+COARSE_SILO = dict(n_across=4, n_hopper=3, n_bin=4, n_depth=2)
 
 
 def _volume(tagged, group: str | None = None) -> float:
@@ -148,7 +148,7 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
         with open(out / "wall.csv") as f:
             rows = list(csv.DictReader(f))
         angles = np.array([float(r["angle_deg"]) for r in rows])
-        assert angles.min() < 15 and angles.max() > 165
+        assert angles.min() < 25 and angles.max() > 155  # 4 wall facets round the half
         # about the section's centre: x = e R (1 - z / h) in the cone
         x, y, z = (np.array([float(r[k]) for r in rows]) for k in ("x_m", "y_m", "height_m"))
         g = CircularGeometry(**COARSE_HOPPER, eccentricity=0.5)

@@ -203,7 +203,9 @@ BYTES_PER_UNKNOWN = 5.5e3
 UNKNOWNS_PER_CELL = 12.0
 #: In 3D (MUMPS LU on hexahedra, docs/bench/bench_3d.md): 30 kB per unknown over 2 ranks at
 #: 1.4e5 unknowns, growing as unknowns^0.35 (the fill of nested dissection); Q2 x P1disc has
-#: about 30 unknowns per cell (the circular silo: 198 503 on 6 656 cells).
+#: about 30 unknowns per cell (the circular silo: 198 503 on 6 656 cells). Checked on the
+#: eccentric circular silo of 9 216 cells: 272 229 unknowns, 5.2 GB peak per rank measured,
+#: 10.5 GB estimated over both.
 BYTES_PER_UNKNOWN_3D = 30e3
 UNKNOWNS_3D_MEASURED = 1.4e5
 MEMORY_GROWTH_3D = 0.35
