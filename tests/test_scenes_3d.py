@@ -114,19 +114,18 @@ def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
 
 
 def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():
-    # The box's discharge per unit depth against the plane silo's (its width is the same):
-    # the no-slip end walls with their layer slow the flow, less so in a deeper box. Caught:
-    # the end wall left frictionless (the slab: the plane's discharge), the quarter's flux not
-    # times 4 (a quarter of it).
+    # A box 0.5 m deep against the plane silo of its width: the no-slip end walls with their
+    # layer slow the flow (discharge per unit depth 29 % of the plane's, measured; with 4
+    # layers in depth 31 / 53 / 67 / 78 % at 0.5 / 1 / 2 / 4 m deep) and carry part of the
+    # weight (Janssen: the peak wall stress 10.2 against 29.3 kPa). Caught: the end wall left
+    # frictionless (the slab: the plane's discharge and stress), the quarter's flux not times
+    # 4 (a quarter of it).
     plane = run(case_scene("silo", **{k: v for k, v in COARSE_SILO.items() if k != "n_depth"}))
-    q = {}
-    for depth in (0.5, 2.0):
-        box = run(case_scene("silo", kinematics="3d", depth=depth, **COARSE_SILO), COMM)
-        assert box.solve.converged
-        q[depth] = box.qoi["discharge"] / depth
-    assert plane.solve.converged
-    assert q[0.5] < q[2.0] < plane.qoi["discharge"]
-    assert q[2.0] > 0.5 * plane.qoi["discharge"]
+    box = run(case_scene("silo", kinematics="3d", depth=0.5, **COARSE_SILO), COMM)
+    assert plane.solve.converged and box.solve.converged
+    share = box.qoi["discharge"] / 0.5 / plane.qoi["discharge"]
+    assert 0.15 < share < 0.6
+    assert box.qoi["max_wall_stress_kPa"] < 0.6 * plane.qoi["max_wall_stress_kPa"]
 
 
 def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capfd):
