@@ -175,13 +175,15 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
 def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
     # --eccentricity without --kinematics 3d, the flat case in 3D, and a 3D run whose memory
     # estimate (30 kB per unknown, growing) exceeds the machine's while the 2D estimate of the
-    # same cell count would pass. Caught: a 3D option silently ignored; the 2D estimate in 3D.
+    # same cell count would pass; mu(I), whose regularisation is not derived in 3D (it raised
+    # an AttributeError there). Caught: a 3D option silently ignored; the 2D estimate in 3D.
     out = mpi_tmp_path / "r"
     cases = [
         (["hopper", "--eccentricity", "0.3"], "--eccentricity: a parameter of the 3D scene"),
         (["flat", "--kinematics", "3d"], "--kinematics = '3d' is out of range"),
         (["hopper", "--kinematics", "3d", "--eccentricity", "0.95"], "< 1 - outlet_radius / R"),
         (["hopper", "--kinematics", "3d", "--refinement", "4"], "--refinement 4 gives about"),
+        (["hopper", "--kinematics", "3d", "--law", "mu-i"], "axisymmetric with --law mu-i"),
     ]
     for args, text in cases:
         assert cli_main(["run", *args, "--out", str(out)]) == 2

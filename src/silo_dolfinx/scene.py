@@ -246,6 +246,15 @@ class Scene:
             raise TypeError(f"wall must be a Material, got {self.wall!r}")
         for material in (self.bulk, self.wall or self.bulk):
             material.check_guards(self.inertia)
+            allowed = getattr(type(material), "SCENE_KINEMATICS", KINDS)
+            if self.kinematics not in allowed:
+                law = type(material).LAWS[0] if getattr(type(material), "LAWS", ()) else ""
+                raise RangeError(
+                    "kinematics",
+                    self.kinematics,
+                    f"{' or '.join(allowed)} with --law {law} (its regularisation is derived "
+                    "for those)",
+                )
         bad = sorted(set(self.prescribed) - set(FACET_GROUPS) | set(self.prescribed) & {"wall"})
         if bad:
             allowed = sorted(set(FACET_GROUPS) - {"wall"})

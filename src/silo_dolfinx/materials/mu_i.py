@@ -150,6 +150,8 @@ class MuI(Material):
     """
 
     LAWS: ClassVar[tuple[str, ...]] = ("mu-i",)
+    #: The kinematics its low-I regularisation is derived for (not yet 3D).
+    SCENE_KINEMATICS: ClassVar[tuple[str, ...]] = KINEMATICS
     WALL_FIELDS: ClassVar[tuple[str, ...]] = ("mu_s", "mu_2")
     #: A smooth viscosity floor of 1e-5 kPa s reached by continuation (the discharge is then
     #: within 0.3 % of its limit for a vanishing floor: docs/design/beverloo.md), a rate floor
