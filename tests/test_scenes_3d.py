@@ -255,3 +255,23 @@ def test_a_users_hexahedral_mesh_runs_with_its_symmetry_planes(mpi_tmp_path):
         run(Scene("user", "3d", off, Newtonian(1.0)), COMM)
     with pytest.raises(ValueError, match="--mesh.*3D cells .a 3D mesh needs --kinematics 3d"):
         run(Scene("user", "plane", path, Newtonian(1.0)), COMM)
+
+
+def test_a_study_with_a_run_too_large_for_the_machine_is_refused(mpi_tmp_path, capsys):
+    # The sweep checks every run's memory estimate before any mesh, naming the run: a 3D
+    # quarter circle at r = 4 (1.6e6 unknowns, about 112 GB) beside one of r = 1. Caught: a
+    # sweep that starts and is killed for memory at its large run, hours later.
+    study = mpi_tmp_path / "big.toml"
+    if COMM.rank == 0:
+        study.write_text(
+            '[study]\nname = "big"\ncase = "hopper"\n[fixed]\nkinematics = "3d"\n'
+            "[grid]\nrefinement = [1, 4]\n"
+        )
+    COMM.Barrier()
+    out = mpi_tmp_path / "sweep"
+    assert cli_main(["sweep", str(study), "--out", str(out)]) == 2
+    assert not out.exists()
+    if COMM.rank == 0:
+        err = capsys.readouterr().err
+        assert "study run 0001_refinement=4: --refinement 4 gives about" in err
+        assert "--allow-large" in err

@@ -55,6 +55,12 @@ def parser() -> argparse.ArgumentParser:
     sweep.add_argument(
         "--ranks-per-run", type=int, default=1, help="MPI ranks per run (must divide the ranks)"
     )
+    sweep.add_argument(
+        "--allow-large",
+        action="store_true",
+        help="run even if a run's estimated memory (times the runs solved at once) exceeds 80 %% "
+        "of this machine's",
+    )
     show = sub.add_parser("show", help="render a results folder's fields to PNG (off-screen)")
     show.add_argument("results", type=Path, help="a results folder written by 'run'")
     run = sub.add_parser("run", help="solve a silo, hopper or flat scene and write its results")
@@ -223,23 +229,27 @@ def estimate_memory(geometry) -> tuple[float, float]:
     return unknowns, BYTES_PER_UNKNOWN * unknowns
 
 
-def check_size(geometry, allow_large: bool = False) -> None:
+def check_size(geometry, allow_large: bool = False, at_once: int = 1, what: str = "") -> None:
     """Refuse a built-in geometry whose estimated memory exceeds 80 % of this machine's.
 
     The estimate (:func:`estimate_memory`, measured): in 2D about 12 unknowns per cell and
     5.5 kB per unknown over all ranks; in 3D about 30 unknowns per cell and 30 kB per unknown,
-    growing with the size. A user mesh (a path) is not estimated.
+    growing with the size; times ``at_once``, the runs a sweep solves at the same time. A user
+    mesh (a path) is not estimated. ``what`` names the run in the message (a sweep's).
     """
     if not hasattr(geometry, "num_cells"):
         return
     cells = geometry.num_cells
     unknowns, need = estimate_memory(geometry)
+    need *= at_once
     have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     if need > 0.8 * have and not allow_large:
+        times = f" ({at_once} runs at once)" if at_once > 1 else ""
         raise ValueError(
-            f"--refinement {geometry.refinement} gives about {cells:.3g} cells and "
-            f"{unknowns:.3g} unknowns, an estimated {need / 1e9:.3g} GB of memory; this machine "
-            f"has {have / 1e9:.3g} GB. Use a smaller --refinement, or --allow-large to try anyway"
+            f"{what}--refinement {geometry.refinement} gives about {cells:.3g} cells and "
+            f"{unknowns:.3g} unknowns, an estimated {need / 1e9:.3g} GB of memory{times}; this "
+            f"machine has {have / 1e9:.3g} GB. Use a smaller --refinement, or --allow-large to "
+            "try anyway"
         )
 
 
@@ -262,6 +272,12 @@ def _sweep(args, comm) -> int:
     try:
         study = read_study(args.study)  # every scene validated, no mesh built
     except StudyFileError as exc:
+        return _error(comm, str(exc))
+    at_once = max(1, comm.size // max(args.ranks_per_run, 1))  # the groups solving together
+    try:
+        for r in study.runs:
+            check_size(r.scene.geometry, args.allow_large, at_once, f"study run {r.name}: ")
+    except ValueError as exc:
         return _error(comm, str(exc))
     from .sweep import run_study
 
