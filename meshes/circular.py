@@ -96,6 +96,10 @@ class CircularGeometry(HopperGeometry):
         """Total height, m."""
         return self.cone_height + self.bin_height
 
+    def wall_angle_deg(self, x, y, z) -> np.ndarray:
+        """Angle of wall points from the x axis about their section's centre, degrees."""
+        return np.degrees(np.arctan2(y, np.asarray(x) - self.outlet_centre(z)))
+
     @property
     def flux_factor(self) -> float:
         """The whole silo's flux over the meshed part's: 4 (a quarter) or 2 (a half)."""

@@ -141,9 +141,9 @@ def case_scene(case: str, geometry=None, **overrides) -> Scene:
     kinematics = overrides.get("kinematics", c.kinematics)
     geometry_class = c.geometry_class(kinematics)
     geo_keys = {f.name for f in dataclasses.fields(geometry_class)}
-    flat = sorted(set(overrides) & set(c.only_3d()) - geo_keys)
-    if flat:
-        flags = ", ".join("--" + k.replace("_", "-") for k in flat)
+    misplaced = sorted(set(overrides) & set(c.only_3d()) - geo_keys)
+    if misplaced:
+        flags = ", ".join("--" + k.replace("_", "-") for k in misplaced)
         raise ValueError(f"{flags}: a parameter of the 3D scene (--kinematics 3d) only")
     mine = set(material_keys(cls))
     known = mine | set(SCENE_KEYS) | set(REGULARISATION_KEYS) | set(NUMERICS_KEYS)

@@ -21,7 +21,7 @@ from petsc4py import PETSc
 import dolfinx
 import numpy as np
 
-from . import __version__, plots, quantities, show
+from . import __version__, cell_fields, plots, quantities, show
 from .outdir import MARKER, OUTPUTS, PARTIAL, check_outputs, partial_folder, replaceable
 from .simulation import RunResult
 from .standards import lateral_pressure_ratio, reference_curves
@@ -117,10 +117,10 @@ def wall_rows(result: RunResult) -> tuple[list[str], np.ndarray]:
     rows = result.wall[:, WALL_KEPT]
     if result.problem.tagged.mesh.geometry.dim == 2:
         return WALL_COLUMNS, rows
-    x, y = result.wall[:, _W.x], result.wall[:, _W.y]
-    centre = getattr(result.scene.geometry, "outlet_centre", None)
-    x = x - centre(result.wall[:, _W.height]) if centre is not None else x
-    return WALL_COLUMNS_3D, np.column_stack([rows, y, np.degrees(np.arctan2(y, x))])
+    x, y, z = (result.wall[:, k] for k in (_W.x, _W.y, _W.height))
+    angle = getattr(result.scene.geometry, "wall_angle_deg", None)
+    degrees = angle(x, y, z) if angle is not None else np.degrees(np.arctan2(y, x))
+    return WALL_COLUMNS_3D, np.column_stack([rows, y, degrees])
 
 
 def _blank_nan(rows: np.ndarray) -> list[list]:
@@ -198,7 +198,7 @@ def write_results(result: RunResult, out: str | Path, outputs: tuple[str, ...] =
 
 def _write_fields(result: RunResult, folder: Path) -> None:
     pb = result.problem
-    fields = quantities.cell_fields(pb, result.ellipticity)  # collective
+    fields = cell_fields.cell_fields(pb, result.ellipticity)  # collective
     if pb.comm.rank == 0:
         show.write_vtu(fields, folder / show.VTU)
     with dolfinx.io.VTXWriter(pb.comm, folder / "u.bp", [pb.u], engine="BP4") as vtx:

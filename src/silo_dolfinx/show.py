@@ -26,7 +26,7 @@ PICTURES = {
 
 
 def write_vtu(fields: dict[str, np.ndarray], path: Path) -> None:
-    """Write the gathered cell fields (:func:`silo_dolfinx.quantities.cell_fields`)."""
+    """Write the gathered cell fields (:func:`silo_dolfinx.cell_fields.cell_fields`)."""
     import pyvista as pv
 
     corners = fields["polygons"]

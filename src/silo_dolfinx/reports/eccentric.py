@@ -34,8 +34,8 @@ def load(sweep: Path) -> list[dict]:
         wall = {k: np.array([float(w[k]) for w in rows]) for k in rows[0]}
         fields = {k: v for k, v in summary["parameters"]["geometry"].items() if k != "type"}
         geometry = CircularGeometry(**fields)
-        centre = geometry.outlet_centre(wall["height_m"])  # the angle about the section's centre
-        wall["angle_deg"] = np.degrees(np.arctan2(wall["y_m"], wall["x_m"] - centre))
+        # recomputed: runs written before the angle was taken about the section's centre
+        wall["angle_deg"] = geometry.wall_angle_deg(wall["x_m"], wall["y_m"], wall["height_m"])
         runs.append(
             dict(e=geometry.eccentricity, row=row, summary=summary, wall=wall, folder=folder)
         )

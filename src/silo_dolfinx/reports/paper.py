@@ -17,7 +17,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from .. import figures, quantities
+from .. import cell_fields, figures
 from ..cases import case_scene
 from ..errors import SolverError
 from ..simulation import run, run_row
@@ -159,7 +159,7 @@ def run_task(task: Task, comm: MPI.Comm, out: Path, small: dict | None = None) -
 
 
 def _pictures(task: Task, r, comm, out: Path) -> None:
-    polygons, mu = quantities.cell_polygons(r.problem)
+    polygons, mu = cell_fields.cell_polygons(r.problem)
     name = f"{task.case}_r{task.refinement}"
     if comm.rank == 0:
         figures.viscosity_bands(
