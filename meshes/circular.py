@@ -28,6 +28,7 @@ import gmsh
 import numpy as np
 
 from ..errors import RangeError
+from .eccentric import EccentricOutlet
 from .groups import GmshSession, TaggedMesh, facets_by_position, upright_rules
 from .hopper import HopperGeometry
 from .profile import Profile, profile_geometry
@@ -41,7 +42,7 @@ CORE = 0.5
 
 
 @dataclass(frozen=True)
-class CircularGeometry(HopperGeometry):
+class CircularGeometry(EccentricOutlet, HopperGeometry):
     """The conical hopper (and bin) in 3D, a quarter or (eccentric) a half; lengths in m.
 
     The ``n_across`` bulk cells across the radius split into the core's ``n_core`` =
@@ -64,19 +65,19 @@ class CircularGeometry(HopperGeometry):
         super().__post_init__()
         if self.order != 1:
             raise RangeError("order", self.order, "1 in 3D (8-node hexahedra)")
-        e, top = self.eccentricity, 1.0 - self.outlet_radius / self.top_radius
-        if not (math.isfinite(e) and 0 <= e < top):
-            raise RangeError(
-                "eccentricity",
-                e,
-                f"0 <= eccentricity < 1 - outlet_radius / R = {top:.4g} (R = {self.top_radius:.4g}"
-                " m, the silo's radius: the outlet stays inside the silo)",
-            )
+        self.check_eccentricity(
+            1.0 - self.outlet_radius / self.top_radius,
+            "1 - outlet_radius / R",
+            f"R = {self.top_radius:.4g} m, the silo's radius: the outlet stays inside the silo",
+        )
 
-    @property
-    def turns(self) -> int:
-        """Quarter turns meshed: 1 (centric) or 2 (eccentric: a half, y >= 0)."""
-        return 2 if self.eccentricity > 0 else 1
+    def eccentric_reach(self) -> float:
+        """The silo's radius R (the cone's top radius), m."""
+        return self.top_radius
+
+    def sheared_height(self) -> float:
+        """The cone's height, m."""
+        return self.cone_height
 
     @property
     def num_cells(self) -> int:
@@ -86,29 +87,10 @@ class CircularGeometry(HopperGeometry):
         rows = p.n_hopper + (p.n_bin if p.bin_height > 0 else 0)
         return (core * core + 2 * core * ring + 2 * core * p.layer_rows) * rows * self.turns
 
-    def outlet_centre(self, z: np.ndarray) -> np.ndarray:
-        """The section centres at heights ``z``: x = e R at the outlet, 0 in the bin, m."""
-        z = np.asarray(z, dtype=float)
-        return self.eccentricity * self.top_radius * np.clip(1.0 - z / self.cone_height, 0, 1)
-
     @property
     def height(self) -> float:
         """Total height, m."""
         return self.cone_height + self.bin_height
-
-    def wall_angle_deg(self, x, y, z) -> np.ndarray:
-        """Angle of wall points from the x axis about their section's centre, degrees."""
-        return np.degrees(np.arctan2(y, np.asarray(x) - self.outlet_centre(z)))
-
-    @property
-    def flux_factor(self) -> float:
-        """The whole silo's flux over the meshed part's: 4 (a quarter) or 2 (a half)."""
-        return 4.0 / self.turns
-
-    @property
-    def symmetry_axis(self) -> bool:
-        """Whether the mesh has the ``axis`` plane x = 0 (the quarter only)."""
-        return self.turns == 1
 
 
 def _split(n_across: int) -> tuple[int, int]:

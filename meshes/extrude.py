@@ -16,7 +16,9 @@ from .groups import GmshSession, TaggedMesh, facets_by_position, from_gmsh_model
 from .profile import Profile, profile_geometry
 
 
-def extrude_profile(p: Profile, comm: MPI.Comm, stages: list[tuple]) -> TaggedMesh:
+def extrude_profile(
+    p: Profile, comm: MPI.Comm, stages: list[tuple], mirrored: bool = False
+) -> TaggedMesh:
     """Mesh the extruded profile with gmsh on rank 0 and distribute it (cell groups only).
 
     Args:
@@ -25,11 +27,17 @@ def extrude_profile(p: Profile, comm: MPI.Comm, stages: list[tuple]) -> TaggedMe
         stages: (length along y in m, element layers, cumulative layer heights in (0, 1] or
             None for uniform ones, cell group or None for each block's own: ``bulk`` or
             ``wall_layer``), extruded one after the other.
+        mirrored: the profile and its mirror image about x = 0 (the full width), joined on
+            x = 0 into one conforming mesh.
     """
     with GmshSession(comm) as active:
         if active:
             blocks, _ = profile_geometry(p)
             geo, model = gmsh.model.geo, gmsh.model
+            if mirrored:
+                image, _ = profile_geometry(p, mirror=True)
+                blocks = {name: blocks[name] + image[name] for name in blocks}
+                geo.removeAllDuplicates()  # the points and lines on x = 0, once
             surfaces = [(2, s) for tags in blocks.values() for s in tags]
             geo.rotate(surfaces, 0, 0, 0, 1, 0, 0, math.pi / 2)  # (x, y, 0) -> (x, 0, y)
             volumes: dict[str, list[int]] = {name: [] for name in blocks}

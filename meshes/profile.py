@@ -139,8 +139,12 @@ def build_profile(p: Profile) -> None:
     set_order(p.order)
 
 
-def profile_geometry(p: Profile) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
+def profile_geometry(
+    p: Profile, mirror: bool = False
+) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
     """The transfinite blocks of ``p`` in the current gmsh session, synchronised, not meshed.
+
+    ``mirror``: the profile's mirror image about x = 0 (x <= 0), the same blocks and grading.
 
     Returns:
         ({"bulk": surfaces, "wall_layer": surfaces}, {"axis" | "wall" | "top" | "outlet":
@@ -154,20 +158,24 @@ def profile_geometry(p: Profile) -> tuple[dict[str, list[int]], dict[str, list[i
     else:
         px, py = _offset_point(p, y=hh)
     bx, _ = _offset_point(p, y=0.0)
+    sign = -1.0 if mirror else 1.0
+
+    def point(x: float, y: float) -> int:
+        return geo.addPoint(sign * x, y, 0)
 
     pt = {
-        "A": geo.addPoint(0, 0, 0),
-        "B": geo.addPoint(bx, 0, 0),
-        "W0": geo.addPoint(p.outlet_half, 0, 0),
-        "J": geo.addPoint(p.bin_half, hh, 0),
-        "P": geo.addPoint(px, py, 0),
-        "D": geo.addPoint(0, py, 0),
+        "A": point(0, 0),
+        "B": point(bx, 0),
+        "W0": point(p.outlet_half, 0),
+        "J": point(p.bin_half, hh),
+        "P": point(px, py),
+        "D": point(0, py),
     }
     if has_bin:
         top = hh + hb
-        pt["T"] = geo.addPoint(p.bin_half, top, 0)
-        pt["Tl"] = geo.addPoint(p.bin_half - t, top, 0)
-        pt["Ta"] = geo.addPoint(0, top, 0)
+        pt["T"] = point(p.bin_half, top)
+        pt["Tl"] = point(p.bin_half - t, top)
+        pt["Ta"] = point(0, top)
 
     lines: dict[tuple[str, str], int] = {}
 

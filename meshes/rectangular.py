@@ -1,4 +1,4 @@
-"""A rectangular silo in 3D: a box over a wedge hopper, a quarter in hexahedra.
+"""A rectangular silo in 3D: a box over a wedge hopper, its outlet centric or eccentric.
 
 The plane silo's profile (:class:`~silo_dolfinx.meshes.silo.SiloGeometry`: the bin, the
 wedge hopper sloping in x, the outlet slot and the wall layer) turned upright (its y becomes
@@ -8,6 +8,13 @@ lined with the wall layer too (the same thickness and rows), so every wall carri
 friction. Faces are named by where they lie: ``axis`` (x = 0) and ``side`` (y = 0), the two
 symmetry planes (no normal velocity, no shear), ``outlet`` (z = 0), ``top`` and ``wall`` (the
 sloping and vertical walls and the end wall).
+
+With an eccentric outlet (``eccentricity`` e > 0: the slot's centre at x = e a / 2, a the bin
+width) the profile and its mirror image about x = 0 are extruded (the half y >= 0, no ``axis``
+plane), and the wedge is oblique: each horizontal section of the hopper is the centric one
+moved along x by e a / 2 (1 - z / hopper_height) (:mod:`.eccentric`). The wall layer keeps its
+horizontal thickness there, so on the sloping walls its normal thickness differs slightly from
+``layer_thickness`` (by the cosine of the wall's change of slope).
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ import numpy as np
 
 from ..errors import RangeError
 from . import checks
+from .eccentric import EccentricOutlet
 from .extrude import extrude_profile, name_faces
 from .groups import TaggedMesh, upright_rules
 from .silo import SiloGeometry
@@ -29,13 +37,16 @@ RECTANGULAR_FACETS = ("axis", "side", "outlet", "top", "wall")
 
 
 @dataclass(frozen=True)
-class RectangularGeometry(SiloGeometry):
-    """The plane silo's profile as a rectangular silo, a quarter of it; lengths in m.
+class RectangularGeometry(EccentricOutlet, SiloGeometry):
+    """The plane silo's profile as a rectangular silo, a quarter or (eccentric) a half; in m.
 
     Attributes:
         depth: full depth of the box along y (its width along x is bin_width), m, more than
             twice layer_thickness.
         n_depth: bulk element layers across the half depth (times refinement).
+        eccentricity: the outlet slot's centre's distance from the silo axis (along x, across
+            the width) over the bin's half-width, in [0, 1 - outlet_width / bin_width): 0
+            centric (a quarter is meshed), else a half (y >= 0).
     """
 
     #: Dimension of the mesh it builds (the 2D geometries: 2).
@@ -45,6 +56,7 @@ class RectangularGeometry(SiloGeometry):
 
     depth: float = 1.0
     n_depth: int = 9
+    eccentricity: float = 0.0
 
     def __post_init__(self):
         super().__post_init__()
@@ -53,17 +65,25 @@ class RectangularGeometry(SiloGeometry):
         checks.positive("depth", self.depth)
         checks.below("layer_thickness", 2 * self.layer_thickness, self.depth, "half the depth")
         checks.count("n_depth", self.n_depth)
+        self.check_eccentricity(
+            1.0 - self.outlet_width / self.bin_width,
+            "1 - outlet_width / bin_width",
+            "the outlet slot stays inside the bin",
+        )
+
+    def eccentric_reach(self) -> float:
+        """The bin's half-width, m."""
+        return self.bin_width / 2
+
+    def sheared_height(self) -> float:
+        """The hopper's height, m."""
+        return self.hopper_height
 
     @property
     def num_cells(self) -> int:
         """Number of cells the mesh will have."""
         r = self.refinement
-        return self.profile().num_cells * (self.n_depth + self.layer_rows) * r
-
-    @property
-    def flux_factor(self) -> float:
-        """The whole silo's flux over the quarter's (the two symmetry planes)."""
-        return 4.0
+        return self.profile().num_cells * (self.n_depth + self.layer_rows) * r * self.turns
 
 
 def _layers(n: int, grading: float) -> list[float]:
@@ -74,7 +94,7 @@ def _layers(n: int, grading: float) -> list[float]:
 
 
 def build_rectangular(geometry: RectangularGeometry, comm: MPI.Comm) -> TaggedMesh:
-    """Mesh the quarter box with gmsh on rank 0, distribute it and name its faces."""
+    """Mesh the quarter (or half) box with gmsh on rank 0, distribute it and name its faces."""
     p = geometry.profile()
     half, t, n = (
         geometry.depth / 2,
@@ -85,10 +105,14 @@ def build_rectangular(geometry: RectangularGeometry, comm: MPI.Comm) -> TaggedMe
         (half - t, n, _layers(n, p.column_grading), None),
         (t, p.layer_rows, None, "wall_layer"),
     ]
-    tagged = extrude_profile(p, comm, stages)
+    half_box = geometry.turns == 2
+    tagged = extrude_profile(p, comm, stages, mirrored=half_box)
+    x = tagged.mesh.geometry.x
+    x[:, 0] += geometry.outlet_centre(x[:, 2])  # the oblique wedge (0 when centric)
     tol = 1e-9 * max(geometry.height, geometry.depth, 1.0)
-    return name_faces(
-        tagged,
-        RECTANGULAR_FACETS,
-        (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(geometry.height, tol)),
-    )
+    rules = (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(geometry.height, tol))
+    names = RECTANGULAR_FACETS
+    if half_box:  # its plane x = 0 lies inside
+        rules = tuple(r for r in rules if r[0] != "axis")
+        names = tuple(n for n in names if n != "axis")
+    return name_faces(tagged, names, rules)

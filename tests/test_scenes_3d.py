@@ -113,6 +113,52 @@ def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
     assert error_bar.refined_dims(fine) == 3
 
 
+class _BoxHalfAtZero(RectangularGeometry):
+    """The centric box meshed as a half, both sides of x = 0 (the eccentric mesh at e = 0)."""
+
+    @property
+    def turns(self) -> int:
+        return 2
+
+
+def test_the_eccentric_box_is_the_centric_one_mirrored_and_sheared():
+    # The half box: the quarter and its mirror image about x = 0, the wedge's sections moved by
+    # e a / 2 (1 - z / h): twice the quarter's volume and wall layer to round-off (Cavalieri),
+    # the slot's centroid at e a / 2 and its width kept, no axis plane. Caught: the mirror
+    # image missing or not joined on x = 0 (the cell count or a boundary there), the shift
+    # applied to the width instead of the centre, or to the bin too.
+    quarter = build_mesh(case_scene("silo", kinematics="3d", **COARSE_SILO), COMM)
+    scene = case_scene("silo", kinematics="3d", eccentricity=0.5, **COARSE_SILO)
+    g, half = scene.geometry, build_mesh(scene, COMM)
+    assert half.num_cells == g.num_cells == 2 * quarter.num_cells
+    assert _volume(half) == pytest.approx(2 * _volume(quarter), rel=1e-12)
+    assert _volume(half, "wall_layer") == pytest.approx(2 * _volume(quarter, "wall_layer"), 1e-12)
+    assert _outlet_centroid(half) == pytest.approx(0.25 * g.bin_width, rel=1e-12)
+    assert "axis" not in half.groups and "axis" in quarter.groups
+    x = half.mesh.geometry.x
+    top = x[x[:, 2] > g.hopper_height - 1e-12]  # the bin is not sheared
+    reach = COMM.allreduce(float(np.abs(top[:, 0]).max(initial=0.0)), op=MPI.MAX)
+    assert reach == pytest.approx(g.bin_width / 2, rel=1e-12)
+    ds = ufl.Measure("ds", domain=half.mesh, subdomain_data=half.facet_tags)
+    area = dolfinx.fem.form(dolfinx.fem.Constant(half.mesh, 1.0) * ds(half.groups["outlet"][1]))
+    slot = COMM.allreduce(dolfinx.fem.assemble_scalar(area))
+    assert slot == pytest.approx(g.outlet_width * g.depth / 2, rel=1e-12)
+
+
+def test_the_half_box_at_zero_eccentricity_equals_the_quarter():
+    # The same discrete problem mirrored: every qoi equal to the solver's tolerance. Caught:
+    # the half's flux not times 2, a seam at x = 0 (the mirror image not joined), the axis
+    # velocity not taken on the section centres.
+    quarter = case_scene("silo", kinematics="3d", **COARSE_SILO)
+    fields = {f.name: getattr(quarter.geometry, f.name) for f in dataclasses.fields(_BoxHalfAtZero)}
+    half = dataclasses.replace(quarter, geometry=_BoxHalfAtZero(**fields))
+    expected, got = run(quarter, COMM), run(half, COMM)
+    assert expected.solve.converged and got.solve.converged
+    assert got.problem.tagged.num_cells == 2 * expected.problem.tagged.num_cells
+    for key in ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s"):
+        assert got.qoi[key] == pytest.approx(expected.qoi[key], rel=1e-7), key
+
+
 def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():
     # A box 0.5 m deep against the plane silo of its width: the no-slip end walls with their
     # layer slow the flow (discharge per unit depth 29 % of the plane's, measured; with 4
@@ -182,6 +228,7 @@ def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
         (["hopper", "--eccentricity", "0.3"], "--eccentricity: a parameter of the 3D scene"),
         (["flat", "--kinematics", "3d"], "--kinematics = '3d' is out of range"),
         (["hopper", "--kinematics", "3d", "--eccentricity", "0.95"], "< 1 - outlet_radius / R"),
+        (["silo", "--kinematics", "3d", "--eccentricity", "0.8"], "< 1 - outlet_width / bin_"),
         (["hopper", "--kinematics", "3d", "--refinement", "4"], "--refinement 4 gives about"),
         (["hopper", "--kinematics", "3d", "--law", "mu-i"], "axisymmetric with --law mu-i"),
     ]
