@@ -17,7 +17,7 @@ from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import RangeError
 from silo_dolfinx.materials import Newtonian
 from silo_dolfinx.reports.rates import observed_rates
-from silo_dolfinx.reports.verification import solve_mms
+from silo_dolfinx.reports.verification import ZETA_3D, solve_mms
 from silo_dolfinx.simulation import run
 
 
@@ -38,6 +38,29 @@ def test_kovasznay_flow():
     ]
     assert observed_rates(res, "u_l2")[-1] > 2.7 and observed_rates(res, "u_h1")[-1] > 1.8
     assert res[-1].u_l2 < 3e-4
+
+
+def test_kovasznay_flow_in_3d_in_a_rotated_frame():
+    # [3d]: the plane flow in a frame none of whose axes is a coordinate direction (every
+    # velocity component and gradient direction carries it), hexahedra, Q2 / P1disc (the 3D
+    # default), loaded by its exact traction on the top alone. Measured at 3 -> 6 cells a side:
+    # orders 2.98 (u L2), 2.05 (u H1), 2.02 (p L2). Caught: the transposed gradient (Newton
+    # stalls at a residual of 2), the convective term dropped (a Stokes flow).
+    res = [
+        solve_mms(
+            n,
+            "3d",
+            material=Newtonian(1.0),
+            density=2e4,
+            solution="kovasznay",
+            zeta=ZETA_3D,
+            pressure_element="p1",
+        )
+        for n in (3, 6)
+    ]
+    assert observed_rates(res, "u_l2")[-1] > 2.7 and observed_rates(res, "u_h1")[-1] > 1.8
+    assert observed_rates(res, "p_l2")[-1] > 1.8
+    assert res[-1].u_l2 < 2.5e-3
 
 
 @pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])

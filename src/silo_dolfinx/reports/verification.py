@@ -98,6 +98,20 @@ SOLUTIONS = ("manufactured", "kovasznay", "stagnation")
 KOVASZNAY_RE = 20.0
 
 
+def _rotation(a: float, b: float, c: float) -> np.ndarray:
+    """The rotation R_z(c) R_y(b) R_x(a) (angles in radians)."""
+    ca, sa, cb, sb, cc, sc = (f(t) for t in (a, b, c) for f in (math.cos, math.sin))
+    rx = np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]])
+    ry = np.array([[cb, 0, sb], [0, 1, 0], [-sb, 0, cb]])
+    rz = np.array([[cc, -sc, 0], [sc, cc, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+#: The frame of the 3D Kovasznay flow: its columns are the plane flow's axes in the cube, none
+#: along a coordinate direction (every entry 0.2 or more in magnitude).
+ROTATION = _rotation(0.5, 0.4, 0.7)
+
+
 def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufactured", rho=1.0):
     """Exact velocity (m/s) and pressure (kPa) as UFL on the domain of ``kin``.
 
@@ -105,20 +119,29 @@ def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufact
     material; the load carries the body force that makes it exact). ``kovasznay`` (plane,
     Kovasznay 1948): u = 1 - e^(lx) cos 2 pi y, v = l / (2 pi) e^(lx) sin 2 pi y,
     p = rho (1 - e^(2 l x)) / 2 with l = Re/2 - sqrt(Re^2/4 + 4 pi^2): a Navier-Stokes flow at
-    Re = rho / mu. ``stagnation``: the potential flow u = grad phi, phi = a (x^2 - y^2) / 2
+    Re = rho / mu; in 3D the same flow in the rotated frame :data:`ROTATION` (x = R xi). ``stagnation``: the potential flow u = grad phi, phi = a (x^2 - y^2) / 2
     (plane) or a (z^2 - r^2 / 2) (axisymmetric), whose viscous force vanishes, with the
     Bernoulli pressure p = 3 - rho |u|^2 / 2. ``rho`` is in kPa s^2/m^2.
     """
     if solution == "kovasznay":
         lam = KOVASZNAY_RE / 2 - math.sqrt(KOVASZNAY_RE**2 / 4 + 4 * math.pi**2)
-        e = ufl.exp(lam * x[0])
-        u = ufl.as_vector(
-            [
-                1 - e * ufl.cos(2 * ufl.pi * x[1]),
-                lam / (2 * math.pi) * e * ufl.sin(2 * ufl.pi * x[1]),
-            ]
+        # 3D: the plane flow in the frame of ROTATION (x = R xi): every velocity component
+        # and every direction of the convective term carries it
+        xi = (
+            [sum(ROTATION[i, k] * x[i] for i in range(3)) for k in range(2)]
+            if kin.kind == "3d"
+            else x
         )
-        return u, rho * (1 - ufl.exp(2 * lam * x[0])) / 2
+        e = ufl.exp(lam * xi[0])
+        uk = [
+            1 - e * ufl.cos(2 * ufl.pi * xi[1]),
+            lam / (2 * math.pi) * e * ufl.sin(2 * ufl.pi * xi[1]),
+        ]
+        if kin.kind == "3d":
+            u = ufl.as_vector([ROTATION[i, 0] * uk[0] + ROTATION[i, 1] * uk[1] for i in range(3)])
+        else:
+            u = ufl.as_vector(uk)
+        return u, rho * (1 - ufl.exp(2 * lam * xi[0])) / 2
     if solution == "stagnation":
         a = 0.5
         u = ufl.as_vector([-a * x[0], 2 * a * x[1]] if kin.axisymmetric else [a * x[0], -a * x[1]])
@@ -195,8 +218,8 @@ def solve_mms(
         pressure_element: the mixed form's pressure, ``"dq1"`` or ``"p1"`` (P1disc).
     """
     _check_choices(solution, viscosity, formulation, material)
-    if kinematics == "3d" and (solution, formulation) != ("manufactured", "mixed"):
-        raise ValueError("in 3D only the manufactured solution in the mixed form is built")
+    if kinematics == "3d" and (solution == "stagnation" or formulation != "mixed"):
+        raise ValueError("in 3D the manufactured and Kovasznay solutions in the mixed form only")
     tagged = mms_mesh(n, kinematics, comm)
     msh = tagged.mesh
     kin = Kinematics(kinematics)
@@ -230,7 +253,7 @@ def solve_mms(
         if viscosity == "pointwise":
             record = solve_pointwise(pb, scene.numerics)
         else:
-            record = solve_newton(pb, 1.0, rtol=1e-11)
+            record = solve_newton(pb, 1.0, rtol=1e-10 if kinematics == "3d" else 1e-11)
         seconds = time.perf_counter() - tic
         if not record.converged:
             raise RuntimeError(f"manufactured solution n = {n}: {record.reason}")
@@ -298,8 +321,9 @@ def _top_traction(tagged: TaggedMesh, kin: Kinematics, u, p, mu, v) -> ufl.Form:
     use the solver's terms, so a wrong term (viscous, pressure or inertia) fails the test.
     """
     msh = tagged.mesh
-    d = kin.strain_rate(u)
-    sigma = -p * ufl.Identity(2) + 2 * mu * ufl.as_matrix([[d[0, 0], d[0, 1]], [d[1, 0], d[1, 1]]])
+    d, dim = kin.strain_rate(u), msh.geometry.dim
+    plane = ufl.as_matrix([[d[i, j] for j in range(dim)] for i in range(dim)])
+    sigma = -p * ufl.Identity(dim) + 2 * mu * plane
     top = tagged.groups["top"][1]
     ds = ufl.Measure(
         "ds", domain=msh, subdomain_data=tagged.facet_tags, metadata={"quadrature_degree": 10}
