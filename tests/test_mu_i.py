@@ -68,7 +68,7 @@ def test_indicator_agrees_with_the_symbol(low_i):
     assert checked > 120 and ill > 10  # both kinds of state were met
 
 
-@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric"])
+@pytest.mark.parametrize("kinematics", ["plane", "axisymmetric", "3d"])
 def test_partial_regularisation_is_well_posed_below_the_upper_neutral_point(kinematics):
     reg, plain = MuI(reg=UNCAPPED), MuI(low_i="none", reg=UNCAPPED)
     low, high = reg.neutral(kinematics)
@@ -116,6 +116,12 @@ def test_barker_grays_plane_alpha_is_ill_posed_in_an_axisymmetric_scene():
     assert worst(0.95 * 1.5, "axisymmetric") < 1
     assert MuI().branch("plane")[1] == pytest.approx(1.9)
     assert MuI().branch("axisymmetric")[1] == pytest.approx(0.95 * 1.5)
+    # 3D: the worst strain direction has a middle principal share within the axisymmetric
+    # range, so the same bound holds (kappa = 3): the plane's 1.9 is ill-posed there too, and
+    # the 3D scene's branch and neutral points are the axisymmetric ones
+    assert worst(0.95 * 1.5, "3d") < 1 < worst(1.9, "3d")
+    assert MuI().branch("3d") == pytest.approx(MuI().branch("axisymmetric"), rel=1e-12)
+    assert MuI().neutral("3d") == pytest.approx(MuI().neutral("axisymmetric"), rel=1e-12)
 
 
 def test_ufl_matches_numpy():
@@ -123,7 +129,7 @@ def test_ufl_matches_numpy():
     cell = np.array([0], dtype=np.int32)
     for low_i in ("barker-gray", "none"):
         mat = MuI(low_i=low_i)
-        for kind in ("plane", "axisymmetric"):
+        for kind in ("plane", "axisymmetric", "3d"):
             for dii, p in [(1e-6, 2.0), (1.0, 0.5), (400.0, 0.01), (1e-2, -1.0), (1e-12, 5.0)]:
                 for q in (None, mat.constants(msh)):  # numbers, and Constants compiled once
                     expr = mat.viscosity(fem.Constant(msh, dii), fem.Constant(msh, p), q, kind)

@@ -221,8 +221,7 @@ def test_run_an_eccentric_circular_silo_from_the_command_line(mpi_tmp_path, capf
 def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
     # --eccentricity without --kinematics 3d, the flat case in 3D, and a 3D run whose memory
     # estimate (30 kB per unknown, growing) exceeds the machine's while the 2D estimate of the
-    # same cell count would pass; mu(I), whose regularisation is not derived in 3D (it raised
-    # an AttributeError there). Caught: a 3D option silently ignored; the 2D estimate in 3D.
+    # same cell count would pass. Caught: a 3D option silently ignored; the 2D estimate in 3D.
     out = mpi_tmp_path / "r"
     cases = [
         (["hopper", "--eccentricity", "0.3"], "--eccentricity: a parameter of the 3D scene"),
@@ -230,13 +229,30 @@ def test_3d_options_are_refused_where_they_do_not_apply(mpi_tmp_path, capsys):
         (["hopper", "--kinematics", "3d", "--eccentricity", "0.95"], "< 1 - outlet_radius / R"),
         (["silo", "--kinematics", "3d", "--eccentricity", "0.8"], "< 1 - outlet_width / bin_"),
         (["hopper", "--kinematics", "3d", "--refinement", "4"], "--refinement 4 gives about"),
-        (["hopper", "--kinematics", "3d", "--law", "mu-i"], "axisymmetric with --law mu-i"),
     ]
     for args, text in cases:
         assert cli_main(["run", *args, "--out", str(out)]) == 2
         assert not out.exists()
         if COMM.rank == 0:
             assert text in capsys.readouterr().err
+
+
+def test_mu_i_with_inertia_runs_in_3d(mpi_tmp_path):
+    # The mu(I) law in 3D, its low-I branch that of kappa = 3 (as axisymmetric: the worst
+    # strain direction's middle principal share lies in the axisymmetric range): the run
+    # converges, records the 3D neutral points and finds no ill-posed cell. Caught: the 3D
+    # scene refused or crashing (an AttributeError before), the plane's branch in 3D.
+    out = mpi_tmp_path / "r"
+    args = ["run", "hopper", "--kinematics", "3d", "--law", "mu-i", "--inertia", "on"]
+    args += ["--n-across", "3", "--n-hopper", "4", "--outputs", "summary", "--out", str(out)]
+    assert cli_main(args) == 0
+    if COMM.rank == 0:
+        summary = json.loads((out / "summary.json").read_text())
+        well = summary["wellposedness"]
+        assert summary["converged"] and summary["parameters"]["inertia"]
+        assert well["neutral_points"]["3d"] == pytest.approx(well["neutral_points"]["axisymmetric"])
+        assert well["neutral_points"]["3d"][0] > well["neutral_points"]["plane"][0]
+        assert well["ill_posed_share"]["bulk"] == 0 and well["max_indicator"] < 0
 
 
 def _write_box_msh(path, groups: tuple[str, ...], x0: float = 0.0) -> None:

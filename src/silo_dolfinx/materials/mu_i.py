@@ -11,9 +11,10 @@ ill-posed (Barker, Schaeffer, Bohorquez & Gray 2015) where I is small and where 
 with nu = I mu'(I) / mu its tangent-to-secant ratio is r = nu and its pressure sensitivity
 beta' = mu (1 - nu / 2), so the criterion of :mod:`silo_dolfinx.ellipticity` reads
 kappa nu (1 - nu) > mu^2 (1 - nu / 2)^2 for well-posedness (plane, kappa = 4: Barker et al.'s
-4 nu^2 - 4 nu + mu^2 (1 - nu/2)^2 < 0; axisymmetric, over all hoop shares, kappa = 3).
-For glass beads that is I in (0.0194, 0.852) in a plane scene and (0.0292, 0.567) in an
-axisymmetric one.
+4 nu^2 - 4 nu + mu^2 (1 - nu/2)^2 < 0; axisymmetric, over all hoop shares, kappa = 3; 3D,
+over all strain directions, kappa = 3 too: the worst direction's middle principal share lies in
+the axisymmetric range, :mod:`silo_dolfinx.ellipticity`). For glass beads that is I in
+(0.0194, 0.852) in a plane scene and (0.0292, 0.567) in an axisymmetric or 3D one.
 
 Partial regularisation (Barker & Gray 2017, J. Fluid Mech. 828): at low I, mu = sqrt(alpha /
 ln(A / I)). They join it to the JFP law at its lower neutral point I_1^N with the value only;
@@ -22,8 +23,8 @@ mu^2 / (2 alpha), with A = I_s exp(alpha / mu(I_s)^2): value and slope then both
 I_s = 0.0207 against I_1^N = 0.0194 for glass beads in the plane), so that Newton's method sees
 no kink in the law (a kink at I_1^N stalled the solver near convergence). That branch has
 nu = mu^2 / (2 alpha), so it is well-posed iff 2 alpha (1 - nu/2)^2 < kappa (1 - nu): alpha <
-kappa / 2, i.e. Barker & Gray's alpha < 2 in the plane but alpha < 3/2 in an axisymmetric scene
-(derived here; the option ``alpha_share`` is alpha / (kappa / 2)). No mu(I) cures the high-I
+kappa / 2, i.e. Barker & Gray's alpha < 2 in the plane but alpha < 3/2 in an axisymmetric or 3D
+scene (derived here; the option ``alpha_share`` is alpha / (kappa / 2)). No mu(I) cures the high-I
 range (their abstract); here the viscosity floor mu_min does: where mu(I) p / gdot falls below
 it the material is Newtonian, which removes the high-I band wherever
 mu_min > mu d sqrt(p rho_s) / I_2^N (docs/discharge.md measures the choice).
@@ -43,7 +44,7 @@ import ufl
 
 from ..ellipticity import kappa
 from ..errors import RangeError
-from ..forms.kinematics import KINEMATICS
+from ..forms.kinematics import KINDS
 from .base import INERTIAL_GUARD_RANGES, NUMPY_OPS, UFL_OPS, Material, Regularisation, require
 
 #: Glass beads (Jop, Forterre & Pouliquen 2006): mu_s = tan 20.9 deg, mu_2 = tan 32.76 deg,
@@ -144,14 +145,15 @@ class MuI(Material):
             slope (after Barker & Gray 2017), well-posed;
             none: the JFP law at every I (ill-posed at low I: for comparison only).
         alpha_share: alpha of the low-I branch as a share of its well-posedness bound
-            kappa / 2 (2 in a plane scene, 3/2 axisymmetric), in (0, 1); 0.95 gives Barker and
-            Gray's alpha = 1.9 in the plane.
+            kappa / 2 (2 in a plane scene, 3/2 axisymmetric and 3D), in (0, 1); 0.95 gives
+            Barker and Gray's alpha = 1.9 in the plane.
         reg: guards; mu_min is the viscosity floor that removes the high-I ill-posed band.
     """
 
     LAWS: ClassVar[tuple[str, ...]] = ("mu-i",)
-    #: The kinematics its low-I regularisation is derived for (not yet 3D).
-    SCENE_KINEMATICS: ClassVar[tuple[str, ...]] = KINEMATICS
+    #: The kinematics its low-I regularisation is derived for: all (3D: kappa = 3, as
+    #: axisymmetric; :mod:`silo_dolfinx.ellipticity`).
+    SCENE_KINEMATICS: ClassVar[tuple[str, ...]] = KINDS
     WALL_FIELDS: ClassVar[tuple[str, ...]] = ("mu_s", "mu_2")
     #: A smooth viscosity floor of 1e-5 kPa s reached by continuation (the discharge is then
     #: within 0.3 % of its limit for a vanishing floor: docs/design/beverloo.md), a rate floor
@@ -196,7 +198,7 @@ class MuI(Material):
         share = self.alpha_share
         require("alpha_share", share, 0 < share < 1, "0 < alpha_share < 1")
         if self.low_i == "barker-gray":
-            for kind in KINEMATICS:
+            for kind in KINDS:
                 if self.neutral(kind) is None:
                     raise RangeError(
                         "mu_s",
@@ -239,7 +241,7 @@ class MuI(Material):
             "law": self.law,
             "margin": None,
             "low_i": self.low_i,
-            "neutral_points": {kind: self.neutral(kind) for kind in KINEMATICS},
+            "neutral_points": {kind: self.neutral(kind) for kind in KINDS},
         }
 
     def neutral(self, kinematics: str) -> tuple[float, float] | None:
@@ -264,7 +266,7 @@ class MuI(Material):
             **self.reg.numbers(),
         )
         if self.low_i == "barker-gray":
-            for kind in KINEMATICS:
+            for kind in KINDS:
                 out.update(zip((f"i1_{kind}", f"alpha_{kind}", f"a_{kind}"), self.branch(kind)))
         return out
 

@@ -119,8 +119,9 @@ def exact(kin: Kinematics, x, amplitude: float = 0.15, solution: str = "manufact
     material; the load carries the body force that makes it exact). ``kovasznay`` (plane,
     Kovasznay 1948): u = 1 - e^(lx) cos 2 pi y, v = l / (2 pi) e^(lx) sin 2 pi y,
     p = rho (1 - e^(2 l x)) / 2 with l = Re/2 - sqrt(Re^2/4 + 4 pi^2): a Navier-Stokes flow at
-    Re = rho / mu; in 3D the same flow in the rotated frame :data:`ROTATION` (x = R xi). ``stagnation``: the potential flow u = grad phi, phi = a (x^2 - y^2) / 2
-    (plane) or a (z^2 - r^2 / 2) (axisymmetric), whose viscous force vanishes, with the
+    Re = rho / mu; in 3D the same flow in the rotated frame :data:`ROTATION` (x = R xi).
+    ``stagnation``: the potential flow u = grad phi, phi = a (x^2 - y^2) / 2 (plane) or
+    a (z^2 - r^2 / 2) (axisymmetric), whose viscous force vanishes, with the
     Bernoulli pressure p = 3 - rho |u|^2 / 2. ``rho`` is in kPa s^2/m^2.
     """
     if solution == "kovasznay":
