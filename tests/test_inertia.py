@@ -96,3 +96,11 @@ def test_inertia_caps_the_fluidity_set_discharge_and_reports_the_froude_number(c
 def test_inertia_needs_the_newton_solver():
     with pytest.raises(RangeError, match="inertia"):
         case_scene("silo", inertia=True, solver="picard")
+
+
+def test_mu_i_keeps_inertia_on_unless_told_otherwise():
+    # Without inertia nothing but the viscosity floor holds mu(I)'s free outlet (the paper's
+    # hopper: 6600 m/s): --law mu-i turns it on in every case; --inertia off stays possible.
+    assert case_scene("hopper", law="mu-i").inertia and case_scene("silo", law="mu-i").inertia
+    assert not case_scene("hopper", law="mu-i", inertia=False).inertia
+    assert not case_scene("hopper").inertia

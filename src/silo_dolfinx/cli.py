@@ -43,6 +43,13 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
         return super()._get_help_string(action)
 
 
+def _shown(value) -> str:
+    """A default as the command line spells it (on/off for the switches)."""
+    return (
+        {True: "on", False: "off"}.get(value, str(value)) if isinstance(value, bool) else str(value)
+    )
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser of ``silo-dolfinx``."""
     top = Parser(prog="silo-dolfinx", description=__doc__.splitlines()[0])
@@ -99,7 +106,7 @@ def _case_parser(p: argparse.ArgumentParser, c) -> None:
     add_law_options(p, c.law, c.material)
     note = "; ".join(
         f"--law {cls.LAWS[0]}: "
-        + ", ".join(f"--{k.replace('_', '-')} {v}" for k, v in cls.OPTION_DEFAULTS.items())
+        + ", ".join(f"--{k.replace('_', '-')} {_shown(v)}" for k, v in cls.OPTION_DEFAULTS.items())
         for cls in REGISTRY
         if cls.OPTION_DEFAULTS
     )

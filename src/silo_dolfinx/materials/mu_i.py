@@ -159,8 +159,11 @@ class MuI(Material):
     #: within 0.3 % of its limit for a vanishing floor: docs/design/beverloo.md), a rate floor
     #: that keeps the dead zones' creep determinate, and a per-cell step limit (cells falling to
     #: the floor near the outlet would stall a step scaled as a whole); the first solve at
-    #: 10 kPa s (fewer steps than at the paper's 150 on the flat silo).
+    #: 10 kPa s (fewer steps than at the paper's 150 on the flat silo). Inertia on: without it
+    #: nothing but the floor holds the free outlet's flow (the paper's hopper with mu(I):
+    #: 6600 m/s at the outlet, docs/discharge_model.md); --inertia off stays for comparisons.
     OPTION_DEFAULTS: ClassVar[dict] = {
+        "inertia": True,
         "mu_min": 1e-5,
         "floor": "smooth",
         "dii_floor": 1e-8,
