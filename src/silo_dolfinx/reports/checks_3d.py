@@ -24,6 +24,7 @@ from ..cases import case_scene
 from ..companions import run_with_error_bar
 from ..meshes.circular import CircularGeometry
 from ..meshes.slab import SlabGeometry
+from ..parallel import release_petsc, run_comms
 from ..scene import Scene
 from ..simulation import run
 from ..tables import markdown_table
@@ -68,7 +69,10 @@ def solve_qoi(scene: Scene, comm: MPI.Comm) -> tuple[dict, dict]:
         ndofs=result.problem.ndofs_total,
         seconds=comm.allreduce(time.perf_counter() - tic, op=MPI.MAX),
     )
-    return result.qoi, info
+    qoi, comms = result.qoi, run_comms(result)
+    del result
+    release_petsc(comms)  # else every run's factors stay until the report ends
+    return qoi, info
 
 
 def measure(refinement: int, law: str, pressure_element: str, comm: MPI.Comm) -> dict:
@@ -107,6 +111,9 @@ def measure_circular(refinement: int, comm: MPI.Comm, bin_height: float = 0.0) -
         row[f"circular_{key}_error"] = err3
         row[f"difference_{key}"] = (b - a) / abs(a)
         row[f"within_{key}"] = bool(abs(b - a) <= min(err, err3))
+    comms = run_comms(ref) + run_comms(got)
+    del ref, got
+    release_petsc(comms)
     return row
 
 
