@@ -3,8 +3,8 @@
 ``python scripts/beverloo.py --out DIR STUDY_DIR...``: each STUDY_DIR is the output of
 ``silo-dolfinx sweep scripts/studies/NAME.toml`` for NAME in beverloo_orifice,
 beverloo_gray_stiles, beverloo_fill, beverloo_fill_r8, beverloo_fill_r16, beverloo_fill_r32,
-beverloo_fill_gray_stiles, beverloo_hopper, beverloo_floor, beverloo_extension and
-paper_inertia (named by its folder);
+beverloo_fill_gray_stiles, beverloo_fill_bin, beverloo_hopper, beverloo_floor,
+beverloo_extension and paper_inertia (named by its folder);
 writes ``beverloo.md``, ``beverloo.png`` and ``beverloo_runs.csv`` (every run's row, with its
 study) into DIR.
 """

@@ -72,22 +72,6 @@ def test_the_eccentric_mesh_is_the_centric_one_sheared():
     assert "axis" not in half.groups and "axis" in quarter.groups
 
 
-def test_the_half_silo_at_zero_eccentricity_equals_the_quarter():
-    # The same discrete problem mirrored: every qoi equal to the solver's tolerance. Caught:
-    # a mirrored cell of the wrong orientation, the half's flux not times 2, the axis velocity
-    # not taken on the section centres in the y = 0 plane, the outlet diameter (and so the
-    # Froude number) taken as twice its reach from x = 0.
-    quarter = case_scene("hopper", kinematics="3d", **COARSE_HOPPER)
-    fields = {f.name: getattr(quarter.geometry, f.name) for f in dataclasses.fields(_HalfAtZero)}
-    half = dataclasses.replace(quarter, geometry=_HalfAtZero(**fields))
-    expected, got = run(quarter, COMM), run(half, COMM)
-    assert expected.solve.converged and got.solve.converged
-    assert got.problem.tagged.num_cells == 2 * expected.problem.tagged.num_cells
-    for key in ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s"):
-        assert got.qoi[key] == pytest.approx(expected.qoi[key], rel=1e-7), key
-    assert got.inertia["outlet_froude"] == pytest.approx(expected.inertia["outlet_froude"], 1e-7)
-
-
 def test_the_rectangular_box_and_its_wall_layer_fill_the_quarter():
     # The quarter box: the profile's area times the half depth; the wall layer: the sloping
     # and bin walls' layer along the bulk depth, and the whole profile across the end wall's
@@ -145,18 +129,26 @@ def test_the_eccentric_box_is_the_centric_one_mirrored_and_sheared():
     assert slot == pytest.approx(g.outlet_width * g.depth / 2, rel=1e-12)
 
 
-def test_the_half_box_at_zero_eccentricity_equals_the_quarter():
-    # The same discrete problem mirrored: every qoi equal to the solver's tolerance. Caught:
-    # the half's flux not times 2, a seam at x = 0 (the mirror image not joined), the axis
-    # velocity not taken on the section centres.
-    quarter = case_scene("silo", kinematics="3d", **COARSE_SILO)
-    fields = {f.name: getattr(quarter.geometry, f.name) for f in dataclasses.fields(_BoxHalfAtZero)}
-    half = dataclasses.replace(quarter, geometry=_BoxHalfAtZero(**fields))
+@pytest.mark.parametrize(
+    "case, half_class, coarse",
+    [("hopper", _HalfAtZero, COARSE_HOPPER), ("silo", _BoxHalfAtZero, COARSE_SILO)],
+)
+def test_the_half_at_zero_eccentricity_equals_the_quarter(case, half_class, coarse):
+    # The same discrete problem mirrored (the circular silo, the box): every qoi equal to the
+    # solver's tolerance. Caught: a mirrored cell of the wrong orientation, the half's flux not
+    # times 2, a seam at x = 0 (the mirror image not joined), the axis velocity not taken on
+    # the section centres in the y = 0 plane, the outlet diameter (and so the Froude number)
+    # taken as twice its reach from x = 0.
+    cls = half_class
+    quarter = case_scene(case, kinematics="3d", **coarse)
+    fields = {f.name: getattr(quarter.geometry, f.name) for f in dataclasses.fields(cls)}
+    half = dataclasses.replace(quarter, geometry=cls(**fields))
     expected, got = run(quarter, COMM), run(half, COMM)
     assert expected.solve.converged and got.solve.converged
     assert got.problem.tagged.num_cells == 2 * expected.problem.tagged.num_cells
     for key in ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s"):
         assert got.qoi[key] == pytest.approx(expected.qoi[key], rel=1e-7), key
+    assert got.inertia["outlet_froude"] == pytest.approx(expected.inertia["outlet_froude"], 1e-7)
 
 
 def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from ..meshes.flat import FlatSiloGeometry
 from ..tables import markdown_table
 from .beverloo import (
     BEVERLOO,
@@ -100,7 +101,13 @@ def _runs_table(rows: list[dict]) -> list[str]:
     return markdown_table(head, body)
 
 
-def _fill_section(rows: list[dict], label: str) -> list[str]:
+def _bin_width(row: dict) -> float:
+    """The bin's diameter (width) of a flat-silo run, m (the geometry's default unless set)."""
+    return float(row.get("width", FlatSiloGeometry().width))
+
+
+def _fill_section(rows: list[dict], label: str, per=orifice, name: str = "D") -> list[str]:
+    """One line per kind: Q at each fill height H (as H / per(row), named H/name) and the change."""
     lines = []
     for kind in ("axisymmetric", "plane"):
         mine = sorted(
@@ -113,7 +120,7 @@ def _fill_section(rows: list[dict], label: str) -> list[str]:
         ch = changes(q)
         worst = max((abs(c) for c in ch), default=math.nan)
         cells = ", ".join(
-            f"H/D {r['fill_height'] / orifice(r):.0f}: "
+            f"H/{name} {r['fill_height'] / per(r):.0f}: "
             + _pm(r["discharge"], r.get("discharge_error"), 4)
             for r in mine
         )
@@ -341,6 +348,12 @@ def report(studies: dict[str, list[dict]], png: str, refinement: int) -> str:
             16: studies.get("beverloo_fill_r16", []),
             32: studies.get("beverloo_fill_r32", []),
         }
+    )
+    lines += _fill_section(
+        studies.get("beverloo_fill_bin", []),
+        "mu(I), H counted in bin diameters D_bin (0.2 m)",
+        _bin_width,
+        "D_bin",
     )
     lines += _fill_section(
         studies.get("beverloo_fill_gray_stiles", []), "the paper's law, gamma 1e5"
