@@ -1,7 +1,12 @@
 """Krylov solvers for the mixed system against MUMPS LU: inf-sup constants and iterations.
 
 ``python scripts/bench_krylov.py --out DIR [--cases silo,hopper] [--levels 1,2,4,8]
-[--inf-sup-levels 1,2,4] [--cube-levels 2,4,6,8] [--timeout 1800]``
+[--inf-sup-levels 1,2,4] [--cube-levels 2,4,6,8] [--circular-levels 1,2,4] [--timeout 1800]
+[--append]``
+
+``--circular-levels``: the iteration counts on the 3D circular silo (counts 3 r across and 4 r
+up the cone, Q2 x P1disc); ``--append``: add the rows to DIR's CSV files instead of replacing
+them (e.g. ``--cases '' --inf-sup-levels '' --cube-levels '' --circular-levels 1,2,4``).
 
 The inf-sup constants (the cases' meshes and the 3D manufactured cube) run on 1 rank (a dense
 eigenproblem), the iteration counts on 2 ranks, each (case, refinement) as its own ``mpiexec``
@@ -14,7 +19,7 @@ import sys
 from pathlib import Path
 
 from silo_dolfinx.reports import bench_jobs, krylov
-from silo_dolfinx.tables import write_rows
+from silo_dolfinx.tables import read_rows, write_rows
 
 WORKER = "silo_dolfinx.reports.krylov"
 
@@ -32,7 +37,9 @@ def main(argv=None) -> int:
     ap.add_argument("--levels", default="1,2,4,8", help="refinements of the iteration counts")
     ap.add_argument("--inf-sup-levels", default="1,2,4", help="refinements of beta_h")
     ap.add_argument("--cube-levels", default="2,4,6,8", help="cells a side of the 3D cube")
+    ap.add_argument("--circular-levels", default="1,2,4", help="count factors of the 3D silo")
     ap.add_argument("--timeout", type=float, default=1800.0, help="seconds per job")
+    ap.add_argument("--append", action="store_true", help="add to DIR's CSV files")
     args = ap.parse_args(argv)
     cases = [c for c in args.cases.split(",") if c]
     inf_sup, rows = [], []
@@ -51,9 +58,16 @@ def main(argv=None) -> int:
         got = bench_jobs.run_one(n, 1, args.timeout, worker=WORKER, kind="inf_sup_3d")
         inf_sup += _rows(got, case="cube (3D)", refinement=n)
         print(f"bench_krylov: inf-sup cube n {n}: {inf_sup[-2:]}", flush=True)
+    for level in (int(v) for v in args.circular_levels.split(",") if v):
+        got = bench_jobs.run_one(level, 2, args.timeout, worker=WORKER, case=krylov.CIRCULAR)
+        rows += _rows(got, case=krylov.CIRCULAR, refinement=level)
+        print(f"bench_krylov: iterations {krylov.CIRCULAR} level {level} done", flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
-    write_rows(inf_sup, args.out / "krylov_inf_sup.csv")
-    write_rows(rows, args.out / "krylov.csv")
+    files = {"krylov_inf_sup.csv": inf_sup, "krylov.csv": rows}
+    for name, new in files.items():
+        if args.append and (args.out / name).exists():
+            new[:0] = read_rows(args.out / name)
+        write_rows(new, args.out / name)
     failed = [r for r in inf_sup + rows if "reason" in r]
     good_is = [r for r in inf_sup if "beta" in r]
     good = [r for r in rows if "ndofs" in r]

@@ -161,15 +161,31 @@ def zero_velocity(x):
     return np.zeros((3, x.shape[1]))
 
 
+#: The 3D case of the iteration counts: the centric circular silo (the hopper case's cone in
+#: hexahedra, a quarter), ``n_across`` 3 r and ``n_hopper`` 4 r at level r, Q2 x P1disc only
+#: (the 3D default: Q2 x DQ1 has spurious pressure modes in 3D).
+CIRCULAR = "circular (3D)"
+
+
+def _scene(case: str, level: int, **options):
+    """The scene of a case at a level: its refinement, or the 3D circular silo's counts."""
+    if case == CIRCULAR:
+        return case_scene(
+            "hopper", kinematics="3d", n_across=3 * level, n_hopper=4 * level, **options
+        )
+    return case_scene(case, refinement=level, **options)
+
+
 def measure_iterations(refinement: int, comm: MPI.Comm, case: str = "silo") -> list[dict]:
     """Outer iterations and times of each solver of :data:`SOLVERS` against LU (collective).
 
     Per pressure element: the converged run (LU, its qoi recorded), then the Picard system at
     mu0 and at the converged viscosity, each solved by LU and by every solver of SOLVERS.
+    ``case`` :data:`CIRCULAR`: the 3D circular silo, ``refinement`` its count factor.
     """
     rows = []
-    for element in ("dq1", "p1"):
-        scene = case_scene(case, refinement=refinement, pressure_element=element)
+    for element in ("p1",) if case == CIRCULAR else ("dq1", "p1"):
+        scene = _scene(case, refinement, pressure_element=element)
         result = run(scene, comm)
         converged = result.problem
         mu = converged.cell_viscosities()
@@ -189,9 +205,7 @@ def measure_iterations(refinement: int, comm: MPI.Comm, case: str = "silo") -> l
                 run_steps=result.solve.iterations,
             )
             for label, options in SOLVERS.items():
-                other = case_scene(
-                    case, refinement=refinement, pressure_element=element, petsc_options=options
-                )
+                other = _scene(case, refinement, pressure_element=element, petsc_options=options)
                 out, _ = one_linear_solve(converged.tagged, other, field, x)
                 row[f"{label}_iterations"] = out["iterations"]
                 row[f"{label}_converged"] = out["converged"]
@@ -260,6 +274,10 @@ def report(inf_sup_rows: list[dict], rows: list[dict]) -> str:
         "## Outer FGMRES iterations on the Picard system (rtol 1e-8, restart 100, at most 500)",
         "",
         *[f"- `{k}`: {v}" for k, v in SOLVER_TEXT.items()],
+        "",
+        f"`{CIRCULAR}`: the centric circular silo in hexahedra (the hopper case's cone, a"
+        " quarter), 3 r bulk cells across the radius and 4 r up the cone, Q2 x P1disc (the 3D"
+        " default).",
         "",
     ]
     head = ["case", "r", "pressure", "unknowns", "viscosity (max/min)", "LU"]
