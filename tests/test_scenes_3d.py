@@ -24,6 +24,8 @@ COMM = MPI.COMM_WORLD
 COARSE_HOPPER = dict(n_across=3, n_hopper=4)
 #: A coarse plane silo profile, and its box 2 layers deep.
 COARSE_SILO = dict(n_across=4, n_hopper=3, n_bin=4, n_depth=2)
+#: Coarser still, for the mirrored box solved twice.
+COARSE_BOX = dict(n_across=2, n_hopper=2, n_bin=2, n_depth=1)
 
 
 def _volume(tagged, group: str | None = None) -> float:
@@ -131,7 +133,7 @@ def test_the_eccentric_box_is_the_centric_one_mirrored_and_sheared():
 
 @pytest.mark.parametrize(
     "case, half_class, coarse",
-    [("hopper", _HalfAtZero, COARSE_HOPPER), ("silo", _BoxHalfAtZero, COARSE_SILO)],
+    [("hopper", _HalfAtZero, COARSE_HOPPER), ("silo", _BoxHalfAtZero, COARSE_BOX)],
 )
 def test_the_half_at_zero_eccentricity_equals_the_quarter(case, half_class, coarse):
     # The same discrete problem mirrored (the circular silo, the box): every qoi equal to the
