@@ -166,15 +166,6 @@ def _unit_section(n_core: int, n_ring: int, n_layer: int, turns: int = 1):
     return np.array(nodes), np.array(quads, dtype=np.int64), np.array(layer)
 
 
-def _radii(p: Profile, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Wall radius and the layer's inner radius (the wall offset by the layer's thickness)."""
-    along, up = p.wall_direction  # the hopper wall's unit vector: its slope is along / up
-    cone = p.outlet_half + along / up * z
-    wall = np.minimum(cone, p.bin_half)
-    inner = np.minimum(cone - p.layer_thickness / up, p.bin_half - p.layer_thickness)
-    return wall, inner
-
-
 def build_circular(geometry: CircularGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Build the quarter silo on rank 0, distribute it and name its faces and cells."""
     p = geometry.profile()
@@ -186,7 +177,7 @@ def build_circular(geometry: CircularGeometry, comm: MPI.Comm) -> TaggedMesh:
         unit, quads, layer = _unit_section(*_split(p.n_across), p.layer_rows, geometry.turns)
         radius = np.linalg.norm(unit, axis=1)
         direction = unit / np.maximum(radius, 1e-300)[:, None]
-        wall, inner = _radii(p, heights)
+        wall, inner = p.wall_reach(heights)
         sections = []
         centre = geometry.outlet_centre(heights)
         for z, r_wall, r_in, c in zip(heights, wall, inner, centre, strict=True):

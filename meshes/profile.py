@@ -19,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 import gmsh
+import numpy as np
 
 from . import checks
 from .groups import GmshSession, TaggedMesh, from_gmsh_model, set_order
@@ -98,6 +99,17 @@ class Profile:
         dx, dy = self.bin_half - self.outlet_half, self.hopper_height
         norm = math.hypot(dx, dy)
         return dx / norm, dy / norm
+
+    def wall_reach(self, z):
+        """The wall's distance from the axis at heights ``z`` and the layer's inner edge's.
+
+        The inner edge is the wall offset inwards by the layer's normal thickness (numpy).
+        """
+        along, up = self.wall_direction  # the hopper wall's unit vector: its slope is along / up
+        slope = self.outlet_half + along / up * np.asarray(z, dtype=float)
+        wall = np.minimum(slope, self.bin_half)
+        inner = np.minimum(slope - self.layer_thickness / up, self.bin_half - self.layer_thickness)
+        return wall, inner
 
     @property
     def max_layer_thickness(self) -> float:

@@ -1,4 +1,4 @@
-"""A rectangular silo in 3D: a box over a wedge hopper, its outlet centric or eccentric.
+"""A rectangular silo in 3D: a box over a wedge or pyramid hopper, its outlet centric or eccentric.
 
 The plane silo's profile (:class:`~silo_dolfinx.meshes.silo.SiloGeometry`: the bin, the
 wedge hopper sloping in x, the outlet slot and the wall layer) turned upright (its y becomes
@@ -15,11 +15,18 @@ plane), and the wedge is oblique: each horizontal section of the hopper is the c
 moved along x by e a / 2 (1 - z / hopper_height) (:mod:`.eccentric`). The wall layer keeps its
 horizontal thickness there, so on the sloping walls its normal thickness differs slightly from
 ``layer_thickness`` (by the cosine of the wall's change of slope).
+
+With a pyramid hopper (``hopper_shape = "pyramid"``) the end walls slope too, at the side
+walls' inclination: each hopper section's half-depth is shrunk from depth / 2 at the junction
+to depth / 2 - (bin_width - outlet_width) / 2 at the outlet (a square outlet under a square
+box), the end wall's layer keeping its normal thickness (the y coordinate of the extruded box
+mapped section by section, as the circular silo's radii: :meth:`.Profile.wall_reach`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import dataclasses
+from dataclasses import dataclass, field
 
 from mpi4py import MPI
 
@@ -30,10 +37,13 @@ from . import checks
 from .eccentric import EccentricOutlet
 from .extrude import extrude_profile, name_faces
 from .groups import TaggedMesh, upright_rules
+from .profile import Profile
 from .silo import SiloGeometry
 
 #: Facet groups of the quarter box, tagged in this order from 1.
 RECTANGULAR_FACETS = ("axis", "side", "outlet", "top", "wall")
+#: The hopper under the box: its end walls vertical (wedge) or sloping as its side walls.
+HOPPER_SHAPES = ("wedge", "pyramid")
 
 
 @dataclass(frozen=True)
@@ -44,6 +54,9 @@ class RectangularGeometry(EccentricOutlet, SiloGeometry):
         depth: full depth of the box along y (its width along x is bin_width), m, more than
             twice layer_thickness.
         n_depth: bulk element layers across the half depth (times refinement).
+        hopper_shape: wedge (end walls vertical, the outlet a slot of the full depth) or
+            pyramid (every wall at the side walls' inclination, the outlet bin_width - depth
+            narrower than the box in both directions).
         eccentricity: the outlet slot's centre's distance from the silo axis (along x, across
             the width) over the bin's half-width, in [0, 1 - outlet_width / bin_width): 0
             centric (a quarter is meshed), else a half (y >= 0).
@@ -56,6 +69,7 @@ class RectangularGeometry(EccentricOutlet, SiloGeometry):
 
     depth: float = 1.0
     n_depth: int = 9
+    hopper_shape: str = field(default="wedge", metadata={"choices": HOPPER_SHAPES})
     eccentricity: float = 0.0
 
     def __post_init__(self):
@@ -65,11 +79,35 @@ class RectangularGeometry(EccentricOutlet, SiloGeometry):
         checks.positive("depth", self.depth)
         checks.below("layer_thickness", 2 * self.layer_thickness, self.depth, "half the depth")
         checks.count("n_depth", self.n_depth)
+        if self.hopper_shape not in HOPPER_SHAPES:
+            raise RangeError("hopper_shape", self.hopper_shape, " or ".join(HOPPER_SHAPES))
+        if self.hopper_shape == "pyramid":
+            least = self.bin_width - self.outlet_width
+            if not self.depth > least:
+                raise RangeError(
+                    "depth",
+                    self.depth,
+                    f"depth > bin_width - outlet_width = {least:.6g} m with a pyramid hopper "
+                    "(its walls at the side walls' inclination leave the outlet a depth)",
+                )
+            end = self.end_profile()
+            checks.below(
+                "layer_thickness",
+                self.layer_thickness,
+                end.max_layer_thickness,
+                "the outlet's half-depth normal to the pyramid's end wall",
+            )
         self.check_eccentricity(
             1.0 - self.outlet_width / self.bin_width,
             "1 - outlet_width / bin_width",
             "the outlet slot stays inside the bin",
         )
+
+    def end_profile(self) -> Profile:
+        """The pyramid's profile across the depth: its end wall, half-depth and layer."""
+        p = self.profile()
+        inset = p.bin_half - p.outlet_half
+        return dataclasses.replace(p, outlet_half=self.depth / 2 - inset, bin_half=self.depth / 2)
 
     def eccentric_reach(self) -> float:
         """The bin's half-width, m."""
@@ -93,6 +131,14 @@ def _layers(n: int, grading: float) -> list[float]:
     return list(np.cumsum(sizes) / sizes.sum())
 
 
+def _pyramid_depth(geometry: RectangularGeometry, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """The box's y mapped into the pyramid: bulk onto [0, inner(z)], layer onto [inner, wall]."""
+    half, t = geometry.depth / 2, geometry.layer_thickness
+    wall, inner = geometry.end_profile().wall_reach(z)
+    in_bulk = y <= half - t + 1e-12 * half
+    return np.where(in_bulk, y * inner / (half - t), inner + (y - (half - t)) * (wall - inner) / t)
+
+
 def build_rectangular(geometry: RectangularGeometry, comm: MPI.Comm) -> TaggedMesh:
     """Mesh the quarter (or half) box with gmsh on rank 0, distribute it and name its faces."""
     p = geometry.profile()
@@ -108,7 +154,9 @@ def build_rectangular(geometry: RectangularGeometry, comm: MPI.Comm) -> TaggedMe
     half_box = geometry.turns == 2
     tagged = extrude_profile(p, comm, stages, mirrored=half_box)
     x = tagged.mesh.geometry.x
-    x[:, 0] += geometry.outlet_centre(x[:, 2])  # the oblique wedge (0 when centric)
+    if geometry.hopper_shape == "pyramid":
+        x[:, 1] = _pyramid_depth(geometry, x[:, 1], x[:, 2])
+    x[:, 0] += geometry.outlet_centre(x[:, 2])  # the oblique hopper (0 when centric)
     tol = 1e-9 * max(geometry.height, geometry.depth, 1.0)
     rules = (("side", lambda m: np.abs(m[:, 1]) < tol), *upright_rules(geometry.height, tol))
     names = RECTANGULAR_FACETS

@@ -15,6 +15,7 @@ import ufl
 from silo_dolfinx import error_bar
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.cli import main as cli_main
+from silo_dolfinx.errors import RangeError
 from silo_dolfinx.meshes.circular import CircularGeometry
 from silo_dolfinx.meshes.rectangular import RectangularGeometry
 from silo_dolfinx.simulation import build_mesh, run
@@ -151,6 +152,33 @@ def test_the_half_at_zero_eccentricity_equals_the_quarter(case, half_class, coar
     for key in ("max_wall_stress_kPa", "discharge", "axis_velocity_outlet_m_s"):
         assert got.qoi[key] == pytest.approx(expected.qoi[key], rel=1e-7), key
     assert got.inertia["outlet_froude"] == pytest.approx(expected.inertia["outlet_froude"], 1e-7)
+
+
+def test_the_pyramid_hopper_slopes_its_end_walls_with_their_layer():
+    # --hopper-shape pyramid: the end walls at the side walls' inclination, so the outlet of
+    # the square box is square (a quarter 0.1 x 0.1 m), and at the outlet the end wall's
+    # layer spans t sqrt(1 + s^2) across (its normal thickness t, s the walls' slope).
+    # Caught: the depth not mapped (a slot of the full depth), the layer thinned with the
+    # section (t (b_o / (b/2)) across), a depth that leaves no outlet accepted.
+    scene = case_scene("silo", kinematics="3d", hopper_shape="pyramid", **COARSE_SILO)
+    g, tagged = scene.geometry, build_mesh(scene, COMM)
+    assert tagged.num_cells == g.num_cells
+    ds = ufl.Measure("ds", domain=tagged.mesh, subdomain_data=tagged.facet_tags)
+    one = dolfinx.fem.Constant(tagged.mesh, 1.0)
+    area = dolfinx.fem.form(one * ds(tagged.groups["outlet"][1]))
+    b_o = g.depth / 2 - (g.bin_width - g.outlet_width) / 2
+    assert COMM.allreduce(dolfinx.fem.assemble_scalar(area)) == pytest.approx(
+        g.outlet_width / 2 * b_o, rel=1e-12
+    )
+    x = tagged.mesh.geometry.x
+    at_outlet = np.unique(np.round(x[np.abs(x[:, 2]) < 1e-12, 1], 12))
+    ys = np.unique(np.round(np.concatenate(COMM.allgather(at_outlet)), 12))
+    slope = (g.bin_width - g.outlet_width) / 2 / g.hopper_height
+    assert ys[-1] == pytest.approx(b_o, rel=1e-12)
+    layer = g.layer_thickness * math.sqrt(1 + slope**2)
+    assert ys[-1] - ys[-2] == pytest.approx(layer / g.layer_rows, rel=1e-9)
+    with pytest.raises(RangeError, match="depth > bin_width - outlet_width"):
+        case_scene("silo", kinematics="3d", hopper_shape="pyramid", depth=0.7)
 
 
 def test_the_end_walls_of_a_rectangular_silo_hold_the_flow_back():

@@ -276,7 +276,9 @@ def reference_curves(scene) -> tuple[list, str]:
         return curves, note + "Flat bottom: no hopper curves."
     phi = scene.bulk.friction_angle_deg
     phi_wall = scene.wall.friction_angle_deg if scene.wall is not None else phi
-    conical = _circular(scene)
+    # EN 1991-4 gives conical and square pyramidal hoppers the same form (the box's pyramid
+    # is square when its depth is its width), wedges the plane one
+    conical = _circular(scene) or getattr(g, "hopper_shape", "wedge") == "pyramid"
     if isinstance(g, SiloGeometry):
         half, outlet_half, hopper_h, bin_h = (
             g.bin_width / 2,
