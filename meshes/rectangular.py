@@ -55,9 +55,9 @@ class RectangularGeometry(EccentricOutlet, SiloGeometry):
             twice layer_thickness.
         n_depth: bulk element layers across the half depth (times refinement).
         hopper_shape: wedge (end walls vertical, the outlet a slot of the full depth) or
-            pyramid (every wall at the side walls' inclination, the outlet bin_width - depth
-            narrower than the box in both directions).
-        eccentricity: the outlet slot's centre's distance from the silo axis (along x, across
+            pyramid (every wall at the side walls' inclination: the outlet is
+            bin_width - outlet_width narrower than the box in both directions).
+        eccentricity: the outlet's centre's distance from the silo axis (along x, across
             the width) over the bin's half-width, in [0, 1 - outlet_width / bin_width): 0
             centric (a quarter is meshed), else a half (y >= 0).
     """
