@@ -114,6 +114,11 @@ def test_which_scenes_are_sequenced():
     coarse = case_scene("silo", refinement=sequencing.SEQUENCE_FROM - 1)
     assert starts_only(fine) and not starts_only(coarse)
     assert not starts_only(case_scene("silo", refinement=sequencing.SEQUENCE_FROM, law="paper"))
+    # 3D: by its cells (a 3D run costs far more per cell): refinement 1 of the circular silo
+    # (832 cells) runs alone, refinement 2 (6656) and the box at refinement 2 start from theirs
+    assert not starts_only(case_scene("hopper", kinematics="3d"))
+    assert starts_only(case_scene("hopper", kinematics="3d", refinement=2))
+    assert starts_only(case_scene("silo", kinematics="3d", refinement=2))
 
 
 def _square_state(n: int, pressure: str = "dq1"):

@@ -87,10 +87,11 @@ def starts_only(scene: Scene) -> bool:
 
     With the default solver (:func:`silo_dolfinx.sequencing.sequenced`) from refinement
     :data:`~silo_dolfinx.sequencing.SEQUENCE_FROM`: the chain takes 0.63-0.66x the time of the
-    run alone at refinement 8 and about half from refinement 16 on (docs/bench/bench.md).
+    run alone at refinement 8 and about half from refinement 16 on (docs/bench/bench.md); in 3D
+    from :data:`~silo_dolfinx.sequencing.SEQUENCE_FROM_CELLS_3D` cells (0.72x at 139k unknowns).
     """
     if sequencing.sequenced(scene):
-        return _refinement(scene) >= sequencing.SEQUENCE_FROM
+        return sequencing.worth_it(scene.geometry)
     return scene.numerics.continuation == "floor" and _refinement(scene) >= STARTS_FROM
 
 

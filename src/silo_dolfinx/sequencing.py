@@ -40,6 +40,11 @@ from .transfer import interpolate_state
 #: at refinement 8 the chain takes 0.57-0.63x (silo: 5.3 s against 9.2 s in the bench) and 0.66x
 #: (hopper) of the single solve; below, a run takes a few seconds either way (2 ranks).
 SEQUENCE_FROM = 8
+#: In 3D, the number of cells from which a run without an error bar starts from its companions
+#: (each 8x smaller): the centric circular silo of 4608 cells (139k unknowns) took 156 s against
+#: 218 s from scratch (6 steps on its mesh against 11, the companions 37 s; 2 ranks, the same
+#: discharge to 8 digits); at 832 cells (refinement 1) a run takes 16 s either way.
+SEQUENCE_FROM_CELLS_3D = 3000
 #: Step limit of a sequenced default solve (4-11 measured at refinement 2-26); past it the solve
 #: from scratch follows.
 STEPS = 30
@@ -56,6 +61,13 @@ def sequenced(scene: Scene) -> bool:
         and scene.bulk.uniqueness is None
         and (scene.wall is None or scene.wall.uniqueness is None)
     )
+
+
+def worth_it(geometry) -> bool:
+    """Whether a sequenced scene's run without an error bar is started from its companions."""
+    if getattr(geometry, "GDIM", 2) == 3:
+        return geometry.num_cells >= SEQUENCE_FROM_CELLS_3D
+    return getattr(geometry, "refinement", 0) >= SEQUENCE_FROM
 
 
 def warm_options(num: Numerics) -> NewtonOptions:
