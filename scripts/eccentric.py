@@ -1,7 +1,8 @@
 """Eccentric discharge report from a finished sweep (scripts/studies/eccentric.toml).
 
 ``python scripts/eccentric.py SWEEP_DIR --out DIR [--heights 1,2.5,4.5,6.5]``: reads the runs
-of ``silo-dolfinx sweep scripts/studies/eccentric.toml`` and writes ``eccentric.md`` and its
+of ``silo-dolfinx sweep scripts/studies/eccentric.toml`` (or ``eccentric_box.toml``) and writes
+``eccentric.md`` and its
 figures into DIR.
 """
 
