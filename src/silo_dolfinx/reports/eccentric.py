@@ -244,25 +244,21 @@ def _box_header(runs: list[dict], heights: list[float]) -> list[str]:
     ]
 
 
-def _circular_finding(last: float, in_hopper: float, in_bin: float) -> list[str]:
-    """The circular study's first finding."""
-    return [
+def _finding(last: float, in_hopper: float, in_bin: float, box: bool) -> list[str]:
+    """The first finding: the ring spread at the largest eccentricity, and what it means."""
+    head = (
         f"- At e = {last:g} the wall pressure round a ring varies by up to "
-        f"{100 * in_hopper:.0f} % in the hopper and {100 * in_bin:.1f} % in the bin: the",
+        f"{100 * in_hopper:.0f} % in the hopper and {100 * in_bin:.1f} % in the bin"
+    )
+    if box:  # where the least and largest sit: the table
+        return [head + " (largest", "  over least; the angles of both in the table above)."]
+    return [
+        head + ": the",
         "  eccentric outlet changes the pressures only in the cone, where they are lowest on the",
         "  outlet's side and highest on the far side (the angles in the table); the bin above",
         "  flows as a whole and its pressure stays round-symmetric. The flow channel stays in",
         "  the cone (figure above): it never reaches the bin wall, which is the load case of",
         "  EN 1991-4's eccentric discharge.",
-    ]
-
-
-def _box_finding(last: float, in_hopper: float, in_bin: float) -> list[str]:
-    """The rectangular study's first finding (where the least and largest sit: the table)."""
-    return [
-        f"- At e = {last:g} the wall pressure round a ring varies by up to "
-        f"{100 * in_hopper:.0f} % in the hopper and {100 * in_bin:.1f} % in the bin (largest",
-        "  over least; the angles of both in the table above).",
     ]
 
 
@@ -342,11 +338,7 @@ def report(runs: list[dict], heights: list[float], figures: dict[str, str]) -> s
         "",
         "## What it shows, and what it cannot",
         "",
-        *(
-            _box_finding(last, in_hopper, in_bin)
-            if box
-            else _circular_finding(last, in_hopper, in_bin)
-        ),
+        *_finding(last, in_hopper, in_bin, box),
         f"- The mesh: {g['n_across']} bulk columns, {g['n_hopper']} {'hopper' if box else 'cone'}"
         f" rows and {g['n_bin']} bin rows"
         + (f", {g['n_depth']} layers across the half depth" if box else "")
