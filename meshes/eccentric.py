@@ -10,13 +10,14 @@ quarter x, y >= 0. Lengths in m.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 
 import numpy as np
 
 from ..errors import RangeError
 
 
-class EccentricOutlet:
+class EccentricOutlet(ABC):
     """Mixin of a 3D geometry dataclass with an ``eccentricity`` field.
 
     The class sets :meth:`eccentric_reach` (L, m) and :meth:`sheared_height` (h, m).
@@ -24,13 +25,13 @@ class EccentricOutlet:
 
     eccentricity: float
 
+    @abstractmethod
     def eccentric_reach(self) -> float:
         """L: the radius or half-width the eccentricity is a share of, m."""
-        raise NotImplementedError
 
+    @abstractmethod
     def sheared_height(self) -> float:
         """h: the height of the oblique hopper, m."""
-        raise NotImplementedError
 
     def check_eccentricity(self, limit: float, expression: str, note: str) -> None:
         """RangeError naming ``eccentricity`` unless 0 <= e < limit (``expression`` = limit)."""

@@ -45,9 +45,9 @@ class _DefaultsFormatter(argparse.ArgumentDefaultsHelpFormatter):
 
 def _shown(value) -> str:
     """A default as the command line spells it (on/off for the switches)."""
-    return (
-        {True: "on", False: "off"}.get(value, str(value)) if isinstance(value, bool) else str(value)
-    )
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    return str(value)
 
 
 def parser() -> argparse.ArgumentParser:
