@@ -8,6 +8,9 @@ here, its form in :mod:`silo_dolfinx.forms.terms`). Velocities in m/s.
 
 from __future__ import annotations
 
+from petsc4py import PETSc
+
+import dolfinx.fem.petsc
 import ufl
 from dolfinx import fem
 
@@ -46,6 +49,26 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     if scene.wall_friction != "coulomb":  # the Coulomb wall is a weak condition (forms)
         bcs.append(condition(space, "wall"))
     return bcs
+
+
+def apply_lifting(b: PETSc.Vec, a, bcs: list, scratch: PETSc.Vec, x0=None, alpha=1.0) -> bool:
+    """The lifting b <- b - alpha A (g - x0) of dolfinx, skipped where it would add zeros.
+
+    The lifting evaluates the bilinear kernel on every cell with a constrained dof: on a coarse
+    or a 3D mesh nearly all of them (the slab of 130 hexahedra: 42 % of its solve, measured).
+    With homogeneous data (walls at rest, symmetry planes) and a state that meets them, g - x0
+    vanishes on every constrained dof, and the lifting adds zeros: the check (``scratch`` set to
+    g - x0 on the constrained dofs, its largest entry over all ranks) is collective, so every
+    rank takes the same branch. Returns whether the lifting ran.
+    """
+    with scratch.localForm() as loc:
+        loc.set(0.0)
+    dolfinx.fem.petsc.set_bc(scratch, bcs, x0)
+    if scratch.norm(PETSc.NormType.NORM_INFINITY) == 0.0:
+        return False
+    x0s = None if x0 is None else [x0]
+    dolfinx.fem.petsc.apply_lifting(b, [a], bcs=[bcs], x0=x0s, alpha=alpha)
+    return True
 
 
 #: The slip velocity a Coulomb wall starts from, m/s (the continuation lowers it): the rough

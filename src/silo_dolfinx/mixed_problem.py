@@ -26,7 +26,7 @@ import ufl
 from dolfinx import fem
 
 from . import field_split, frozen
-from .boundary import coulomb_wall, velocity_bcs
+from .boundary import apply_lifting, coulomb_wall, velocity_bcs
 from .cell_law import CellLaw, CellMean
 from .forms import mixed, terms
 from .forms.kinematics import Kinematics
@@ -173,6 +173,7 @@ class MixedProblem:
         self.R = dolfinx.fem.petsc.create_vector(W)
         #: The last (u, p) Newton step dx, x <- x - dx (work vector of the frozen solve).
         self.step = self.R.duplicate()
+        self._lifting = self.R.duplicate()  # work vector of boundary.apply_lifting
         self._fields = self._P_form = None
         options = self.scene.numerics.petsc_options
         if options.get("pc_type") == "fieldsplit":
@@ -304,7 +305,7 @@ class MixedProblem:
             # x0 must hold current ghost values: the state w has them (set_state scatters),
             # a solver vector after an update does not.
             state = self.w.x.petsc_vec
-            dolfinx.fem.petsc.apply_lifting(F, [self.J], bcs=[self.bcs], x0=[state], alpha=-1.0)
+            apply_lifting(F, self.J, self.bcs, self._lifting, x0=state, alpha=-1.0)
             F.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
             dolfinx.fem.petsc.set_bc(F, self.bcs, state, -1.0)
 

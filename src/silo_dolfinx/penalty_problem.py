@@ -17,7 +17,7 @@ import numpy as np
 import ufl
 from dolfinx import fem
 
-from .boundary import velocity_bcs
+from .boundary import apply_lifting, velocity_bcs
 from .cell_law import CellLaw, CellMean
 from .forms import penalty, terms
 from .forms.kinematics import Kinematics
@@ -82,6 +82,7 @@ class PenaltyProblem:
         self.A = dolfinx.fem.petsc.create_matrix(self.a)
         self.b = dolfinx.fem.petsc.create_vector(V)
         self._r = self.b.duplicate()
+        self._lifting = self.b.duplicate()  # work vector of boundary.apply_lifting
         self.linear = LinearSolver(self.comm, self.A, scene.numerics.petsc_options)
 
     @property
@@ -130,7 +131,7 @@ class PenaltyProblem:
             with self.b.localForm() as loc:
                 loc.set(0.0)
             dolfinx.fem.petsc.assemble_vector(self.b, self.L)
-            dolfinx.fem.petsc.apply_lifting(self.b, [self.a], bcs=[self.bcs])
+            apply_lifting(self.b, self.a, self.bcs, self._lifting)
             self.b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
             dolfinx.fem.petsc.set_bc(self.b, self.bcs)
 
