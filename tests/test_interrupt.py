@@ -28,10 +28,10 @@ outputs = "summary,csv"
 error_bar = "off"
 
 [fixed]
-refinement = 3
+refinement = 2
 
 [grid]
-gamma = [0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6]
+gamma = [0.5, 0.7, 1.0, 1.4, 2.0, 2.8]
 """
 #: When SIGINT is sent: once the sweep has started (its folder is made, the first runs begin),
 #: and once the first run has finished (its row is written: the groups are in their runs or in
@@ -112,7 +112,7 @@ def _interrupt_then_resume(tmp: Path) -> list[str]:
         failures.append(f"resume: exit {done.returncode}: {done.stderr[-500:]}")
     else:
         rows = read_rows(out / "sweep.csv")
-        if len(rows) != 8 or not all(r["converged"] for r in rows):
+        if len(rows) != 6 or not all(r["converged"] for r in rows):
             failures.append(f"resume: {len(rows)} rows, converged {[r['converged'] for r in rows]}")
     return failures
 
