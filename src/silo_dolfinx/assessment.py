@@ -141,10 +141,26 @@ def wellposedness(problem: SolvedProblem) -> tuple[fem.Function, dict]:
     return indicator, report
 
 
-def warn(problem: SolvedProblem, rigid: dict, report: dict, flow: dict) -> None:
-    """Console warnings (rank 0): nearly rigid, ill-posed cells, slow flow assumed but not slow."""
+def warn(
+    problem: SolvedProblem, rigid: dict, report: dict, flow: dict, corner: dict | None = None
+) -> None:
+    """Console warnings (rank 0): nearly rigid, ill-posed cells, slow flow, an outlet spike.
+
+    ``corner``: the peak wall stress's spike at the outlet edge (quantities.outlet_corner).
+    """
     if problem.comm.rank != 0:
         return
+    if corner:
+        logger.warning(
+            "warning: the largest wall stress, %.4g kPa at %.3g m, is the corner spike at the "
+            "outlet edge (%.2gx the next facet's): singular there, it grows with refinement, so "
+            "max_wall_stress_kPa is the peak beyond the corner, %.4g kPa at %.3g m",
+            corner["kPa"],
+            corner["height_m"],
+            corner["kPa"] / corner["next_kPa"],
+            corner["beyond_kPa"],
+            corner["beyond_height_m"],
+        )
     if flow["quasi_static_violated"]:
         logger.warning(
             "warning: the outlet Froude number v^2/(g D) is %.3g > %g with --inertia off: the "

@@ -68,6 +68,7 @@ def summary(result: RunResult) -> dict:
         "flow_pattern": result.flow_pattern,
         "cap_check": result.cap_check,
         "wall_ratios": result.wall_ratios,
+        "outlet_corner": result.outlet_corner,
         "wall_slip_velocity_m_s": _slip_velocity(result),
         "residual_history": [h.residual for h in sv.history],
     }

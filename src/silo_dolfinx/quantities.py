@@ -298,8 +298,12 @@ def quantities_of_interest(
     discharge: float,
     axisymmetric: bool,
     corners: bool = True,
+    outlet_spike: dict | None = None,
 ) -> dict:
     """The qoi block of summary.json from the wall and axis profiles and the discharge.
+
+    ``outlet_spike`` (:func:`outlet_corner`) replaces the peak by the peak beyond the outlet
+    edge's corner spike, whose value has no mesh limit.
 
     ``corners=False`` leaves the wall's corner facets out of the peak (its two ends and both
     sides of a bend, :func:`corner_facets`): with the Coulomb wall they hold the corner
@@ -316,11 +320,49 @@ def quantities_of_interest(
     if not corners and wall.shape[0] > 4:
         sigma_n[corner_facets(wall)] = -np.inf
     i = int(np.argmax(sigma_n))
+    peak, height = float(wall[i, 2]), float(wall[i, 0])
+    if outlet_spike is not None:
+        peak, height = outlet_spike["beyond_kPa"], outlet_spike["beyond_height_m"]
     return {
-        "max_wall_stress_kPa": float(wall[i, 2]),
-        "max_wall_stress_height_m": float(wall[i, 0]),
+        "max_wall_stress_kPa": peak,
+        "max_wall_stress_height_m": height,
         "discharge": float(discharge),
         "axis_velocity_outlet_m_s": float(-axis[0, 1]),
+    }
+
+
+#: A largest wall stress at the wall's lower end more than this many times the next facet's is
+#: the corner spike where the wall meets the outlet: the stress there is singular (default silo,
+#: cell viscosity: 22.78 kPa at r = 16 and 27.11 kPa at r = 26 on the facet at the outlet edge,
+#: 13.4 and 16.6 kPa one facet up, while the junction's peak converges: 22.77 and 22.74 kPa).
+CORNER_SPIKE = 1.2
+
+
+def outlet_corner(wall: np.ndarray) -> dict | None:
+    """The peak wall stress where it is a corner spike at the wall's lower end (2D profile).
+
+    The spike has no mesh limit, so the peak of the qoi is the largest stress beyond the
+    corner's decay (the rows from the lower end over which sigma_n falls), which converges.
+
+    Returns:
+        None without a spike; else ``height_m`` and ``kPa`` of the spike, ``next_kPa`` one facet
+        up, and ``beyond_kPa`` and ``beyond_height_m``: the peak past the decay (kPa, m).
+    """
+    s = wall[:, WALL.sigma_n]
+    if len(s) < 3 or int(np.argmax(s)) != 0 or not s[0] > CORNER_SPIKE * s[1] > 0:
+        return None
+    k = 1
+    while k < len(s) - 1 and s[k + 1] <= s[k]:  # the corner's decay up the wall
+        k += 1
+    if k == len(s) - 1:  # a wall that falls all the way up (Janssen's): no peak beyond
+        return None
+    j = k + int(np.argmax(s[k:]))
+    return {
+        "height_m": float(wall[0, WALL.height]),
+        "kPa": float(s[0]),
+        "next_kPa": float(s[1]),
+        "beyond_kPa": float(s[j]),
+        "beyond_height_m": float(wall[j, WALL.height]),
     }
 
 

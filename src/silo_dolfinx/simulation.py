@@ -80,6 +80,9 @@ class RunResult:
             ratio K as resultant ratios (:func:`wall_ratios.section_averages`).
         cap_check: the change of each qoi when mu_max is 10 times larger
             (:func:`silo_dolfinx.cap_check.check_cap`, ``--cap-check on``), or None.
+        outlet_corner: the largest wall stress when it is the corner spike at the outlet edge
+            (left out of the qoi's peak, which is the peak beyond it:
+            :func:`quantities.outlet_corner`), or None.
     """
 
     scene: Scene
@@ -100,6 +103,7 @@ class RunResult:
     qoi_extrapolated: dict | None = None
     cap_check: dict | None = None
     wall_ratios: dict | None = None
+    outlet_corner: dict | None = None
 
 
 def build_mesh(scene: Scene, comm: MPI.Comm) -> TaggedMesh:
@@ -198,8 +202,10 @@ def run(
     axis = quantities.axis_velocity(problem)
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
+    corners = scene.wall_friction != "coulomb"  # the Coulomb wall's peak leaves them out
+    corner = quantities.outlet_corner(wall) if planar and corners else None
     qoi = quantities.quantities_of_interest(
-        wall, axis, discharge, problem.kin.axisymmetric, corners=scene.wall_friction != "coulomb"
+        wall, axis, discharge, problem.kin.axisymmetric, corners=corners, outlet_spike=corner
     )
     problem.times["mesh"] = mesh_time
     if not all(math.isfinite(v) for v in qoi.values()):
@@ -209,7 +215,7 @@ def run(
     flow = assessment.flow_pattern(scene, problem, axis)
     flow = assessment.flow_verdict(flow, None, 1.0) if flow else None  # a bar: companions
     inertia = assessment.froude(scene, problem, qoi)
-    assessment.warn(problem, rigid, report, inertia)
+    assessment.warn(problem, rigid, report, inertia, corner)
     return RunResult(
         scene,
         problem,
@@ -227,6 +233,7 @@ def run(
         wall_ratios=wall_ratios.section_averages(wall, problem.kin.axisymmetric)
         if planar
         else None,
+        outlet_corner=corner,
     )
 
 

@@ -73,6 +73,9 @@ def run_cases(cases: list[tuple[str, int, str]], comm: MPI.Comm = MPI.COMM_WORLD
             for suffix in ("_error", "_extrapolated", "_extrapolated_error"):
                 row[f"{k}{suffix}"] = math.nan
         row.update(error_bar_row(r))
+        for name in ("companion", "quarter"):  # the companions' values, to study other bars
+            for k in QOI:
+                row[f"{k}_{name}"] = bar.get(f"{name}_qoi", {}).get(k, math.nan)
         if "companion_qoi" in bar:  # the two-grid bar of earlier versions, for comparison
             two = estimate(r.qoi, bar["companion_qoi"], bar["size_ratio"])
             row.update({f"{k}_two_grid_error": two[k] for k in QOI})
