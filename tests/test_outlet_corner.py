@@ -1,8 +1,9 @@
-"""The corner spike at the outlet edge: flagged, and the peak beyond it is the qoi (quantities)."""
+"""The wall's peak (quantities): between the facets, and beyond the outlet edge's corner spike."""
 
 from mpi4py import MPI
 
 import numpy as np
+import pytest
 
 from silo_dolfinx import quantities
 from silo_dolfinx.cases import case_scene
@@ -25,20 +26,24 @@ def test_a_spike_at_the_outlet_edge_is_flagged_with_the_peak_beyond_its_decay():
     heights = [0.001, 0.0031, 0.0054, 0.2, 0.5, 0.772, 0.9, 1.5]
     sigma = [22.78, 13.42, 10.66, 9.0, 16.0, 22.77, 20.0, 5.0]
     corner = quantities.outlet_corner(_wall(heights, sigma))
-    assert corner == {
-        "height_m": 0.001,
-        "kPa": 22.78,
-        "next_kPa": 13.42,
-        "beyond_kPa": 22.77,
-        "beyond_height_m": 0.772,
-    }
+    # beyond: the vertex of the parabola through the junction's facet and its neighbours
+    a, b, c = np.polyfit(heights[4:7], sigma[4:7], 2)
+    vertex = {"beyond_kPa": c - b**2 / (4 * a), "beyond_height_m": -b / (2 * a)}
+    assert corner.keys() == {"height_m", "kPa", "next_kPa"} | vertex.keys()
+    assert (corner["height_m"], corner["kPa"], corner["next_kPa"]) == (0.001, 22.78, 13.42)
+    assert {k: corner[k] for k in vertex} == pytest.approx(vertex)
+    assert 0.5 < corner["beyond_height_m"] < 0.9 and corner["beyond_kPa"] > 22.77
     # the qoi's peak is the one beyond the spike (caught: the spike left as the qoi)
     axis = np.array([[0.0, -0.5]])
     qoi = quantities.quantities_of_interest(_wall(heights, sigma), axis, 0.1, False, True, corner)
-    assert (qoi["max_wall_stress_kPa"], qoi["max_wall_stress_height_m"]) == (22.77, 0.772)
+    assert (qoi["max_wall_stress_kPa"], qoi["max_wall_stress_height_m"]) == (
+        corner["beyond_kPa"],
+        corner["beyond_height_m"],
+    )
     # finer, the spike's second facet above the junction: still the junction beyond the decay
     finer = quantities.outlet_corner(_wall(heights, [30.0, 24.0, 18.0, *sigma[3:]]))
-    assert (finer["kPa"], finer["beyond_kPa"], finer["beyond_height_m"]) == (30.0, 22.77, 0.772)
+    assert finer["kPa"] == 30.0
+    assert (finer["beyond_kPa"], finer["beyond_height_m"]) == pytest.approx(tuple(vertex.values()))
     # the flat silo's wall: largest at the floor, but 1.04x the next facet (Janssen, no spike)
     flat = _wall([0.001, 0.005, 0.011, 0.018], [1.85, 1.78, 1.66, 1.52])
     assert quantities.outlet_corner(flat) is None
@@ -47,6 +52,28 @@ def test_a_spike_at_the_outlet_edge_is_flagged_with_the_peak_beyond_its_decay():
     # a wall that falls all the way up has no peak beyond a spike; tension is no spike
     assert quantities.outlet_corner(_wall([0.001, 0.01, 0.5], [3.0, 1.0, 0.5])) is None
     assert quantities.outlet_corner(_wall([0.001, 0.01, 0.5], [0.1, -0.2, 0.05])) is None
+
+
+def test_the_peak_of_a_straight_wall_lies_between_its_facets():
+    # sigma_n = 20 - 50 s^2 in the arc length s from the peak at 0.78 m on an inclined wall,
+    # sampled at uneven facet midpoints: the vertex is exact. Caught: the largest facet's value
+    # (19.98 kPa at 0.76 m), a wrong second difference, the height not interpolated.
+    heights = np.array([0.5, 0.7, 0.76, 0.81, 1.0, 1.2])
+    rows = _wall(heights, 20.0 - 50.0 * 1.25 * (heights - 0.78) ** 2)
+    rows[:, WALL.x], rows[:, WALL.n_y] = 0.3 + 0.5 * heights, -0.45  # arc length sqrt(1.25) dy
+    axis = np.array([[0.0, -0.5]])
+    qoi = quantities.quantities_of_interest(rows, axis, 0.1, False)
+    assert qoi["max_wall_stress_kPa"] == pytest.approx(20.0, abs=1e-12)
+    assert qoi["max_wall_stress_height_m"] == pytest.approx(0.78, abs=1e-12)
+    # in 3D (the rows no line), on a plateau, and on a corner facet: the facet's own
+    facet = (rows[2, WALL.sigma_n], 0.76)
+    qoi = quantities.quantities_of_interest(rows, axis, 0.1, False, profile=False)
+    assert (qoi["max_wall_stress_kPa"], qoi["max_wall_stress_height_m"]) == facet
+    rows[1:4, WALL.sigma_n] = 19.0
+    assert quantities.profile_peak(rows, 2) == (19.0, 0.76)
+    rows[3:, WALL.n_y] = 0.0  # a vertical bin from the fourth facet up: the third beside the bend
+    rows[2, WALL.sigma_n] = 19.5
+    assert quantities.profile_peak(rows, 2) == (19.5, 0.76)
 
 
 def test_a_silo_with_a_fine_outlet_corner_reports_the_junction_peak():
@@ -60,10 +87,8 @@ def test_a_silo_with_a_fine_outlet_corner_reports_the_junction_peak():
     corner = result.outlet_corner
     assert corner is not None and corner["height_m"] < 0.001
     assert corner["kPa"] == result.wall[0, WALL.sigma_n] > result.qoi["max_wall_stress_kPa"]
-    assert (
-        result.qoi["max_wall_stress_kPa"]
-        == corner["beyond_kPa"]
-        == max(result.wall[result.wall[:, WALL.height] > 0.1, WALL.sigma_n])
-    )
+    facets = max(result.wall[result.wall[:, WALL.height] > 0.1, WALL.sigma_n])
+    assert result.qoi["max_wall_stress_kPa"] == corner["beyond_kPa"]
+    assert facets <= corner["beyond_kPa"] < 1.01 * facets
     assert 0.7 < result.qoi["max_wall_stress_height_m"] < 0.85
     assert summary(result)["outlet_corner"] == corner

@@ -299,11 +299,15 @@ def quantities_of_interest(
     axisymmetric: bool,
     corners: bool = True,
     outlet_spike: dict | None = None,
+    profile: bool = True,
 ) -> dict:
     """The qoi block of summary.json from the wall and axis profiles and the discharge.
 
     ``outlet_spike`` (:func:`outlet_corner`) replaces the peak by the peak beyond the outlet
     edge's corner spike, whose value has no mesh limit.
+
+    ``profile`` (a 2D scene: the wall rows are a line, bottom to top) places the peak between
+    the facet midpoints (:func:`profile_peak`); in 3D it is the largest facet's.
 
     ``corners=False`` leaves the wall's corner facets out of the peak (its two ends and both
     sides of a bend, :func:`corner_facets`): with the Coulomb wall they hold the corner
@@ -321,6 +325,8 @@ def quantities_of_interest(
         sigma_n[corner_facets(wall)] = -np.inf
     i = int(np.argmax(sigma_n))
     peak, height = float(wall[i, 2]), float(wall[i, 0])
+    if profile and np.all(np.isfinite(sigma_n[max(i - 1, 0) : i + 2])):
+        peak, height = profile_peak(wall, i)
     if outlet_spike is not None:
         peak, height = outlet_spike["beyond_kPa"], outlet_spike["beyond_height_m"]
     return {
@@ -338,6 +344,34 @@ def quantities_of_interest(
 CORNER_SPIKE = 1.2
 
 
+def profile_peak(wall: np.ndarray, i: int) -> tuple[float, float]:
+    """Peak of a 2D wall profile between the facet midpoints, kPa and m.
+
+    The parabola in the arc length along the wall through the largest facet ``i`` and its two
+    neighbours: its vertex is the peak and the height is interpolated there. The facet's own
+    value and midpoint jump by up to half a facet between meshes (the silo's peak height a cell
+    apart on the halved mesh), which no difference-based error bar can follow; the vertex moves
+    with the solution. On a corner facet (:func:`corner_facets`: an end of the wall, or beside
+    a bend, across which sigma_n jumps with the normal), or where the three are not concave (a
+    plateau), the facet's own value and height.
+    """
+    s = wall[:, WALL.sigma_n]
+    if i in corner_facets(wall):
+        return float(s[i]), float(wall[i, WALL.height])
+    rows = wall[i - 1 : i + 2]
+    steps = np.hypot(np.diff(rows[:, WALL.x]), np.diff(rows[:, WALL.height]))
+    t = np.array([-steps[0], 0.0, steps[1]])
+    # Newton's divided differences: s = s_i + b t + a t^2 through the three points
+    left, right = (s[i] - s[i - 1]) / steps[0], (s[i + 1] - s[i]) / steps[1]
+    a = (right - left) / (t[2] - t[0])
+    if not a < 0:
+        return float(s[i]), float(wall[i, WALL.height])
+    b = left - a * t[0]
+    vertex = float(np.clip(-b / (2 * a), t[0], t[2]))
+    value = s[i] + b * vertex + a * vertex**2
+    return float(value), float(np.interp(vertex, t, rows[:, WALL.height]))
+
+
 def outlet_corner(wall: np.ndarray) -> dict | None:
     """The peak wall stress where it is a corner spike at the wall's lower end (2D profile).
 
@@ -346,7 +380,8 @@ def outlet_corner(wall: np.ndarray) -> dict | None:
 
     Returns:
         None without a spike; else ``height_m`` and ``kPa`` of the spike, ``next_kPa`` one facet
-        up, and ``beyond_kPa`` and ``beyond_height_m``: the peak past the decay (kPa, m).
+        up, and ``beyond_kPa`` and ``beyond_height_m``: the peak past the decay (kPa, m;
+        :func:`profile_peak`, the facet's own where the decay ends at it).
     """
     s = wall[:, WALL.sigma_n]
     if len(s) < 3 or int(np.argmax(s)) != 0 or not s[0] > CORNER_SPIKE * s[1] > 0:
@@ -357,12 +392,13 @@ def outlet_corner(wall: np.ndarray) -> dict | None:
     if k == len(s) - 1:  # a wall that falls all the way up (Janssen's): no peak beyond
         return None
     j = k + int(np.argmax(s[k:]))
+    beyond, height = profile_peak(wall, j) if j > k else (float(s[j]), float(wall[j, 0]))
     return {
         "height_m": float(wall[0, WALL.height]),
         "kPa": float(s[0]),
         "next_kPa": float(s[1]),
-        "beyond_kPa": float(s[j]),
-        "beyond_height_m": float(wall[j, WALL.height]),
+        "beyond_kPa": beyond,
+        "beyond_height_m": height,
     }
 
 

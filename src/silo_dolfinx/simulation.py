@@ -205,7 +205,13 @@ def run(
     corners = scene.wall_friction != "coulomb"  # the Coulomb wall's peak leaves them out
     corner = quantities.outlet_corner(wall) if planar and corners else None
     qoi = quantities.quantities_of_interest(
-        wall, axis, discharge, problem.kin.axisymmetric, corners=corners, outlet_spike=corner
+        wall,
+        axis,
+        discharge,
+        problem.kin.axisymmetric,
+        corners=corners,
+        outlet_spike=corner,
+        profile=planar,
     )
     problem.times["mesh"] = mesh_time
     if not all(math.isfinite(v) for v in qoi.values()):
