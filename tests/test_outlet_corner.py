@@ -71,7 +71,9 @@ def test_the_peak_of_a_straight_wall_lies_between_its_facets():
     assert (qoi["max_wall_stress_kPa"], qoi["max_wall_stress_height_m"]) == facet
     rows[1:4, WALL.sigma_n] = 19.0
     assert quantities.profile_peak(rows, 2) == (19.0, 0.76)
-    rows[3:, WALL.n_y] = 0.0  # a vertical bin from the fourth facet up: the third beside the bend
+    # a vertical bin from the fifth facet up: the fourth, the peak's neighbour, is beside the
+    # bend (the kink below the silo's junction, through which the parabola would overshoot)
+    rows[4:, WALL.n_y] = 0.0
     rows[2, WALL.sigma_n] = 19.5
     assert quantities.profile_peak(rows, 2) == (19.5, 0.76)
 

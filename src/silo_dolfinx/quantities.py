@@ -351,12 +351,15 @@ def profile_peak(wall: np.ndarray, i: int) -> tuple[float, float]:
     neighbours: its vertex is the peak and the height is interpolated there. The facet's own
     value and midpoint jump by up to half a facet between meshes (the silo's peak height a cell
     apart on the halved mesh), which no difference-based error bar can follow; the vertex moves
-    with the solution. On a corner facet (:func:`corner_facets`: an end of the wall, or beside
-    a bend, across which sigma_n jumps with the normal), or where the three are not concave (a
-    plateau), the facet's own value and height.
+    with the solution. Where one of the three is a corner facet (:func:`corner_facets`: an end
+    of the wall, or beside a bend, across which sigma_n jumps with the normal), or they are not
+    concave (a plateau), the facet's own value and height: near the silo's junction on coarse
+    meshes the stress rises to the bend and falls on its last facet, a kink through which the
+    parabola overshoots (cell viscosity, r = 3: 24.71 kPa against the facet's 23.60 and the
+    reference's 22.73).
     """
     s = wall[:, WALL.sigma_n]
-    if i in corner_facets(wall):
+    if not set(range(i - 1, i + 2)).isdisjoint(corner_facets(wall).tolist()):
         return float(s[i]), float(wall[i, WALL.height])
     rows = wall[i - 1 : i + 2]
     steps = np.hypot(np.diff(rows[:, WALL.x]), np.diff(rows[:, WALL.height]))
