@@ -14,9 +14,9 @@ order p_obs >= 0.5 (:func:`extrapolate`), the bar is Celik's F_s = 1.25 at p = m
 the cap because at these meshes the observed orders (1.5-2.5 at refinement 4) exceed the
 asymptotic ones of the mesh-family study (1.1-1.2, docs/accuracy/grading.md), and the bar
 shrinks with them. Elsewhere (the peak wall stress, which converges irregularly, and its
-height, a nodal position; three values that oscillate or have no asymptotic range; no
-quartered mesh) it is Roache's two-grid F_s = 3 at p = 1: with three grids for the peak too,
-its bars bracketed 8 of 12 pointwise errors instead of 10. Measured by
+height; three values that oscillate or have no asymptotic range; no quartered mesh) it is
+Roache's two-grid F_s = 3 at p = 1: with three grids for the peak too, 89 of 96 bars
+bracketed their errors instead of 94. Measured by
 ``scripts/error_bars.py`` on 24 meshes (silo and hopper, refinement 1-8, both viscosity
 options) against fine-mesh references: :data:`MEASURED` (docs/accuracy/error_bars.md).
 
@@ -47,13 +47,13 @@ ORDER_CAP = 1.0
 #: the share of bars that bracket the error, and the median of bar / error, for the bar of
 #: :func:`sharpened` (three grids where monotone) and the two-grid bar of :func:`estimate`.
 MEASURED = {
-    "three_grids": {"reliability": 0.948, "median_effectivity": 2.14, "checks": 96},
-    "two_grids": {"reliability": 0.948, "median_effectivity": 4.35, "checks": 96},
+    "three_grids": {"reliability": 0.979, "median_effectivity": 2.18, "checks": 96},
+    "two_grids": {"reliability": 0.979, "median_effectivity": 4.51, "checks": 96},
 }
 #: Observed orders outside this range are not trusted for extrapolation.
 ORDER_RANGE = (0.5, 4.0)
 #: The quantities that are extrapolated: the flow rates (the peak stress converges
-#: irregularly, and its height is a nodal position).
+#: irregularly, and its height, where the peak is broad, is ill-conditioned).
 EXTRAPOLATED = ("discharge", "axis_velocity_outlet_m_s")
 #: The viscosity options with which the three-grid extrapolation is given (measured).
 EXTRAPOLATED_WITH = ("pointwise",)
