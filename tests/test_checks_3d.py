@@ -4,6 +4,7 @@ import dataclasses
 
 from mpi4py import MPI
 
+import numpy as np
 import pytest
 
 from silo_dolfinx import error_bar
@@ -11,6 +12,7 @@ from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import RangeError
 from silo_dolfinx.meshes.circular import CircularGeometry
 from silo_dolfinx.meshes.slab import SlabGeometry
+from silo_dolfinx.quantities import WALL
 from silo_dolfinx.reports.checks_3d import QOI, circular_scene, slab_scene, solve_qoi
 from silo_dolfinx.simulation import run
 
@@ -46,9 +48,10 @@ def test_the_centric_circular_silo_matches_the_axisymmetric_hopper():
     assert got.qoi["max_wall_stress_kPa"] == pytest.approx(
         expected.qoi["max_wall_stress_kPa"], rel=0.01
     )
-    assert got.qoi["max_wall_stress_height_m"] == pytest.approx(
-        expected.qoi["max_wall_stress_height_m"], abs=0.1
-    )
+    # the 3D peak's height is its largest facet's midpoint, so is the axisymmetric one compared
+    # (the 2D qoi's lies between facets: 1.60 m here, the facet's 1.357, the 3D's 1.357)
+    facet = expected.wall[np.argmax(expected.wall[:, WALL.sigma_n]), WALL.height]
+    assert got.qoi["max_wall_stress_height_m"] == pytest.approx(facet, abs=0.1)
     assert got.qoi["discharge"] == pytest.approx(expected.qoi["discharge"], rel=0.02)
     assert got.qoi["axis_velocity_outlet_m_s"] == pytest.approx(
         expected.qoi["axis_velocity_outlet_m_s"], rel=0.02

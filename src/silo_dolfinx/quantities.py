@@ -306,8 +306,8 @@ def quantities_of_interest(
     ``outlet_spike`` (:func:`outlet_corner`) replaces the peak by the peak beyond the outlet
     edge's corner spike, whose value has no mesh limit.
 
-    ``profile`` (a 2D scene: the wall rows are a line, bottom to top) places the peak between
-    the facet midpoints (:func:`profile_peak`); in 3D it is the largest facet's.
+    ``profile`` (a 2D scene: the wall rows are a line, bottom to top) places the peak's height
+    between the facet midpoints (:func:`peak_height`); in 3D it is the largest facet's.
 
     ``corners=False`` leaves the wall's corner facets out of the peak (its two ends and both
     sides of a bend, :func:`corner_facets`): with the Coulomb wall they hold the corner
@@ -326,7 +326,7 @@ def quantities_of_interest(
     i = int(np.argmax(sigma_n))
     peak, height = float(wall[i, 2]), float(wall[i, 0])
     if profile and np.all(np.isfinite(sigma_n[max(i - 1, 0) : i + 2])):
-        peak, height = profile_peak(wall, i)
+        height = peak_height(wall, i)
     if outlet_spike is not None:
         peak, height = outlet_spike["beyond_kPa"], outlet_spike["beyond_height_m"]
     return {
@@ -344,23 +344,24 @@ def quantities_of_interest(
 CORNER_SPIKE = 1.2
 
 
-def profile_peak(wall: np.ndarray, i: int) -> tuple[float, float]:
-    """Peak of a 2D wall profile between the facet midpoints, kPa and m.
+def peak_height(wall: np.ndarray, i: int) -> float:
+    """Height of a 2D wall profile's peak between the facet midpoints, m.
 
-    The parabola in the arc length along the wall through the largest facet ``i`` and its two
-    neighbours: its vertex is the peak and the height is interpolated there. The facet's own
-    value and midpoint jump by up to half a facet between meshes (the silo's peak height a cell
-    apart on the halved mesh), which no difference-based error bar can follow; the vertex moves
-    with the solution. Where one of the three is a corner facet (:func:`corner_facets`: an end
-    of the wall, or beside a bend, across which sigma_n jumps with the normal), or they are not
-    concave (a plateau), the facet's own value and height: near the silo's junction on coarse
-    meshes the stress rises to the bend and falls on its last facet, a kink through which the
-    parabola overshoots (cell viscosity, r = 3: 24.71 kPa against the facet's 23.60 and the
-    reference's 22.73).
+    The vertex of the parabola, in the arc length along the wall, through the largest facet
+    ``i`` and its two neighbours, its height interpolated there. The facet's midpoint jumps by
+    up to half a facet between meshes (the hopper's peak height at r = 1-16: 1.75, 1.62, 1.56,
+    1.59, 1.57 m), which no difference-based error bar can follow; the vertex moves with the
+    solution. The peak's value stays the facet's own, a traction the solution carries: the
+    parabola's maximum overshoots on coarse meshes (the default hopper on 6 x 8 cells: 2.094 kPa
+    against the facet's 2.034 and the converged 1.937). Where one of the three is a corner facet
+    (:func:`corner_facets`: an end of the wall, or beside a bend, across which sigma_n jumps
+    with the normal), or they are not concave (a plateau), the facet's own midpoint: near the
+    silo's junction on coarse meshes the stress rises to the bend and falls on its last facet,
+    a kink the parabola does not follow.
     """
-    s = wall[:, WALL.sigma_n]
+    s, h = wall[:, WALL.sigma_n], wall[:, WALL.height]
     if not set(range(i - 1, i + 2)).isdisjoint(corner_facets(wall).tolist()):
-        return float(s[i]), float(wall[i, WALL.height])
+        return float(h[i])
     rows = wall[i - 1 : i + 2]
     steps = np.hypot(np.diff(rows[:, WALL.x]), np.diff(rows[:, WALL.height]))
     t = np.array([-steps[0], 0.0, steps[1]])
@@ -368,11 +369,9 @@ def profile_peak(wall: np.ndarray, i: int) -> tuple[float, float]:
     left, right = (s[i] - s[i - 1]) / steps[0], (s[i + 1] - s[i]) / steps[1]
     a = (right - left) / (t[2] - t[0])
     if not a < 0:
-        return float(s[i]), float(wall[i, WALL.height])
-    b = left - a * t[0]
-    vertex = float(np.clip(-b / (2 * a), t[0], t[2]))
-    value = s[i] + b * vertex + a * vertex**2
-    return float(value), float(np.interp(vertex, t, rows[:, WALL.height]))
+        return float(h[i])
+    vertex = float(np.clip(-(left - a * t[0]) / (2 * a), t[0], t[2]))
+    return float(np.interp(vertex, t, rows[:, WALL.height]))
 
 
 def outlet_corner(wall: np.ndarray) -> dict | None:
@@ -383,8 +382,8 @@ def outlet_corner(wall: np.ndarray) -> dict | None:
 
     Returns:
         None without a spike; else ``height_m`` and ``kPa`` of the spike, ``next_kPa`` one facet
-        up, and ``beyond_kPa`` and ``beyond_height_m``: the peak past the decay (kPa, m;
-        :func:`profile_peak`, the facet's own where the decay ends at it).
+        up, and ``beyond_kPa`` and ``beyond_height_m``: the peak past the decay (kPa, and m by
+        :func:`peak_height`, the facet's own where the decay ends at it).
     """
     s = wall[:, WALL.sigma_n]
     if len(s) < 3 or int(np.argmax(s)) != 0 or not s[0] > CORNER_SPIKE * s[1] > 0:
@@ -395,13 +394,12 @@ def outlet_corner(wall: np.ndarray) -> dict | None:
     if k == len(s) - 1:  # a wall that falls all the way up (Janssen's): no peak beyond
         return None
     j = k + int(np.argmax(s[k:]))
-    beyond, height = profile_peak(wall, j) if j > k else (float(s[j]), float(wall[j, 0]))
     return {
         "height_m": float(wall[0, WALL.height]),
         "kPa": float(s[0]),
         "next_kPa": float(s[1]),
-        "beyond_kPa": beyond,
-        "beyond_height_m": height,
+        "beyond_kPa": float(s[j]),
+        "beyond_height_m": peak_height(wall, j) if j > k else float(wall[j, WALL.height]),
     }
 
 
