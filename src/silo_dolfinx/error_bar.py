@@ -16,7 +16,7 @@ asymptotic ones of the mesh-family study (1.1-1.2, docs/accuracy/grading.md), an
 shrinks with them. Elsewhere (the peak wall stress, which converges irregularly, and its
 height; three values that oscillate or have no asymptotic range; no quartered mesh) it is
 Roache's two-grid F_s = 3 at p = 1: with three grids for the peak too, 89 of 96 bars
-bracketed their errors instead of 94. Measured by
+bracketed their errors instead of 93. Measured by
 ``scripts/error_bars.py`` on 24 meshes (silo and hopper, refinement 1-8, both viscosity
 options) against fine-mesh references: :data:`MEASURED` (docs/accuracy/error_bars.md).
 
@@ -47,8 +47,8 @@ ORDER_CAP = 1.0
 #: the share of bars that bracket the error, and the median of bar / error, for the bar of
 #: :func:`sharpened` (three grids where monotone) and the two-grid bar of :func:`estimate`.
 MEASURED = {
-    "three_grids": {"reliability": 0.979, "median_effectivity": 2.18, "checks": 96},
-    "two_grids": {"reliability": 0.979, "median_effectivity": 4.51, "checks": 96},
+    "three_grids": {"reliability": 0.969, "median_effectivity": 2.18, "checks": 96},
+    "two_grids": {"reliability": 0.969, "median_effectivity": 4.45, "checks": 96},
 }
 #: Observed orders outside this range are not trusted for extrapolation.
 ORDER_RANGE = (0.5, 4.0)
