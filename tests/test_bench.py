@@ -8,7 +8,7 @@ from mpi4py import MPI
 import numpy as np
 import pytest
 
-from silo_dolfinx import quantities
+from silo_dolfinx import quantities, wall_peak
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.newton import solve_newton
@@ -73,7 +73,7 @@ def test_fast_path_equals_plain_path():
         assert res.converged
         wall, axis = quantities.wall_stress(pb), quantities.axis_velocity(pb)
         flux = quantities.boundary_flux(pb, "outlet")
-        values = quantities.quantities_of_interest(wall, axis, flux, False)
+        values = wall_peak.quantities_of_interest(wall, axis, flux, False)
         qoi.append(np.array(list(values.values())))
     assert np.allclose(qoi[0], qoi[1], rtol=1e-10, atol=0)
 

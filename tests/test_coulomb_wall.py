@@ -21,7 +21,7 @@ import pytest
 import ufl
 from dolfinx import fem
 
-from silo_dolfinx import io, quantities
+from silo_dolfinx import io, quantities, wall_peak
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.forms import terms
 from silo_dolfinx.forms.kinematics import Kinematics
@@ -88,7 +88,7 @@ def test_a_smooth_silo_wall_mobilises_tan_phi_w_where_it_slides():
     # not the facets at the corners of the wall (the outlet, the junction, the free surface):
     # there sigma_n or the wall direction changes along the facet (facet means 1.11, 0.95 and
     # 0.91 at r = 2)
-    sliding[quantities.corner_facets(wall)] = False
+    sliding[wall_peak.corner_facets(wall)] = False
     assert np.count_nonzero(sliding) > 0.6 * wall.shape[0]
     mobilised = wall[sliding, WALL.friction] / math.tan(math.radians(20.0))
     assert mobilised == pytest.approx(1.0, abs=0.05)
@@ -102,8 +102,8 @@ def test_the_peak_of_a_coulomb_wall_leaves_out_its_corner_facets():
     rows[:5, WALL.n_y] = -0.45
     rows[:, WALL.sigma_n] = [30, 10, 12, 14, 40, 35, 9, 8, 7, 1]
     axis = np.array([[0.0, -1.0]])
-    assert quantities.corner_facets(rows).tolist() == [0, 4, 5, 9]
-    with_corners = quantities.quantities_of_interest(rows, axis, 1.0, False)
-    without = quantities.quantities_of_interest(rows, axis, 1.0, False, corners=False)
+    assert wall_peak.corner_facets(rows).tolist() == [0, 4, 5, 9]
+    with_corners = wall_peak.quantities_of_interest(rows, axis, 1.0, False)
+    without = wall_peak.quantities_of_interest(rows, axis, 1.0, False, corners=False)
     assert with_corners["max_wall_stress_kPa"] == 40 and without["max_wall_stress_kPa"] == 14
     assert without["max_wall_stress_height_m"] == 3.0

@@ -10,7 +10,7 @@ import dolfinx
 import numpy as np
 import pytest
 
-from silo_dolfinx import quantities, sequencing
+from silo_dolfinx import quantities, sequencing, wall_peak
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.companions import starts_only
 from silo_dolfinx.continuation import solve_cell_mean
@@ -26,7 +26,7 @@ def _problem(scene):
 def _qoi(pb):
     wall, axis = quantities.wall_stress(pb), quantities.axis_velocity(pb)
     flux = quantities.boundary_flux(pb, "outlet")
-    return quantities.quantities_of_interest(wall, axis, flux, pb.kin.axisymmetric)
+    return wall_peak.quantities_of_interest(wall, axis, flux, pb.kin.axisymmetric)
 
 
 @pytest.fixture(scope="module")

@@ -146,7 +146,7 @@ def warn(
 ) -> None:
     """Console warnings (rank 0): nearly rigid, ill-posed cells, slow flow, an outlet spike.
 
-    ``corner``: the peak wall stress's spike at the outlet edge (quantities.outlet_corner).
+    ``corner``: the peak wall stress's spike at the outlet edge (wall_peak.outlet_corner).
     """
     if problem.comm.rank != 0:
         return

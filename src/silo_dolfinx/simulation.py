@@ -15,7 +15,7 @@ import dolfinx.mesh
 import numpy as np
 from dolfinx import fem
 
-from . import assessment, quantities, wall_ratios
+from . import assessment, quantities, wall_peak, wall_ratios
 from .continuation import solve_cell_mean
 from .errors import SolverError
 from .history import SolveResult
@@ -57,7 +57,7 @@ class RunResult:
             :data:`quantities.WALL` (:func:`quantities.wall_stress`,
             :func:`wall_ratios.wall_ratios`; NaN where a ratio has no meaning).
         axis: rows (height m, u_y m/s) on the symmetry axis, sorted by height.
-        qoi: quantities of interest (see :func:`quantities.quantities_of_interest`).
+        qoi: quantities of interest (see :func:`wall_peak.quantities_of_interest`).
         top_flux: inflow through the top (positive in), same units as the discharge.
         wall_time_s: total wall time of the run (mesh, set-up, solve, post-processing), s.
         ellipticity: the per-cell ellipticity indicator (DG0; < 0 elliptic, >= 0 ill-posed).
@@ -82,7 +82,7 @@ class RunResult:
             (:func:`silo_dolfinx.cap_check.check_cap`, ``--cap-check on``), or None.
         outlet_corner: the largest wall stress when it is the corner spike at the outlet edge
             (left out of the qoi's peak, which is the peak beyond it:
-            :func:`quantities.outlet_corner`), or None.
+            :func:`wall_peak.outlet_corner`), or None.
     """
 
     scene: Scene
@@ -203,8 +203,8 @@ def run(
     discharge = quantities.boundary_flux(problem, "outlet")
     top_flux = -quantities.boundary_flux(problem, "top")
     corners = scene.wall_friction != "coulomb"  # the Coulomb wall's peak leaves them out
-    corner = quantities.outlet_corner(wall) if planar and corners else None
-    qoi = quantities.quantities_of_interest(
+    corner = wall_peak.outlet_corner(wall) if planar and corners else None
+    qoi = wall_peak.quantities_of_interest(
         wall,
         axis,
         discharge,

@@ -16,11 +16,12 @@ from mpi4py import MPI
 import numpy as np
 
 from ..cases import case_scene
-from ..quantities import VERTICAL, corner_facets
+from ..quantities import VERTICAL
 from ..quantities import WALL as C
 from ..simulation import run
 from ..standards import lateral_pressure_ratio
 from ..tables import markdown_table
+from ..wall_peak import corner_facets
 from ..wall_ratios import janssen_closure, simple_shear_friction
 from .hopper_pressures import CASES as DESIGN_CASES
 
