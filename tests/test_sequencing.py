@@ -129,7 +129,11 @@ def _square_state(n: int, pressure: str = "dq1"):
     el_p = pressure_element(mesh.basix_cell(), pressure)
     W = dolfinx.fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
     return SimpleNamespace(
-        tagged=SimpleNamespace(mesh=mesh), W=W, w=dolfinx.fem.Function(W), comm=comm
+        tagged=SimpleNamespace(mesh=mesh),
+        W=W,
+        w=dolfinx.fem.Function(W),
+        comm=comm,
+        collapsed=lambda i: W.sub(i).collapse(),
     )
 
 

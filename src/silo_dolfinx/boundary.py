@@ -28,26 +28,35 @@ def velocity_bcs(tagged: TaggedMesh, scene: Scene, space: fem.FunctionSpace) -> 
     """
     fdim = tagged.mesh.topology.dim - 1
 
-    def condition(sub: fem.FunctionSpace, name: str, data=None):
+    def condition(sub: fem.FunctionSpace, name: str, data=None) -> list:
         """Values on the facets ``name`` of a subspace (or of the whole velocity space)."""
         whole = not sub.component()  # the whole velocity space of the penalty problem
+        facets = tagged.facets(name)
+        if data is None and not whole:
+            # Zero on a subspace: a constant per scalar component, no collapsed space (a
+            # collapse of the mixed velocity took 0.66 s at 1.06M unknowns, each time)
+            scalars = [sub.sub(k) for k in range(sub.num_sub_spaces)] or [sub]
+            return [
+                fem.dirichletbc(0.0, fem.locate_dofs_topological(s, fdim, facets), s)
+                for s in scalars
+            ]
         collapsed = sub if whole else sub.collapse()[0]
         values = fem.Function(collapsed)
         if data is not None:
             values.interpolate(data)
-        facets = tagged.facets(name)
         if whole:
-            return fem.dirichletbc(values, fem.locate_dofs_topological(sub, fdim, facets))
+            return [fem.dirichletbc(values, fem.locate_dofs_topological(sub, fdim, facets))]
         dofs = fem.locate_dofs_topological((sub, collapsed), fdim, facets)
-        return fem.dirichletbc(values, dofs, sub)
+        return [fem.dirichletbc(values, dofs, sub)]
 
-    bcs = [condition(space.sub(0), "axis")] if tagged.has("axis") else []
-    bcs += [condition(space, name, data) for name, data in scene.prescribed.items()]
-    bcs += [condition(space, name) for name in ("floor",) if tagged.has(name)]
+    bcs = condition(space.sub(0), "axis") if tagged.has("axis") else []
+    for name, data in scene.prescribed.items():
+        bcs += condition(space, name, data)
+    bcs += condition(space, "floor") if tagged.has("floor") else []
     if tagged.has("side"):  # frictionless planes normal to y (3D): u_y = 0
-        bcs.append(condition(space.sub(1), "side"))
+        bcs += condition(space.sub(1), "side")
     if scene.wall_friction != "coulomb":  # the Coulomb wall is a weak condition (forms)
-        bcs.append(condition(space, "wall"))
+        bcs += condition(space, "wall")
     return bcs
 
 

@@ -81,6 +81,7 @@ class MixedProblem:
         el_p = pressure_element(cell, scene.pressure_element)
         self.W = W = fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
         self.V, self._v_to_w = W.sub(0).collapse()
+        self._collapsed = {0: (self.V, self._v_to_w)}
         Q = fem.functionspace(mesh, ("DG", 0))
         self.w = fem.Function(W, name="state")
         self.u = fem.Function(self.V, name="velocity")
@@ -140,6 +141,12 @@ class MixedProblem:
         if self.nonlinear:
             self.dF_dmu = fem.form(ufl.derivative(F, self.mu, ufl.TrialFunction(Q)))
             self.dM_dw = fem.form(ufl.derivative(self.law.mean_form, self.w, dw))
+
+    def collapsed(self, i: int) -> tuple[fem.FunctionSpace, np.ndarray]:
+        """W.sub(i) collapsed, with its dofs in W (0: velocity, 1: pressure; made once)."""
+        if i not in self._collapsed:
+            self._collapsed[i] = self.W.sub(i).collapse()
+        return self._collapsed[i]
 
     @property
     def velocity_dofs(self) -> np.ndarray:

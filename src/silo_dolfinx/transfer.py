@@ -42,8 +42,8 @@ def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
     extent = source.comm.allreduce(float(np.abs(x[:, :gdim]).max(initial=0.0)), op=MPI.MAX)
     padding = PADDING * max(extent, 1.0)
     for i in range(2):  # velocity, pressure
-        V_to, to_w = target.W.sub(i).collapse()
-        V_from, from_w = source.W.sub(i).collapse()
+        V_to, to_w = target.collapsed(i)
+        V_from, from_w = source.collapsed(i)
         coarse = fem.Function(V_from)
         coarse.x.array[:] = source.w.x.array[from_w]
         fine = fem.Function(V_to)
