@@ -7,7 +7,7 @@ For the default cell-mean Newton solver the fine mesh then takes exact Newton st
 once (the pseudo-time steps are left to the coarse meshes, where they are cheap), with the line
 search's step length of least residual. Measured on 2 ranks, plane silo, true residual 1e-8
 (docs/bench/bench.md, grid sequencing section): the 1.06M-unknown mesh takes 11 steps instead
-of 28 and the whole chain 0.50x the time of the single-level solve (0.47x at 400k unknowns);
+of 32 and the whole chain 0.43x the time of the single-level solve (0.47x at 400k unknowns);
 the answers agree to the solver tolerance (discharge to 2.5e-13). Exact Newton steps from the
 interpolated state itself (without the Picard solve at its viscosity) start at a residual of
 5-7 and took more steps; a pseudo-time start took 10 instead of 7 at refinement 16; reusing the
