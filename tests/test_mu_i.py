@@ -141,14 +141,18 @@ def test_ufl_matches_numpy():
 
 def test_flat_silo_discharge_depends_on_the_laws_parameters():
     # every parameter of the law that enters the flow: a coarse flat silo, converged each time
+    # (the variants from the base's solution: 6-14 steps instead of 33-86, the same discrete
+    # solution to 1e-12)
     comm = MPI.COMM_WORLD
+    first = run(case_scene("flat", kinematics="plane"), comm)
 
     def discharge(**kw):
-        result = run(case_scene("flat", kinematics="plane", **kw), comm)
+        result = run(case_scene("flat", kinematics="plane", **kw), comm, start=first.problem)
         assert result.solve.converged and result.solve.residual < 1e-8
         return result.qoi["discharge"]
 
-    base = discharge()
+    assert first.solve.converged and first.solve.residual < 1e-8
+    base = first.qoi["discharge"]
     changes = (
         dict(mu_s=0.35),
         dict(mu_2=0.7),

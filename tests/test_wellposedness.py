@@ -57,15 +57,14 @@ def symbol_changes_sign(mat, D, p) -> bool:
     """The 3x3 principal symbol [[-C_ijkl k_j k_l, ((M - I) k)_i], [k, 0]] of the law at (D, p)
     changes sign over in-plane wave directions: computed from S = 2 mu(D_II, p) D alone."""
     C, M = stress_tangents(mat, D, p)
-    dets = []
-    for th in np.linspace(0, math.pi, 721):
-        k = np.array([math.cos(th), math.sin(th), 0.0])
-        Z = np.zeros((3, 3))
-        Z[:2, :2] = -np.einsum("ijkl,j,l->ik", C, k, k)[:2, :2]
-        Z[:2, 2] = ((M - np.eye(3)) @ k)[:2]
-        Z[2, :2] = k[:2]
-        dets.append(np.linalg.det(Z))
-    return min(dets) < 0 < max(dets)
+    th = np.linspace(0, math.pi, 721)
+    k = np.column_stack([np.cos(th), np.sin(th), np.zeros_like(th)])
+    Z = np.zeros((len(th), 3, 3))  # one symbol per direction, their determinants at once
+    Z[:, :2, :2] = -np.einsum("ijkl,nj,nl->nik", C, k, k)[:, :2, :2]
+    Z[:, :2, 2] = (k @ (M - np.eye(3)).T)[:, :2]
+    Z[:, 2, :2] = k[:, :2]
+    dets = np.linalg.det(Z)
+    return dets.min() < 0 < dets.max()
 
 
 def strain(rate, n33, angle):
