@@ -15,13 +15,18 @@ from silo_dolfinx.simulation import build_mesh, run
 
 @pytest.fixture(scope="module")
 def betas():
-    """beta_h of both pairs on the silo meshes of refinement 1 and 2."""
-    out = {}
-    for element in ("dq1", "p1"):
-        for level in (1, 2):
-            scene = case_scene("silo", refinement=level, pressure_element=element)
-            out[element, level] = inf_sup(build_mesh(scene, MPI.COMM_WORLD), scene)["beta"]
-    return out
+    """beta_h of both pairs on the silo meshes of refinement 1 and 2.
+
+    Each is a dense eigenproblem on one rank: under mpiexec the ranks share the four (the
+    distributed assembly and gather of inf_sup is the hexahedral test's).
+    """
+    comm = MPI.COMM_WORLD
+    jobs = [("dq1", 2), ("p1", 2), ("p1", 1), ("dq1", 1)]  # the largest first, one a rank
+    mine = {}
+    for element, level in jobs[comm.rank :: comm.size]:
+        scene = case_scene("silo", refinement=level, pressure_element=element)
+        mine[element, level] = inf_sup(build_mesh(scene, MPI.COMM_SELF), scene)["beta"]
+    return {k: v for part in comm.allgather(mine) for k, v in part.items()}
 
 
 def test_the_paper_pair_loses_inf_sup_stability_and_p1disc_keeps_it(betas):

@@ -247,19 +247,26 @@ def test_linearised_operator_on_a_patch_under_refinement():
     # with the same rate sensitivity r = 0.05 (J = 1/9) differ only in beta': the elliptic one
     # (p = 3 kPa) falls like a Newtonian fluid (the pair's inf-sup constant, order ~1 in h),
     # the ill-posed one (p = 0.05 kPa) much faster; the well-posed law at that state does not.
-    from silo_dolfinx.reports.patch import PatchState, observed_order, singular_values
+    from mpi4py import MPI
 
-    def order(material, state):
-        a, b = (singular_values(material, state, n) for n in (8, 12))
-        assert a.pressure_modes == b.pressure_modes == 2
-        return observed_order(a, b), a.indicator
+    from silo_dolfinx.reports.patch import PatchState, observed_order, singular_values
 
     uncapped = paper()
     low, high = (PatchState.at_rate_ratio(uncapped, p, 1.0 / 9.0) for p in (0.05, 3.0))
-    newtonian, _ = order(Newtonian(1.0), high)
-    ill, ind_ill = order(uncapped, low)
-    ell, ind_ell = order(uncapped, high)
-    fixed, ind_fixed = order(wellposed(uncapped=True), low)
+    fixed_law = wellposed(uncapped=True)
+    cases = [(Newtonian(1.0), high), (uncapped, low), (uncapped, high), (fixed_law, low)]
+    # each patch is a one-rank dense problem: under mpiexec the ranks share the eight of them
+    jobs = [(i, n) for n in (12, 8) for i in range(len(cases))]  # two of each size a rank
+    comm = MPI.COMM_WORLD
+    mine = {job: singular_values(*cases[job[0]], job[1]) for job in jobs[comm.rank :: comm.size]}
+    patches = {k: v for part in comm.allgather(mine) for k, v in part.items()}
+
+    def order(i):
+        a, b = patches[i, 8], patches[i, 12]
+        assert a.pressure_modes == b.pressure_modes == 2
+        return observed_order(a, b), a.indicator
+
+    (newtonian, _), (ill, ind_ill), (ell, ind_ell), (fixed, ind_fixed) = map(order, range(4))
     assert ind_ill > 1 and ind_ell < -0.2 and ind_fixed < -0.1
     assert 0.6 < newtonian < 1.2
     assert ill > newtonian + 1.0
