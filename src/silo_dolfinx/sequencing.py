@@ -7,12 +7,12 @@ For the default cell-mean Newton solver the fine mesh then takes exact Newton st
 once (the pseudo-time steps are left to the coarse meshes, where they are cheap), with the line
 search's step length of least residual. Measured on 2 ranks, plane silo, true residual 1e-8
 (docs/bench/bench.md, grid sequencing section): the 1.06M-unknown mesh takes 11 steps instead
-of 32 and the whole chain 0.43x the time of the single-level solve (0.47x at 400k unknowns);
-the answers agree to the solver tolerance (discharge to 2.5e-13). Exact Newton steps from the
-interpolated state itself (without the Picard solve at its viscosity) start at a residual of
-5-7 and took more steps; a pseudo-time start took 10 instead of 7 at refinement 16; reusing the
-factorisation as a GMRES preconditioner for the later steps took ~20 iterations a step, dearer
-than a factorisation (docs/solver_research.md).
+of 30-32 and the whole chain 0.43-0.48x the time of the single-level solve in two side-by-side
+pairs (0.47x at 400k unknowns); the answers agree to the solver tolerance (discharge to 1e-14).
+Exact Newton steps from the interpolated state itself (without the Picard solve at its
+viscosity) start at a residual of 5-7 and took more steps; a pseudo-time start took 10 instead
+of 7 at refinement 16; reusing the factorisation as a GMRES preconditioner for the later steps
+took ~20 iterations a step, dearer than a factorisation (docs/solver_research.md).
 
 With inertia (the default law, ``--inertia on``) the chain to r = 16 took 0.67x the time of the
 single solve at gamma = 1 (11 fine steps against 24) and the chain to r = 8 0.38x at gamma = 10
