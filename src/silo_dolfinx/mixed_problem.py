@@ -132,7 +132,6 @@ class MixedProblem:
         dw = ufl.TrialFunction(self.W)
         self.F = fem.form(F)
         self.J = fem.form(ufl.derivative(F, self.w, dw))
-        self._load = fem.form(self.load_ufl)
         Q = self.mu.function_space
         self._pressure = CellMean(Q, [(None, p)])
         self.law = CellLaw(self.tagged, scene, kin.strain_rate(u), p, Q)
@@ -264,14 +263,26 @@ class MixedProblem:
         return self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
 
     def _load_norm(self) -> float:
+        """||f||, the Dirichlet rows left out: the residual F of the zero state, which is -L.
+
+        Every term of F but the load vanishes at (u, p) = 0, the convective and the Coulomb
+        wall's too, so the residual form serves and no form of its own is compiled (one module
+        less per scene). The viscosity is 1 for it (0 / 0 in the continuity row otherwise).
+        """
+        state = self.w.x.array.copy()
+        mu = self.mu.x.array.copy()
+        self.w.x.array[:] = 0.0
+        self.mu.x.array[:] = 1.0
         vec = dolfinx.fem.petsc.create_vector(self.W)
         with vec.localForm() as loc:
             loc.set(0.0)
-        dolfinx.fem.petsc.assemble_vector(vec, self._load)
+        dolfinx.fem.petsc.assemble_vector(vec, self.F)
         vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         dolfinx.fem.petsc.set_bc(vec, self.bcs, alpha=0.0)
         norm = vec.norm()
         vec.destroy()
+        self.w.x.array[:] = state
+        self.mu.x.array[:] = mu
         return norm if norm > 0 else 1.0
 
     def set_state(self, x: PETSc.Vec) -> None:
