@@ -265,8 +265,13 @@ def boundary_flux(problem: SolvedProblem, group: str) -> float:
     user's mesh: 2 per symmetry plane it has (``axis`` x = 0, ``side`` y = 0), m^3/s.
     """
     mesh = problem.tagged.mesh
-    (dim, tag) = problem.tagged.groups[group]
-    ds = ufl.Measure("ds", domain=mesh, subdomain_data=problem.tagged.facet_tags)(tag)
+    # The group's facets under id 1 of their own tags: the outlet's and the top's flux are then
+    # one compiled form (the form's signature holds the id, not the facets)
+    facets = np.sort(problem.tagged.facets(group)).astype(np.int32)
+    only = dolfinx.mesh.meshtags(
+        mesh, mesh.topology.dim - 1, facets, np.ones(len(facets), dtype=np.int32)
+    )
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=only)(1)
     n = ufl.FacetNormal(mesh)
     w = problem.kin.weight(mesh)
     if mesh.geometry.dim == 3:  # a user's mesh: each symmetry plane halves the body
