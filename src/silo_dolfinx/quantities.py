@@ -265,6 +265,8 @@ def boundary_flux(problem: SolvedProblem, group: str) -> float:
     user's mesh: 2 per symmetry plane it has (``axis`` x = 0, ``side`` y = 0), m^3/s.
     """
     mesh = problem.tagged.mesh
+    if group not in problem.tagged.groups:  # a flux through nothing is not 0
+        raise ValueError(f"the mesh has no facet group {group!r}")
     # The group's facets under id 1 of their own tags: the outlet's and the top's flux are then
     # one compiled form (the form's signature holds the id, not the facets)
     facets = np.sort(problem.tagged.facets(group)).astype(np.int32)
