@@ -10,7 +10,10 @@ from petsc4py import PETSc
 
 import dolfinx.fem.petsc
 import numpy as np
+import ufl
 from dolfinx import fem
+
+from .forms import mixed
 
 
 def index_set(W: fem.FunctionSpace, sub) -> PETSc.IS:
@@ -85,3 +88,16 @@ def needs_schur_pmat(options: dict) -> bool:
     LSC (BFBT) and selfp build theirs from the system's own off-diagonal blocks.
     """
     return options.get("pc_fieldsplit_schur_precondition", "a11") == "a11"
+
+
+def schur_pmat_form(W, kin, mu, zeta, mu_s, options: dict) -> fem.Form | None:
+    """The Pmat of an ``a11`` Schur preconditioner (None for the others, :func:`needs_schur_pmat`).
+
+    Its pressure block is the 1/mu-weighted pressure mass, the spectral match of the Schur
+    complement; ``kin``, ``mu``, ``zeta`` and ``mu_s`` are those of the problem's residual.
+    """
+    if not needs_schur_pmat(options):
+        return None
+    du, dp = ufl.TrialFunctions(W)
+    v, q = ufl.TestFunctions(W)
+    return fem.form(mixed.schur_preconditioner(kin, du, dp, v, q, mu, zeta, mu_s))

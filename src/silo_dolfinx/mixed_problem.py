@@ -172,8 +172,7 @@ class MixedProblem:
         """Matrix, vectors and linear solver (MUMPS LU by default), created once.
 
         A field split gets the velocity/pressure index sets (:func:`field_split.split_fields`)
-        and, with an ``a11`` Schur preconditioner, a Pmat whose pressure block is the
-        1/mu-weighted pressure mass, the spectral match of the Schur complement.
+        and, with an ``a11`` Schur preconditioner, its Pmat (:func:`field_split.schur_pmat_form`).
         """
         W = self.W
         self.R = dolfinx.fem.petsc.create_vector(W)
@@ -184,14 +183,9 @@ class MixedProblem:
         options = self.scene.numerics.petsc_options
         if options.get("pc_type") == "fieldsplit":
             self._fields = field_split.split_fields(W, self.V, self._v_to_w, self.kin.axisymmetric)
-            if field_split.needs_schur_pmat(options):
-                du, dp = ufl.TrialFunctions(W)
-                v, q = ufl.TestFunctions(W)
-                self._P_form = fem.form(
-                    mixed.schur_preconditioner(
-                        self.kin, du, dp, v, q, self.mu, self.zeta, self.mu_s
-                    )
-                )
+            self._P_form = field_split.schur_pmat_form(
+                W, self.kin, self.mu, self.zeta, self.mu_s, options
+            )
         self.A = self.P = self.linear = None
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
@@ -263,15 +257,12 @@ class MixedProblem:
         return self.W.dofmap.index_map.size_global * self.W.dofmap.index_map_bs
 
     def _load_norm(self) -> float:
-        """||f||, the Dirichlet rows left out: the residual F of the zero state, which is -L.
+        """||f||, the Dirichlet rows left out: -F of the new problem's zero state (w = 0).
 
         Every term of F but the load vanishes at (u, p) = 0, the convective and the Coulomb
-        wall's too, so the residual form serves and no form of its own is compiled (one module
-        less per scene). The viscosity is 1 for it (0 / 0 in the continuity row otherwise).
+        wall's too, so no form of its own is compiled (one module less per scene). The
+        viscosity is 1 meanwhile (0 / 0 in the continuity row otherwise), then 0 again.
         """
-        state = self.w.x.array.copy()
-        mu = self.mu.x.array.copy()
-        self.w.x.array[:] = 0.0
         self.mu.x.array[:] = 1.0
         vec = dolfinx.fem.petsc.create_vector(self.W)
         with vec.localForm() as loc:
@@ -281,8 +272,7 @@ class MixedProblem:
         dolfinx.fem.petsc.set_bc(vec, self.bcs, alpha=0.0)
         norm = vec.norm()
         vec.destroy()
-        self.w.x.array[:] = state
-        self.mu.x.array[:] = mu
+        self.mu.x.array[:] = 0.0
         return norm if norm > 0 else 1.0
 
     def set_state(self, x: PETSc.Vec) -> None:

@@ -40,11 +40,11 @@ def quantities_of_interest(
         flux, unit :func:`discharge_unit`), ``axis_velocity_outlet_m_s`` (downward speed on
         the axis at the outlet, positive for outflow).
     """
-    sigma_n = wall[:, 2].copy()
+    sigma_n = wall[:, WALL.sigma_n].copy()
     if not corners and wall.shape[0] > 4:
         sigma_n[corner_facets(wall)] = -np.inf
     i = int(np.argmax(sigma_n))
-    peak, height = float(wall[i, 2]), float(wall[i, 0])
+    peak, height = float(wall[i, WALL.sigma_n]), float(wall[i, WALL.height])
     if profile:  # a masked (corner) facet beside i leaves the facet's midpoint
         height = peak_height(wall, i)
     if outlet_spike is not None:
