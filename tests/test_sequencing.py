@@ -14,7 +14,7 @@ from silo_dolfinx import quantities, sequencing, wall_peak
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.companions import starts_only
 from silo_dolfinx.continuation import solve_cell_mean
-from silo_dolfinx.mixed_problem import MixedProblem, pressure_element
+from silo_dolfinx.mixed_problem import MixedProblem, pressure_element, velocity_space
 from silo_dolfinx.simulation import build_mesh
 from silo_dolfinx.transfer import interpolate_state
 
@@ -177,3 +177,37 @@ def test_the_interpolated_pressure_does_not_depend_on_the_partition(pressure):
     assert np.allclose(
         fine.w.x.array[np.asarray(ufdofs).reshape(-1)][:owned], exact.x.array[:owned], atol=1e-12
     )
+
+
+@pytest.mark.parametrize("gdim", [2, 3])
+def test_the_velocity_space_holds_the_mixed_velocity_as_the_collapse_does(gdim):
+    # velocity_space reads W.sub(0)'s dofs off the cell dofmaps instead of collapsing it (3.2 s
+    # at 1.06M unknowns): a field put into W's velocity must come out whole in V, each
+    # component in its place, owned dofs owned in W. Caught: components taken block-major
+    # (u_x of one node read as u_y of another), a node order not the element's.
+    comm = MPI.COMM_WORLD
+    if gdim == 2:
+        mesh = dolfinx.mesh.create_unit_square(comm, 5, 3, dolfinx.mesh.CellType.quadrilateral)
+    else:
+        mesh = dolfinx.mesh.create_unit_cube(comm, 2, 2, 3, dolfinx.mesh.CellType.hexahedron)
+    el_u = basix.ufl.element("Lagrange", mesh.basix_cell(), 2, shape=(gdim,))
+    W = dolfinx.fem.functionspace(
+        mesh, basix.ufl.mixed_element([el_u, pressure_element(mesh.basix_cell())])
+    )
+    V, v_to_w = velocity_space(W, el_u)
+    assert V.dofmap.bs == gdim and v_to_w.size == V.dofmap.index_map.size_local * gdim + (
+        V.dofmap.index_map.num_ghosts * gdim
+    )
+
+    def field(x):
+        return np.vstack([(k + 1) * x[0] ** 2 + x[1] - k * x[gdim - 1] for k in range(gdim)])
+
+    w = dolfinx.fem.Function(W)
+    w.sub(0).interpolate(field)
+    w.x.scatter_forward()
+    u = dolfinx.fem.Function(V)
+    u.interpolate(field)
+    assert np.allclose(w.x.array[v_to_w], u.x.array, atol=1e-13)
+    owned = V.dofmap.index_map.size_local * gdim
+    assert np.all(v_to_w[:owned] < W.dofmap.index_map.size_local)
+    assert np.all(v_to_w[owned:] >= W.dofmap.index_map.size_local)

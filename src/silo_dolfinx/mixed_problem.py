@@ -41,6 +41,30 @@ def pressure_element(cell, name: str = "dq1"):
     return basix.ufl.element("DG" if name == "dq1" else "DPC", cell, 1)
 
 
+def velocity_space(W: fem.FunctionSpace, element) -> tuple[fem.FunctionSpace, np.ndarray]:
+    """W.sub(0) as a space of its own, and the local indices of its dofs in W (collective).
+
+    What ``W.sub(0).collapse()`` gives, read off the two cell dofmaps (the same element, so
+    the same cell-local order, components interleaved): 0.01 s against the collapse's 3.2 s
+    at 1.06M unknowns (2 ranks). Owned dofs must map to owned ones (the field split's sets
+    and rigid modes take them so); if a partition ever breaks that, the collapse is used.
+    """
+    V = fem.functionspace(W.mesh, element)
+    bs, nodes = V.dofmap.bs, V.dofmap.list
+    imap = V.dofmap.index_map
+    v_to_w = np.full((imap.size_local + imap.num_ghosts) * bs, -1, dtype=np.int32)
+    v_to_w[(bs * nodes[:, :, None] + np.arange(bs)).reshape(nodes.shape[0], -1)] = W.sub(
+        0
+    ).dofmap.list
+    owned, w_owned = imap.size_local * bs, W.dofmap.index_map.size_local
+    ok = bool(v_to_w.min(initial=0) >= 0) and bool(
+        np.all((v_to_w < w_owned) == (np.arange(v_to_w.size) < owned))
+    )
+    if W.mesh.comm.allreduce(ok, op=MPI.LAND):
+        return V, v_to_w
+    return W.sub(0).collapse()
+
+
 class MixedProblem:
     """Q2 velocity x DQ1 pressure problem with a DG0 viscosity and its exact linearisation.
 
@@ -80,7 +104,7 @@ class MixedProblem:
         el_u = basix.ufl.element("Lagrange", cell, 2, shape=(gdim,))
         el_p = pressure_element(cell, scene.pressure_element)
         self.W = W = fem.functionspace(mesh, basix.ufl.mixed_element([el_u, el_p]))
-        self.V, self._v_to_w = W.sub(0).collapse()
+        self.V, self._v_to_w = velocity_space(W, el_u)
         self._collapsed = {0: (self.V, self._v_to_w)}
         Q = fem.functionspace(mesh, ("DG", 0))
         self.w = fem.Function(W, name="state")
