@@ -107,3 +107,25 @@ def test_the_factorisation_is_low_rank_by_default_for_large_3d_meshes_only():
     assert solver_options("auto", 3, big, {"ksp_rtol": 1e-9}) == {**LOW_RANK, "ksp_rtol": 1e-9}
     assert solver_options("low-rank", 2, 10, {}) == LOW_RANK
     assert solver_options("exact", 3, 100 * big, {}) == {}
+
+
+def test_the_newton_matrix_adds_c_h_as_the_same_pattern_only_if_it_is():
+    # A <- A + C H adds arrays when C H has A's pattern (one entry per pair of dofs of a cell,
+    # as A), and goes by rows when it does not (PETSc's axpy with the same pattern would add
+    # misplaced entries). Caught: the same pattern claimed for a strict subset, or never found.
+    pb, x = _problem({})
+    pb.solve_frozen(x)
+    pb.linearise()
+    pb.shifted_solve(pb.R, x)  # A + C H, its pattern decided
+    same, subset = (
+        PETSc.Mat.Structure.SAME_NONZERO_PATTERN,
+        PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN,
+    )
+    assert pb._same == same and pb._same_pattern(pb._CH) == same
+    diagonal = PETSc.Mat().createAIJ(pb.A.getSizes(), nnz=1, comm=pb.comm)
+    start, end = diagonal.getOwnershipRange()
+    for i in range(start, end):
+        diagonal.setValue(i, i, 1.0)
+    diagonal.assemble()
+    assert pb._same_pattern(diagonal) == subset
+    diagonal.destroy()

@@ -214,6 +214,7 @@ class MixedProblem:
         self._new_linear_solver()
         # Work matrices of shifted_solve, made on first use (their pattern is that of C H).
         self._Hs = self._CH = self._scale = self._means = None
+        self._same = None  # C H's pattern against A's, decided on first use
         if self.nonlinear:
             self.C = dolfinx.fem.petsc.create_matrix(self.dF_dmu)
             self.H = dolfinx.fem.petsc.create_matrix(self.dM_dw)
@@ -382,7 +383,22 @@ class MixedProblem:
                 self._scale.array[:] = d
                 H.diagonalScale(L=self._scale)
             self._CH = self.C.matMult(H, result=self._CH)
-            self.A.axpy(1.0, self._CH, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            if self._same is None:
+                self._same = self._same_pattern(self._CH)
+            self.A.axpy(1.0, self._CH, structure=self._same)
+
+    def _same_pattern(self, CH: PETSc.Mat) -> PETSc.Mat.Structure:
+        """SAME if C H holds as many entries as A on every rank, else SUBSET (collective).
+
+        C H couples the dofs of a cell, as A does, and is a subset of A's pattern: as many
+        entries is the same pattern. PETSc's axpy with a subset goes row by row (0.3 s at
+        1.06M unknowns, 2 ranks, per exact Newton step); with the same pattern it adds arrays.
+        """
+        local = PETSc.Mat.InfoType.LOCAL
+        same = self.A.getInfo(local)["nz_used"] == CH.getInfo(local)["nz_used"]
+        if self.comm.allreduce(same, op=MPI.LAND):
+            return PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+        return PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
 
     def shifted_solve(self, rhs: PETSc.Vec, out: PETSc.Vec, d: np.ndarray | None = None) -> None:
         """Out <- (J + C diag(d) H)^-1 rhs, J the assembled Picard matrix (one factorisation).
