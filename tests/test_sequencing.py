@@ -211,3 +211,30 @@ def test_the_velocity_space_holds_the_mixed_velocity_as_the_collapse_does(gdim):
     owned = V.dofmap.index_map.size_local * gdim
     assert np.all(v_to_w[:owned] < W.dofmap.index_map.size_local)
     assert np.all(v_to_w[owned:] >= W.dofmap.index_map.size_local)
+
+
+def test_a_large_quartered_mesh_starts_from_coarser_ones(monkeypatch):
+    # With the bar lowered to 40 cells, the silo at refinement 2 (quartered: 42 cells) gets one
+    # more level (/8: 16 cells, below the bar, so no more). The quartered mesh then starts from
+    # it, and the run, its error bar and the quartered mesh's answers are those of the chain
+    # without it (to the solver tolerance). Caught: the extra level not added, not the
+    # quartered mesh's start, or taken into the bar.
+    from silo_dolfinx import companions, error_bar
+
+    scene = case_scene("silo", refinement=2)
+    quarter = error_bar.companion_geometry(error_bar.companion_geometry(scene.geometry))
+    plain = companions.run_with_error_bar(scene, MPI.COMM_WORLD, "on")
+    assert "started_from_cells" not in plain.error_bar
+    monkeypatch.setattr(sequencing, "COARSER_FROM_CELLS", 40)
+    assert list(companions._coarser_starts(quarter)) == ["/8"]
+    chain = {**companions._coarser_starts(quarter), "quarter": quarter}
+    solved, _ = companions._solve_chain(scene, MPI.COMM_WORLD, chain, {})
+    assert "coarser mesh (16 cells)" in solved["quarter"].solve.reason
+    deeper = companions.run_with_error_bar(scene, MPI.COMM_WORLD, "on")
+    assert deeper.error_bar["started_from_cells"] == {"/8": 16}
+    for key, value in plain.qoi.items():
+        assert deeper.qoi[key] == pytest.approx(value, rel=1e-7), key
+        assert deeper.qoi_error[key] == pytest.approx(plain.qoi_error[key], rel=1e-5), key
+        assert deeper.error_bar["quarter_qoi"][key] == pytest.approx(
+            plain.error_bar["quarter_qoi"][key], rel=1e-7
+        ), key

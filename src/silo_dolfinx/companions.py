@@ -8,7 +8,9 @@ bar of :func:`silo_dolfinx.error_bar.sharpened` (the two-grid one of
 pointwise viscosity the three grids also give the extrapolated flow rates of
 :func:`silo_dolfinx.error_bar.three_grid` (``qoi_extrapolated``). With the floor continuation
 and with the default solver on fine meshes the companions are solved even without an error bar,
-as the run's start (:func:`starts_only`).
+as the run's start (:func:`starts_only`). With the default solver a large quartered mesh is
+itself started from coarser ones (counts /8, /16, ...:
+:func:`silo_dolfinx.sequencing.starts_from_coarser`), which are starts only, not grids of the bar.
 """
 
 from __future__ import annotations
@@ -53,12 +55,17 @@ def run_with_error_bar(
         notes["quarter"] = (
             f"the floor continuation solves the quartered mesh from --refinement {QUARTER_FROM}"
         )
+    if "quarter" in chain and sequencing.sequenced(scene):
+        chain = {**_coarser_starts(chain["quarter"]), **chain}
     tic = time.perf_counter()
     companions, start = _solve_chain(scene, comm, chain, notes)
     companion_s = time.perf_counter() - tic
     result = run(scene, comm, start)
     if want:
         _attach(result, companions, notes, companion_s)
+        starts = {k: c.problem.tagged.num_cells for k, c in companions.items() if k[0] == "/"}
+        if starts:  # the quartered mesh's own start: no part of the bar
+            result.error_bar["started_from_cells"] = starts
     else:  # the coarse solves were the run's start only
         cells = {k: c.problem.tagged.num_cells for k, c in companions.items()}
         result.error_bar = {
@@ -115,6 +122,19 @@ def with_quarter(scene: Scene, want: bool = True) -> bool:
     return floor_ok or (want and extrapolated(scene))
 
 
+def _coarser_starts(coarsest) -> dict:
+    """Coarser meshes the coarsest companion starts from, coarsest first (none below the bar).
+
+    Named by the division of the counts (``/8``, ``/16``, ...): only starts, never part of an
+    error bar (:func:`silo_dolfinx.sequencing.starts_from_coarser`).
+    """
+    levels, g, division = {}, coarsest, 4
+    while sequencing.starts_from_coarser(g):
+        g, division = error_bar.companion_geometry(g), 2 * division
+        levels = {f"/{division}": g, **levels}
+    return levels
+
+
 def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, object]:
     """Solve the companion geometries in order, each from the one before (progress silenced).
 
@@ -132,7 +152,7 @@ def _solve_chain(scene: Scene, comm, chain: dict, notes: dict) -> tuple[dict, ob
         if comm.rank == 0:  # the run's own progress follows; say what the wait was
             logger.info(
                 "companion mesh (counts %s): %d cells, %s in %d steps, %.1f s",
-                "halved" if name == "half" else "quartered",
+                {"half": "halved", "quarter": "quartered"}.get(name, name),
                 coarse.problem.tagged.num_cells,
                 "converged" if coarse.solve.converged else "NOT converged",
                 coarse.solve.iterations,

@@ -45,6 +45,12 @@ SEQUENCE_FROM = 8
 #: 218 s from scratch (6 steps on its mesh against 11, the companions 37 s; 2 ranks, the same
 #: discharge to 8 digits); at 832 cells (refinement 1) a run takes 16 s either way.
 SEQUENCE_FROM_CELLS_3D = 3000
+#: Cells from which a sequenced chain's coarsest companion is itself started from a coarser
+#: mesh (counts halved again; plane and axisymmetric): the silo's quartered mesh of refinement
+#: 16 (2080 cells) took 3.3-3.5 s from scratch and 2.0-2.1 s with its own halved mesh first,
+#: that of refinement 26 (5610 cells) 9.8-11.6 s and 6.0-7.1 s; the same discharge to 10 digits
+#: (2 ranks). In 3D, SEQUENCE_FROM_CELLS_3D.
+COARSER_FROM_CELLS = 2000
 #: Step limit of a sequenced default solve (4-11 measured at refinement 2-26); past it the solve
 #: from scratch follows.
 STEPS = 30
@@ -68,6 +74,13 @@ def worth_it(geometry) -> bool:
     if getattr(geometry, "GDIM", 2) == 3:
         return geometry.num_cells >= SEQUENCE_FROM_CELLS_3D
     return getattr(geometry, "refinement", 0) >= SEQUENCE_FROM
+
+
+def starts_from_coarser(geometry) -> bool:
+    """Whether a companion of a sequenced chain is itself started from a coarser mesh."""
+    if getattr(geometry, "GDIM", 2) == 3:
+        return geometry.num_cells >= SEQUENCE_FROM_CELLS_3D
+    return geometry.num_cells >= COARSER_FROM_CELLS
 
 
 def warm_options(num: Numerics) -> NewtonOptions:
