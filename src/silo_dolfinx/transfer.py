@@ -15,6 +15,7 @@ from mpi4py import MPI
 
 import basix
 import basix.ufl
+import dolfinx.geometry
 import numpy as np
 from dolfinx import fem
 
@@ -28,7 +29,8 @@ PADDING = 1e-8
 def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
     """Set ``target.w`` to the interpolation of ``source.w`` (collective; same domain).
 
-    The continuous velocity is evaluated at the fine space's nodes. The discontinuous pressure
+    The continuous velocity is evaluated at the fine space's owned nodes, each once
+    (:func:`_at_owned_nodes`), and sent to their ghosts. The discontinuous pressure
     is not: a fine node on a coarse cell's side would take the value of whichever neighbour
     the point search finds first, which depends on the partition (measured: a different start
     on 1 and 2 ranks, 8 and 12 steps). It is evaluated at interior (Gauss) points instead, the
@@ -47,15 +49,48 @@ def interpolate_state(source: MixedProblem, target: MixedProblem) -> None:
         coarse = fem.Function(V_from)
         coarse.x.array[:] = source.w.x.array[from_w]
         fine = fem.Function(V_to)
-        V_eval = _interior_points_space(V_to) if i == 1 else V_to
-        evaluated = fine if V_eval is V_to else fem.Function(V_eval)
-        data = fem.create_interpolation_data(V_eval, V_from, cells, padding=padding)
-        evaluated.interpolate_nonmatching(coarse, cells, data)
-        if evaluated is not fine:
+        if i == 0:
+            _at_owned_nodes(coarse, fine, padding)
+        else:
+            evaluated = fem.Function(_interior_points_space(V_to))
+            data = fem.create_interpolation_data(evaluated.function_space, V_from, cells, padding)
+            evaluated.interpolate_nonmatching(coarse, cells, data)
             fine.interpolate(evaluated)  # the same polynomials on the same mesh: exact
         fine.x.scatter_forward()
-        target.w.x.array[to_w] = fine.x.array
+        target.w.x.array[np.asarray(to_w).reshape(-1)] = fine.x.array
     target.w.x.scatter_forward()
+
+
+def _at_owned_nodes(coarse: fem.Function, fine: fem.Function, padding: float) -> None:
+    """Fine's owned nodal values (a Lagrange space) <- coarse evaluated there (collective).
+
+    Each node once, where the cell-wise interpolation evaluates it in every cell around it:
+    the Q2 velocity's 9 points per cell are 4.5x its nodes (silo r = 26: the point search took
+    3.1 s and the evaluation 1.1 s that way). The points go to the rank whose coarse cell holds
+    them (:func:`dolfinx.geometry.determine_point_ownership`) and their values come back.
+    """
+    V = fine.function_space
+    comm, bs = V.mesh.comm, V.dofmap.index_map_bs
+    points = V.tabulate_dof_coordinates()[: V.dofmap.index_map.size_local]
+    own = dolfinx.geometry.determine_point_ownership(coarse.function_space.mesh, points, padding)
+    asked = own.dest_points.reshape(-1, 3)
+    values = coarse.eval(asked, own.dest_cells) if asked.size else np.zeros((0, bs))
+    senders = own.dest_owner  # sorted: the points of each rank in the order it sent them
+    back = np.bincount(senders, minlength=comm.size).astype(np.int64) * bs
+    owners = own.src_owner
+    missing = comm.allreduce(int(np.count_nonzero(owners < 0)), op=MPI.SUM)
+    if missing:  # on every rank, before the exchange
+        raise RuntimeError(f"{missing} nodes of the fine mesh lie in no cell of the coarse one")
+    order = np.argsort(owners, kind="stable")  # our points grouped by the rank evaluating them
+    here = np.bincount(owners, minlength=comm.size).astype(np.int64) * bs
+    received = np.empty(points.shape[0] * bs)
+    comm.Alltoallv(
+        [np.ascontiguousarray(values, dtype=np.float64).reshape(-1), (back, None)],
+        [received, (here, None)],
+    )
+    result = np.empty((points.shape[0], bs))
+    result[order] = received.reshape(-1, bs)
+    fine.x.array[: points.shape[0] * bs] = result.reshape(-1)
 
 
 def _interior_points_space(V: fem.FunctionSpace) -> fem.FunctionSpace:
