@@ -386,6 +386,9 @@ class MixedProblem:
             if self._same is None:
                 self._same = self._same_pattern(self._CH)
             self.A.axpy(1.0, self._CH, structure=self._same)
+            # On several ranks the same-pattern axpy adds the blocks' arrays without marking
+            # the matrix changed: the factorisation of the Picard matrix would be reused
+            self.A.stateIncrease()
 
     def _same_pattern(self, CH: PETSc.Mat) -> PETSc.Mat.Structure:
         """SAME if C H holds as many entries as A on every rank, else SUBSET (collective).
