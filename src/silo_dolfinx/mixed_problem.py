@@ -52,14 +52,12 @@ def velocity_space(W: fem.FunctionSpace, element) -> tuple[fem.FunctionSpace, np
     V = fem.functionspace(W.mesh, element)
     bs, nodes = V.dofmap.bs, V.dofmap.list
     imap = V.dofmap.index_map
+    in_w = W.sub(0).dofmap.list  # per cell: node 0's components, node 1's, ...
     v_to_w = np.full((imap.size_local + imap.num_ghosts) * bs, -1, dtype=np.int32)
-    v_to_w[(bs * nodes[:, :, None] + np.arange(bs)).reshape(nodes.shape[0], -1)] = W.sub(
-        0
-    ).dofmap.list
+    v_to_w[(bs * nodes[:, :, None] + np.arange(bs)).reshape(nodes.shape[0], -1)] = in_w
     owned, w_owned = imap.size_local * bs, W.dofmap.index_map.size_local
-    ok = bool(v_to_w.min(initial=0) >= 0) and bool(
-        np.all((v_to_w < w_owned) == (np.arange(v_to_w.size) < owned))
-    )
+    mapped = v_to_w.min(initial=0) >= 0
+    ok = bool(mapped and np.all((v_to_w < w_owned) == (np.arange(v_to_w.size) < owned)))
     if W.mesh.comm.allreduce(ok, op=MPI.LAND):
         return V, v_to_w
     return W.sub(0).collapse()
