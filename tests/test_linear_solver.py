@@ -8,7 +8,13 @@ import pytest
 
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import SolverError
-from silo_dolfinx.linear_solver import FIELD_SPLIT, LOW_RANK, LOW_RANK_FROM_CELLS_3D, solver_options
+from silo_dolfinx.linear_solver import (
+    FIELD_SPLIT,
+    LOW_RANK,
+    LOW_RANK_FROM_CELLS_3D,
+    axpy_structure,
+    solver_options,
+)
 from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.simulation import build_mesh
 
@@ -121,11 +127,11 @@ def test_the_newton_matrix_adds_c_h_as_the_same_pattern_only_if_it_is():
         PETSc.Mat.Structure.SAME_NONZERO_PATTERN,
         PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN,
     )
-    assert pb._same == same and pb._same_pattern(pb._CH) == same
+    assert pb._same == same and axpy_structure(pb.A, pb._CH) == same
     diagonal = PETSc.Mat().createAIJ(pb.A.getSizes(), nnz=1, comm=pb.comm)
     start, end = diagonal.getOwnershipRange()
     for i in range(start, end):
         diagonal.setValue(i, i, 1.0)
     diagonal.assemble()
-    assert pb._same_pattern(diagonal) == subset
+    assert axpy_structure(pb.A, diagonal) == subset
     diagonal.destroy()

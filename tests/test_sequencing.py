@@ -14,8 +14,9 @@ from silo_dolfinx import quantities, sequencing, wall_peak
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.companions import starts_only
 from silo_dolfinx.continuation import solve_cell_mean
-from silo_dolfinx.mixed_problem import MixedProblem, pressure_element, velocity_space
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.simulation import build_mesh
+from silo_dolfinx.spaces import pressure_element, velocity_space
 from silo_dolfinx.transfer import interpolate_state
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import itertools
 
+from mpi4py import MPI
 from petsc4py import PETSc
 
 from .errors import SolverError
@@ -239,3 +240,19 @@ class LinearSolver:
     def destroy(self) -> None:
         """Free the KSP (and the factorisation)."""
         self.ksp.destroy()
+
+
+def axpy_structure(Y: PETSc.Mat, X: PETSc.Mat) -> PETSc.Mat.Structure:
+    """SAME if X holds as many entries as Y on every rank, else SUBSET (collective).
+
+    For X whose pattern is a subset of Y's (C H in the Newton matrix: it couples the dofs of a
+    cell, as the Jacobian does), as many entries is the same pattern. PETSc's axpy with a
+    subset goes row by row (0.3 s at 1.06M unknowns, 2 ranks, per exact Newton step); with the
+    same pattern it adds arrays, but on several ranks without marking Y changed: increase Y's
+    state after it, or a factorisation of the old Y is reused.
+    """
+    local = PETSc.Mat.InfoType.LOCAL
+    same = Y.getInfo(local)["nz_used"] == X.getInfo(local)["nz_used"]
+    if Y.getComm().tompi4py().allreduce(same, op=MPI.LAND):
+        return PETSc.Mat.Structure.SAME_NONZERO_PATTERN
+    return PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN

@@ -30,37 +30,11 @@ from .boundary import apply_lifting, coulomb_wall, velocity_bcs
 from .cell_law import CellLaw, CellMean
 from .forms import mixed, terms
 from .forms.kinematics import Kinematics
-from .linear_solver import LinearSolver, solver_options
+from .linear_solver import LinearSolver, axpy_structure, solver_options
 from .meshes.groups import TaggedMesh
 from .scene import Scene
+from .spaces import pressure_element, velocity_space
 from .timing import PhaseTimes
-
-
-def pressure_element(cell, name: str = "dq1"):
-    """The pressure element: DQ1 (eq. 47's reduced integration) or P1disc (Q2-P1disc)."""
-    return basix.ufl.element("DG" if name == "dq1" else "DPC", cell, 1)
-
-
-def velocity_space(W: fem.FunctionSpace, element) -> tuple[fem.FunctionSpace, np.ndarray]:
-    """W.sub(0) as a space of its own, and the local indices of its dofs in W (collective).
-
-    What ``W.sub(0).collapse()`` gives, read off the two cell dofmaps (the same element, so
-    the same cell-local order, components interleaved): 0.01 s against the collapse's 3.2 s
-    at 1.06M unknowns (2 ranks). Owned dofs must map to owned ones (the field split's sets
-    and rigid modes take them so); if a partition ever breaks that, the collapse is used.
-    """
-    V = fem.functionspace(W.mesh, element)
-    bs, nodes = V.dofmap.bs, V.dofmap.list
-    imap = V.dofmap.index_map
-    in_w = W.sub(0).dofmap.list  # per cell: node 0's components, node 1's, ...
-    v_to_w = np.full((imap.size_local + imap.num_ghosts) * bs, -1, dtype=np.int32)
-    v_to_w[(bs * nodes[:, :, None] + np.arange(bs)).reshape(nodes.shape[0], -1)] = in_w
-    owned, w_owned = imap.size_local * bs, W.dofmap.index_map.size_local
-    mapped = v_to_w.min(initial=0) >= 0
-    ok = bool(mapped and np.all((v_to_w < w_owned) == (np.arange(v_to_w.size) < owned)))
-    if W.mesh.comm.allreduce(ok, op=MPI.LAND):
-        return V, v_to_w
-    return W.sub(0).collapse()
 
 
 class MixedProblem:
@@ -382,24 +356,9 @@ class MixedProblem:
                 H.diagonalScale(L=self._scale)
             self._CH = self.C.matMult(H, result=self._CH)
             if self._same is None:
-                self._same = self._same_pattern(self._CH)
+                self._same = axpy_structure(self.A, self._CH)
             self.A.axpy(1.0, self._CH, structure=self._same)
-            # On several ranks the same-pattern axpy adds the blocks' arrays without marking
-            # the matrix changed: the factorisation of the Picard matrix would be reused
-            self.A.stateIncrease()
-
-    def _same_pattern(self, CH: PETSc.Mat) -> PETSc.Mat.Structure:
-        """SAME if C H holds as many entries as A on every rank, else SUBSET (collective).
-
-        C H couples the dofs of a cell, as A does, and is a subset of A's pattern: as many
-        entries is the same pattern. PETSc's axpy with a subset goes row by row (0.3 s at
-        1.06M unknowns, 2 ranks, per exact Newton step); with the same pattern it adds arrays.
-        """
-        local = PETSc.Mat.InfoType.LOCAL
-        same = self.A.getInfo(local)["nz_used"] == CH.getInfo(local)["nz_used"]
-        if self.comm.allreduce(same, op=MPI.LAND):
-            return PETSc.Mat.Structure.SAME_NONZERO_PATTERN
-        return PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN
+            self.A.stateIncrease()  # else the Picard factorisation is reused (axpy_structure)
 
     def shifted_solve(self, rhs: PETSc.Vec, out: PETSc.Vec, d: np.ndarray | None = None) -> None:
         """Out <- (J + C diag(d) H)^-1 rhs, J the assembled Picard matrix (one factorisation).

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from .. import sequencing
 from ..tables import markdown_table
 from .bench import PHASES
 from .bench_jobs import ceiling_speedup
@@ -108,8 +109,9 @@ def sequencing_section(rows: list[dict]) -> list[str]:
     out += [
         "The same scene solved twice, back to back on 2 ranks: from scratch (as in the rows "
         "above), and as `silo-dolfinx run` solves it without an error bar, its companion "
-        "meshes (every element count quartered, then halved; a quartered mesh of 2000 "
-        "cells or more after coarser ones of its own, counts /8, ...) solved first, each "
+        "meshes (every element count quartered, then halved; a quartered mesh of "
+        f"{sequencing.COARSER_FROM_CELLS} cells or more after coarser ones of its own, counts "
+        "/8, ...) solved first, each "
         "started from the one before, and the run started from the interpolated state of the "
         "halved one (`silo_dolfinx.sequencing`). *Total s* includes the companions and the "
         "interpolation; the discharge difference is relative.",

@@ -34,9 +34,9 @@ from ..cases import case_scene
 from ..forms import terms
 from ..forms.kinematics import Kinematics
 from ..linear_solver import FIELD_SPLIT_BFBT, FIELD_SPLIT_EXACT_U
-from ..mixed_problem import pressure_element
 from ..scene import Numerics
 from ..simulation import build_mesh, run
+from ..spaces import pressure_element
 from ..tables import markdown_table
 from . import bench_jobs
 from .bench import one_linear_solve
