@@ -34,11 +34,13 @@ def solve(kinematics, prescribed, nx=3, ny=4, zeta=1e7):
         None,
         RHO,
         G,
-        Numerics(zeta=zeta, epsilon=1e-12, max_iterations=3),
+        # the second solve repeats the first up to the round-off the penalty amplifies
+        # (test_channel_is_exact_up_to_round_off: <= 1e-14 zeta)
+        Numerics(zeta=zeta, epsilon=1e-14 * zeta, max_iterations=3),
         prescribed,
     )
     problem = PenaltyProblem(build_mesh(scene, MPI.COMM_WORLD), scene)
-    result = solve_picard(problem, 1e-12, 3, MU)
+    result = solve_picard(problem, scene.numerics.epsilon, 3, MU)
     return problem, result
 
 
