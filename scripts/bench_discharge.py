@@ -36,7 +36,7 @@ def main(argv=None) -> int:
         rows = [r for r in rows if not r.get("sequenced")]
     for scene in args.scenes.split(","):
         for r in (int(v) for v in args.levels.split(",")):
-            for inertia, sequenced in ((True, False), (False, False), (True, True)):
+            for inertia, sequenced in ((True, False), (False, False), (True, True), (False, True)):
                 if (sequenced and args.no_sequenced) or (args.sequenced_only and not sequenced):
                     continue
                 rows.append(measure(scene, r, inertia, comm, sequenced))

@@ -87,6 +87,10 @@ def report(rows: list[dict], ranks: int) -> str:
         f"<= {TIME_TARGET:g}x",
         "sequenced: steps",
         "s (all meshes)",
+        "without: steps",
+        "s",
+        "time ratio",
+        f"<= {TIME_TARGET:g}x",
         f"<= {STEP_TARGET} steps",
     ]
     body = []
@@ -99,10 +103,11 @@ def report(rows: list[dict], ranks: int) -> str:
 
     for scene, lvl in sorted({(k[0], k[1]) for k in by}):
         on, off = by.get((scene, lvl, True, False)), by.get((scene, lvl, False, False))
-        seq = by.get((scene, lvl, True, True))
+        seq, seq_off = by.get((scene, lvl, True, True)), by.get((scene, lvl, False, True))
         if on is None:
             continue
         ratio = on["seconds"] / off["seconds"] if off else float("nan")
+        seq_ratio = seq["seconds"] / seq_off["seconds"] if seq and seq_off else float("nan")
         steps = [r["steps"] for r in (on, seq) if r is not None and r["converged"]]
         body.append(
             [
@@ -118,6 +123,10 @@ def report(rows: list[dict], ranks: int) -> str:
                 "yes" if ratio <= TIME_TARGET else "**no**",
                 cell(seq, "steps"),
                 f"{seq['seconds']:.1f}" if seq else "-",
+                cell(seq_off, "steps"),
+                f"{seq_off['seconds']:.1f}" if seq_off else "-",
+                f"{seq_ratio:.2f}",
+                "yes" if seq_ratio <= TIME_TARGET else ("-" if seq_off is None else "**no**"),
                 "yes" if steps and min(steps) <= STEP_TARGET else "**no**",
             ]
         )
@@ -132,7 +141,8 @@ def report(rows: list[dict], ranks: int) -> str:
         "each of its meshes (counts quartered from refinement 4, halved, the run's) started from "
         "the one before: the steps of the run's own mesh, the seconds of all of them; what the "
         "command line does from refinement 2, with or without the error bar "
-        "(`companions.starts_only`). '<= 40 steps': cold or sequenced. Without "
+        "(`companions.starts_only`); its ratio against the same chain without inertia. "
+        "'<= 40 steps': cold or sequenced. Without "
         "inertia the mu(I) outlet free-falls against the floor viscosity alone (outlet Froude "
         "numbers of 1e3 to 1e5): that run is the time reference the target names, not a flow.",
         "",
