@@ -9,9 +9,10 @@ search's step length of least residual. Measured on 2 ranks, plane silo, true re
 (docs/bench/bench.md, grid sequencing section): the 1.06M-unknown mesh takes 11 steps instead
 of 29-32 and the whole chain 0.38-0.42x the time of the single-level solve in three side-by-side
 pairs (0.47x at 400k unknowns); the answers agree to the solver tolerance (discharge to 1e-12).
-Of the fine mesh's 10 exact steps 7 are damped by a few cells beside the axis above the outlet,
-where the pressure changes sign and sqrt(Y) ~ p^((m+1)/2) has an infinite slope for m < 1: with
-m = 1 the fine mesh takes 5 full steps (docs/solver_research.md).
+Of the fine mesh's 10 exact steps 5-7 are damped by a few cells beside the axis above the outlet,
+where the pressure changes sign; with m = 1 the fine mesh takes 5 full steps, but a yield term
+made smooth (Y ~ p^2) below 0.1 or 1 kPa does not shorten the damped phase, so its cause is not
+the infinite slope of sqrt(Y) at p = 0 alone (docs/solver_research.md).
 Exact Newton steps from the interpolated state itself (without the Picard solve at its
 viscosity) start at a residual of 5-7 and took more steps; a pseudo-time start took 10 instead
 of 7 at refinement 16; reusing the factorisation as a GMRES preconditioner for the later steps
