@@ -1,10 +1,11 @@
 """Keeping the factorisation in 3D: the circular silo with and without it, side by side.
 
 ``python scripts/bench_reuse_3d.py --out DIR [--levels 4,6,8] [--variants new,kept,kept_blr]
-[--timeout 3600] [--append]``
+[--ranks 2] [--timeout 3600] [--append]``
 
-Each (level, variant) runs as its own ``mpiexec -n 2`` job (clean peak memory), the variants
-of a level back to back. Writes ``reuse_3d.csv`` and ``reuse_3d.md`` ([3d], #25, item 3);
+Each (level, ranks, variant) runs as its own ``mpiexec -n RANKS`` job (clean peak memory), the
+rank counts and variants of a level back to back (``--ranks 1,2``: the speed-up pairs of
+docs/bench/reuse_3d_ranks.csv). Writes ``reuse_3d.csv`` and ``reuse_3d.md`` ([3d], #25, item 3);
 ``--append`` adds the rows to DIR's CSV instead of replacing it.
 """
 
@@ -22,6 +23,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--levels", default="4,6,8", help="count factors of the circular silo")
     ap.add_argument("--variants", default=",".join(reuse_3d.VARIANTS))
+    ap.add_argument("--ranks", default="2", help="MPI ranks per run, a list (each >= 1)")
     ap.add_argument("--timeout", type=float, default=3600.0, help="seconds per run")
     ap.add_argument("--append", action="store_true", help="add to DIR's reuse_3d.csv")
     args = ap.parse_args(argv)
@@ -29,25 +31,33 @@ def main(argv=None) -> int:
     unknown = [v for v in variants if v not in reuse_3d.VARIANTS]
     if unknown:
         ap.error(f"--variants: {unknown} not among {list(reuse_3d.VARIANTS)}")
+    try:
+        ranks = [int(v) for v in args.ranks.split(",")]
+    except ValueError:
+        ranks = [0]
+    if min(ranks) < 1:
+        ap.error(f"--ranks = {args.ranks} is out of range: allowed integers >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
     csv_path = args.out / "reuse_3d.csv"
     rows = read_rows(csv_path) if args.append and csv_path.exists() else []
     for level in (int(v) for v in args.levels.split(",")):
-        for variant in variants:
-            row = bench_jobs.run_one(
-                level, 2, args.timeout, worker="silo_dolfinx.reports.reuse_3d", variant=variant
-            )
-            row.setdefault("level", level)
-            row.setdefault("variant", variant)
-            rows.append(row)
-            print(
-                f"bench_reuse_3d: level {level}  {variant:8s}  {row.get('total_s', '-')} s  "
-                f"{row.get('factorisations', '-')} LU  {row.get('peak_mb', '-')} MB  "
-                f"{row.get('reason', '')}",
-                flush=True,
-            )
-            write_rows(rows, csv_path)
-            (args.out / "reuse_3d.md").write_text(reuse_3d.report(rows))
+        for n in ranks:
+            for variant in variants:
+                row = bench_jobs.run_one(
+                    level, n, args.timeout, worker="silo_dolfinx.reports.reuse_3d", variant=variant
+                )
+                row.setdefault("level", level)
+                row.setdefault("ranks", n)
+                row.setdefault("variant", variant)
+                rows.append(row)
+                print(
+                    f"bench_reuse_3d: level {level}  ranks {n}  {variant:8s}  "
+                    f"{row.get('total_s', '-')} s  {row.get('factorisations', '-')} LU  "
+                    f"{row.get('peak_mb', '-')} MB  {row.get('reason', '')}",
+                    flush=True,
+                )
+                write_rows(rows, csv_path)
+                (args.out / "reuse_3d.md").write_text(reuse_3d.report(rows))
     return 0 if all(r.get("converged") for r in rows) else 1
 
 

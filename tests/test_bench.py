@@ -130,14 +130,9 @@ def test_the_sequencing_section_pairs_the_runs_of_a_level():
     assert "0.40x the single-level time (80 s against 200 s): met" in text
 
 
-def test_the_industrial_projection_follows_its_fits():
-    # Synthetic 3D rows with exact power laws (LU time 1e-8 N^2 on 2 ranks, twice that on 1;
-    # memory 100 MB + 1e-3 N^1.5): the projection's unknowns, time, memory and ranks follow
-    # them. Caught: a wrong domain share, section count, exponent or rank speed-up.
-    import math
-
-    from silo_dolfinx.reports import industrial_3d
-
+def _lu_rows():
+    # Synthetic 3D LU rows with exact power laws (LU time 1e-8 N^2 on 2 ranks, twice that on 1;
+    # memory 100 MB + 1e-3 N^1.5), 30 unknowns per hexahedron.
     rows = []
     for n in (10, 20, 40):
         nd = 30 * n**3
@@ -152,6 +147,17 @@ def test_the_industrial_projection_follows_its_fits():
                     total_mb=100.0 + (1e-3 * nd**1.5 if n > 10 else 0.0),
                 )
             )
+    return rows
+
+
+def test_the_industrial_projection_follows_its_fits():
+    # The projection's unknowns, time, memory and ranks follow the power laws of _lu_rows.
+    # Caught: a wrong domain share, section count, exponent or rank speed-up.
+    import math
+
+    from silo_dolfinx.reports import industrial_3d
+
+    rows = _lu_rows()
     grading = read_rows(Path(__file__).resolve().parents[1] / "docs/accuracy/grading.csv")
     assert industrial_3d.section_counts(4, 2.55) == (40, 52)  # the paper silo's own section
     out, basis = industrial_3d.project(rows, grading, 10.0, 30.0, levels=(4,), gb_per_rank=4.0)
@@ -166,6 +172,58 @@ def test_the_industrial_projection_follows_its_fits():
         assert r["gb"] / r["ranks"] <= 4.0 < 2 * r["gb"] / r["ranks"]
         assert r["seconds"] == pytest.approx(r["seconds_2_ranks"] * 2 / r["ranks"])
     assert -7 < quarter["discharge_error"] < -5  # the graded silo at r = 4: -6.1 %
+
+
+def test_the_low_rank_industrial_projection_follows_its_fits():
+    # Synthetic 2-rank low-rank runs whose Newton step on the run's mesh takes 1e-5 N^1.2 s and
+    # whose largest rank peaks at 1e-3 N^1.1 MB, at 5 and 8 steps, and back-to-back pairs in
+    # which a step is 1.8x slower on one rank: the projection of given sections follows them.
+    # A run below the fits' threshold, another variant, a failed run and a 1-rank row among
+    # the 2-rank ones are left out.
+    # Caught: one rank's memory taken for the total, the run's time instead of a step's, the
+    # DQ1 unknowns per hexahedron, the speed-up from another level, the small run in the fit.
+    import math
+
+    from silo_dolfinx.reports import industrial_3d
+
+    def run(level, n, steps, ranks=2, factor=1.0, variant="kept_blr", converged=True):
+        return dict(
+            level=level,
+            variant=variant,
+            ranks=ranks,
+            converged=converged,
+            ndofs=n,
+            steps=steps,
+            companion_s=7.0,
+            total_s=7.0 + steps * factor * 1e-5 * n**1.2,
+            peak_mb=1e-3 * n**1.1 * (3.0 if n < 1e5 else 1.0),
+        )
+
+    two = [run(k, n, st) for k, n, st in ((4, 5e4, 11), (6, 2e5, 5), (8, 4e5, 5), (9, 8e5, 8))]
+    two += [run(8, 4e5, 5, variant="kept"), run(10, 1.6e6, 9, converged=False)]
+    two += [run(6, 2e5, 5, ranks=1, factor=9.0)]  # in the wrong file: not a speed-up
+    pairs = [run(4, 5e4, 11, ranks=1, factor=1.5), run(4, 5e4, 11)]
+    pairs += [run(6, 2e5, 5, ranks=1, factor=1.8 * 1.1), run(6, 2e5, 5, factor=1.1)]
+    sections = [dict(level=4, domain="quarter (centric)", cells=1e6, discharge_error=-6.0)]
+    sections += [dict(level=8, domain="half (eccentric)", cells=1e7, discharge_error=-2.5)]
+    out, b = industrial_3d.project_low_rank(two, pairs, sections, per_cell_dq1=34.0)
+    assert b["per_cell"] == 30.0 and b["steps"] == (5, 8) and b["fits_from"] == 2e5
+    assert b["k_step"] == pytest.approx(1.2) and b["k_mem"] == pytest.approx(1.1)
+    assert b["speedup"] == pytest.approx(1.8)
+    for r, sec in zip(out, sections, strict=True):
+        n = 30.0 * sec["cells"]
+        assert r["unknowns"] == pytest.approx(n) and r["level"] == sec["level"]
+        assert r["seconds_2_ranks"] == pytest.approx(1e-5 * n**1.2)
+        assert r["gb"] == pytest.approx(2 * 1e-3 * n**1.1 / 1e3)
+        assert r["gb"] / r["ranks"] <= 4.0 < 2 * r["gb"] / r["ranks"]
+        assert r["seconds"] == pytest.approx(
+            r["seconds_2_ranks"] / 1.8 ** math.log2(r["ranks"] / 2)
+        )
+    with pytest.raises(ValueError, match="two converged 2-rank"):
+        industrial_3d.project_low_rank(two[:2], pairs, sections, per_cell_dq1=34.0)
+    grading = read_rows(Path(__file__).resolve().parents[1] / "docs/accuracy/grading.csv")
+    text = industrial_3d.projection(_lu_rows(), grading, two, pairs, levels=(4,))
+    assert "block low-rank factors kept" in text and "26.0 unknowns per hexahedron" in text
 
 
 def test_the_reuse_report_projects_with_the_measured_exponents():

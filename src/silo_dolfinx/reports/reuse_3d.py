@@ -93,7 +93,11 @@ def projection(rows: list[dict], variant: str, unknowns: float = 1e6) -> str | N
     the peak memory with its own exponent, twice the largest rank.
     """
     ok = sorted(
-        (r for r in rows if r.get("variant") == variant and r.get("converged")),
+        (
+            r
+            for r in rows
+            if r.get("variant") == variant and r.get("converged") and r.get("ranks", 2) == 2
+        ),
         key=lambda r: r["ndofs"],
     )
     if len(ok) < 2 or ok[-1]["ndofs"] <= ok[-2]["ndofs"]:
@@ -147,8 +151,10 @@ def report(rows: list[dict]) -> str:
     ]
     table, by_level = [], {}
     for row in rows:
-        by_level.setdefault(row["level"], {})[row["variant"]] = row
-    for level, runs in sorted(by_level.items()):
+        key = (row["level"], row.get("ranks", 2))
+        by_level.setdefault(key, {})[row["variant"]] = row
+    for (lvl, ranks), runs in sorted(by_level.items()):
+        level = lvl if ranks == 2 else f"{lvl} ({ranks} rank{'s' if ranks > 1 else ''})"
         ref = runs.get("new")
         for name in VARIANTS:
             row = runs.get(name)
