@@ -33,9 +33,10 @@ def main(argv=None) -> int:
         ap.error(f"--variants: {unknown} not among {list(reuse_3d.VARIANTS)}")
     try:
         ranks = [int(v) for v in args.ranks.split(",")]
+        valid = min(ranks) >= 1
     except ValueError:
-        ranks = [0]
-    if min(ranks) < 1:
+        valid = False
+    if not valid:
         ap.error(f"--ranks = {args.ranks} is out of range: allowed integers >= 1")
     args.out.mkdir(parents=True, exist_ok=True)
     csv_path = args.out / "reuse_3d.csv"

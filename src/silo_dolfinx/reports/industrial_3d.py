@@ -53,6 +53,16 @@ def section_counts(refinement: int, height_ratio: float) -> tuple[int, int]:
     return across, round(rows)
 
 
+def _on_ranks(gb: float, seconds_2_ranks: float, speedup: float, gb_per_rank: float):
+    """(ranks, seconds): the ranks that hold ``gb`` and the time on them.
+
+    The ranks are the power of 2 (>= 2) that holds ``gb`` at ``gb_per_rank`` a rank; each
+    doubling from 2 ranks gains ``speedup``.
+    """
+    ranks = max(2, 2 ** math.ceil(math.log2(gb / gb_per_rank)))
+    return ranks, seconds_2_ranks / speedup ** math.log2(ranks / 2)
+
+
 def project(
     rows_3d: list[dict],
     grading_rows: list[dict],
@@ -102,8 +112,7 @@ def project(
             n = cells * basis["per_cell"]
             t2 = t0 * (n / n0) ** basis["k_lu"]
             gb = (two["base_mb"] + basis["mb0"] * (n / n0) ** basis["k_mem"]) / 1e3
-            ranks = max(2, 2 ** math.ceil(math.log2(gb / gb_per_rank)))
-            t_p = t2 / basis["speedup"] ** math.log2(ranks / 2)
+            ranks, t_p = _on_ranks(gb, t2, basis["speedup"], gb_per_rank)
             out.append(
                 dict(
                     level=level,
@@ -183,17 +192,8 @@ def project_low_rank(
         grow = n / basis["n0"]
         t2 = basis["t0"] * grow ** basis["k_step"]
         gb = basis["gb0"] * grow ** basis["k_mem"]
-        ranks = max(2, 2 ** math.ceil(math.log2(gb / gb_per_rank)))
-        out.append(
-            dict(
-                sec,
-                unknowns=n,
-                seconds_2_ranks=t2,
-                gb=gb,
-                ranks=ranks,
-                seconds=t2 / basis["speedup"] ** math.log2(ranks / 2),
-            )
-        )
+        ranks, seconds = _on_ranks(gb, t2, basis["speedup"], gb_per_rank)
+        out.append(dict(sec, unknowns=n, seconds_2_ranks=t2, gb=gb, ranks=ranks, seconds=seconds))
     return out, basis
 
 
