@@ -256,3 +256,32 @@ def test_the_reuse_report_projects_with_the_measured_exponents():
     assert f"and {2 * 1e-3 * 1e6**1.25 / 1e3:.0f} GB" in text
     assert reuse_3d.projection(rows[:1], "kept") is None
     assert "Projected to 1M" in reuse_3d.report(rows)
+
+
+def test_the_discharge_bench_reports_both_time_ratios():
+    # One level, cold and sequenced, with and without inertia: the report gives the cold ratio
+    # (3/6 = 0.50) and the sequenced one (4/2 = 2.00, at the 2x target), and "no" past it.
+    # Caught: a ratio inverted, the sequenced ratio against the cold run, the verdict dropped.
+    from silo_dolfinx.reports.bench_discharge import report
+
+    def row(inertia, sequenced, seconds):
+        return dict(
+            scene="flat",
+            refinement=4,
+            inertia=inertia,
+            sequenced=sequenced,
+            converged=True,
+            steps=9,
+            seconds=seconds,
+            cells=10,
+            unknowns=100,
+        )
+
+    rows = [row(True, False, 3.0), row(False, False, 6.0), row(True, True, 4.0)]
+    line = [ln for ln in report([*rows, row(False, True, 2.0)], 2).splitlines() if "| flat" in ln]
+    assert line == [
+        "| flat | 4 | 10 | 100 | 9 | 3.0 | 9 | 6.0 | 0.50 | yes | 9 | 4.0 | 9 | 2.0 | "
+        "2.00 | yes | yes |"
+    ]
+    slow = [ln for ln in report([*rows, row(False, True, 1.0)], 2).splitlines() if "| flat" in ln]
+    assert "| 4.00 | **no** |" in slow[0]
