@@ -91,3 +91,70 @@ def test_the_pressure_element_is_checked_by_flag():
         case_scene("silo", pressure_element="p2")
     with pytest.raises(RangeError, match="pressure.element.*picard"):
         case_scene("silo", pressure_element="p1", solver="picard")
+
+
+@pytest.mark.parametrize("case", ["silo", "circular (3D)"])
+def test_the_inner_cg_split_solves_with_the_node_block_size(case):
+    # The velocity block inherits the velocity's components per node (GAMG aggregates a node's
+    # components together) and its CG to 1e-8 makes the outer count nearly the exact block's:
+    # at mu0 41 outer iterations on the 3D silo's 1 165 unknowns (one GAMG V-cycle instead of
+    # the inner CG: 88), 54 on the plane silo at r = 1, on 1 and 2 ranks. Caught (both
+    # checked): the index set without its block size (bs 1), the inner KSP left preonly.
+    from silo_dolfinx.linear_solver import FIELD_SPLIT_INNER_CG
+    from silo_dolfinx.reports.krylov import _scene
+
+    def scene_of(**options):
+        if case == "silo":
+            return case_scene("silo", refinement=1, pressure_element="p1", **options)
+        return _scene(case, 1, pressure_element="p1", **options)
+
+    lu_scene = scene_of()
+    tagged = build_mesh(lu_scene, MPI.COMM_WORLD)
+    mu0 = lu_scene.numerics.mu0
+    _, x = one_linear_solve(tagged, lu_scene, mu0)
+    split = scene_of(petsc_options=FIELD_SPLIT_INNER_CG)
+    from silo_dolfinx.mixed_problem import MixedProblem
+
+    pb = MixedProblem(tagged, split)
+    pb.set_viscosity(mu0)
+    zero = pb.w.x.petsc_vec.duplicate()
+    zero.set(0.0)
+    pb.assemble_residual(zero, pb.R)
+    pb.assemble_operators()
+    pb.linear.solve(pb.R, pb.step)  # the step from zero: minus the solution
+    velocity = pb.linear.ksp.getPC().getFieldSplitSubKSP()[0]
+    assert velocity.getOperators()[0].getBlockSize() == tagged.mesh.geometry.dim
+    assert velocity.getType() == "cg"
+    pb.A.mult(pb.step, zero)
+    zero.axpy(-1.0, pb.R)
+    assert zero.norm() <= 1.5e-8 * pb.R.norm()  # the linear system, to the outer rtol
+    pb.step.axpy(1.0, x)
+    assert pb.step.norm() < 1e-4 * x.norm()  # LU's solution (the penalty's conditioning: 1e-6)
+    assert pb.linear.ksp.getIterationNumber() <= 60
+
+
+def test_the_memory_fits_follow_the_largest_rows_above_the_fixed_memory():
+    # Synthetic rows: peak = 300 MB + 0.02 N^1.2 MB, time 1e-5 N^1.5 s, and a smaller row off
+    # both laws that the fit must not use. Caught: the fixed memory not subtracted (a smaller
+    # exponent), the two smallest rows fitted, the 1e6 projection from the wrong row.
+    from silo_dolfinx.reports.krylov import memory_fits, memory_report
+
+    def row(n, solver, off=1.0):
+        return dict(
+            solver=solver,
+            ndofs=n,
+            seconds=1e-5 * n**1.5 * off,
+            peak_mb=(300.0 + 0.02 * n**1.2) * off,
+            before_mb=300.0,
+            iterations=1,
+        )
+
+    rows = [row(1e3, "lu", 3.0), row(1e4, "lu"), row(1e5, "lu"), row(1e4, "inner_cg")]
+    fits = memory_fits(rows)
+    assert set(fits) == {"lu"}  # inner_cg has one row
+    f = fits["lu"]
+    assert f["k_time"] == pytest.approx(1.5) and f["k_memory"] == pytest.approx(1.2)
+    assert f["seconds_1m"] == pytest.approx(1e-5 * 1e9)
+    assert f["peak_gb_1m"] == pytest.approx((300.0 + 0.02 * 1e6**1.2) / 1024.0)
+    text = "\n".join(memory_report(rows))
+    assert "N^1.20" in text and f"{(300 + 0.02 * 1e5**1.2) * 1024 / 1e5:.1f}" in text

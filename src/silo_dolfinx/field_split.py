@@ -24,9 +24,16 @@ def index_set(W: fem.FunctionSpace, sub) -> PETSc.IS:
     return PETSc.IS().createGeneral(owned.astype(PETSc.IntType), comm=W.mesh.comm)
 
 
-def velocity_pressure_sets(W: fem.FunctionSpace, v_to_w) -> dict[str, PETSc.IS]:
-    """The ``u`` and ``p`` splits of a mixed (velocity, pressure) space."""
-    return {"u": index_set(W, v_to_w), "p": index_set(W, W.sub(1))}
+def velocity_pressure_sets(W: fem.FunctionSpace, v_to_w, bs: int = 1) -> dict[str, PETSc.IS]:
+    """The ``u`` and ``p`` splits of a mixed (velocity, pressure) space.
+
+    ``bs``: the velocity's components per node; ``v_to_w`` in the velocity space's (blocked)
+    order puts them side by side, so the velocity block inherits that block size, which GAMG
+    aggregates by (a node's components together, the rigid modes per aggregate).
+    """
+    velocity = index_set(W, v_to_w)
+    velocity.setBlockSize(bs)
+    return {"u": velocity, "p": index_set(W, W.sub(1))}
 
 
 def rigid_body_modes(W, V, v_to_w, velocity: PETSc.IS, axisymmetric: bool = False):
@@ -76,7 +83,7 @@ def split_fields(W, V, v_to_w, axisymmetric: bool) -> dict[str, PETSc.IS]:
     GAMG on the velocity block needs the modes: PCFieldSplit passes a "nearnullspace"
     composed on the split's index set to the sub-matrix.
     """
-    fields = velocity_pressure_sets(W, v_to_w)
+    fields = velocity_pressure_sets(W, v_to_w, V.dofmap.index_map_bs)
     modes = rigid_body_modes(W, V, v_to_w, fields["u"], axisymmetric)
     fields["u"].compose("nearnullspace", modes)
     return fields

@@ -75,6 +75,22 @@ FIELD_SPLIT_BFBT = {
 }
 
 
+#: The 1/mu-weighted mass Schur split with the velocity block solved by an inner CG to 1e-8,
+#: preconditioned by GAMG (SOR smoothing, the rigid modes per node of the velocity block):
+#: nearly the exact block's outer count, with no factorisation of the velocity (symmetric
+#: systems only: the Picard one). On the 3D circular silo at the converged viscosity 39 / 53 /
+#: 98 outer iterations at 1 165 / 8 859 / 51 963 unknowns (the exact block: 35 / 51 / 65),
+#: about 20 CG iterations each (docs/solver_research.md).
+FIELD_SPLIT_INNER_CG = {
+    **FIELD_SPLIT,
+    "fieldsplit_u_ksp_type": "cg",
+    "fieldsplit_u_ksp_rtol": 1e-8,
+    "fieldsplit_u_ksp_max_it": 500,
+    "fieldsplit_u_mg_levels_pc_type": "sor",
+    "fieldsplit_u_mg_levels_ksp_max_it": 2,
+}
+
+
 #: MUMPS block low-rank factors (``--factorisation low-rank``): fronts and contribution blocks
 #: compressed, dropping 1e-3, so GMRES to 1e-12 around them. On the 3D circular silo's Picard
 #: system at 404k unknowns (2 ranks): 0.67x the time and 0.62x the memory of LU, 21 GMRES
