@@ -333,9 +333,11 @@ def projection(
             "",
             limits,
             "- What would remove it: a solver whose cost and memory grow as N (a Krylov method "
-            "with a multigrid or augmented-Lagrangian block preconditioner, [3d] item 3). It is "
-            "not built, and its cost is not measured here; docs/bench/bench.md records why the "
-            "GAMG field split fails on this element pair.",
+            "with a multigrid or augmented-Lagrangian block preconditioner, [3d] item 3). The "
+            "one measured ([krylov.md](krylov.md), its memory section: the velocity solved by CG "
+            "with GAMG inside the Schur split) keeps its memory near N, but a solve takes tens "
+            "of times as long as an LU one; one multigrid cycle per outer iteration instead does "
+            "not converge in a bounded count on this element pair (docs/solver_research.md).",
             "- The step counts assume the 3D solve converges as the plane one does; a 3D "
             "eccentric flow channel is not measured.",
             "",
