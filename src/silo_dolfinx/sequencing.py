@@ -7,7 +7,7 @@ For the default cell-mean Newton solver the fine mesh then takes exact Newton st
 once (the pseudo-time steps are left to the coarse meshes, where they are cheap), with the line
 search's step length of least residual. Measured on 2 ranks, plane silo, true residual 1e-8
 (docs/bench/bench.md, grid sequencing section): the 1.06M-unknown mesh takes 11 steps instead
-of 29-32 and the whole chain 0.38-0.42x the time of the single-level solve in four side-by-side
+of 29-32 and the whole chain 0.38-0.42x the time of the single-level solve in five side-by-side
 pairs (0.47x at 400k unknowns); the answers agree to the solver tolerance (discharge to 1e-12).
 Of the fine mesh's 10 exact steps 5-7 are damped by a few cells beside the axis above the outlet,
 where the pressure changes sign; with m = 1 the fine mesh takes 5 full steps, but a yield term
