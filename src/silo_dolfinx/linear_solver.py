@@ -80,7 +80,7 @@ FIELD_SPLIT_BFBT = {
 #: near the exact block's outer count, with no factorisation of the velocity (symmetric
 #: systems only: the Picard one). On the 3D circular silo at the converged viscosity 39 / 53 /
 #: 82 outer iterations at 1 165 / 8 859 / 51 963 unknowns (the exact block: 35 / 51 / 65),
-#: about 20 CG iterations each, 188 s against LU's 3.4 s at 52k (docs/solver_research.md).
+#: 17-33 CG iterations each, 188 s against LU's 3.4 s at 52k (docs/solver_research.md).
 FIELD_SPLIT_INNER_CG = {
     **FIELD_SPLIT,
     "fieldsplit_u_ksp_type": "cg",
