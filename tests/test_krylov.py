@@ -98,8 +98,9 @@ def test_the_inner_cg_split_solves_with_the_node_block_size(case):
     # The velocity block inherits the velocity's components per node (GAMG aggregates a node's
     # components together) and its CG to 1e-8 makes the outer count nearly the exact block's:
     # at mu0 41 outer iterations on the 3D silo's 1 165 unknowns (one GAMG V-cycle instead of
-    # the inner CG: 88), 54 on the plane silo at r = 1, on 1 and 2 ranks. Caught (both
-    # checked): the index set without its block size (bs 1), the inner KSP left preonly.
+    # the inner CG: 50 / 52 on 1 / 2 ranks), 54 on the plane silo at r = 1 (V-cycle: 83 / 97),
+    # on 1 and 2 ranks. Caught (both checked): the index set without its block size (bs 1),
+    # the inner KSP left preonly (by the count as well as the type).
     from silo_dolfinx.linear_solver import FIELD_SPLIT_INNER_CG
     from silo_dolfinx.reports.krylov import _scene
 
@@ -130,7 +131,7 @@ def test_the_inner_cg_split_solves_with_the_node_block_size(case):
     assert zero.norm() <= 1.5e-8 * pb.R.norm()  # the linear system, to the outer rtol
     pb.step.axpy(1.0, x)
     assert pb.step.norm() < 1e-4 * x.norm()  # LU's solution (the penalty's conditioning: 1e-6)
-    assert pb.linear.ksp.getIterationNumber() <= 60
+    assert pb.linear.ksp.getIterationNumber() <= (60 if case == "silo" else 45)
 
 
 def test_the_memory_fits_follow_the_largest_rows_above_the_fixed_memory():
