@@ -8,7 +8,10 @@ solver's own mixed problem (:class:`~silo_dolfinx.mixed_problem.MixedProblem`, i
   with the scene's velocity conditions, B the pressure-divergence block, M the pressure mass):
   the paper's Q2 x DQ1 (eq. 47's 2x2 reduced integration) against Q2 x P1disc;
 - the outer iterations of FGMRES on the Picard system, at mu0 and at the converged viscosity,
-  with each Schur-complement approximation, exact (LU) and multigrid blocks.
+  with each Schur-complement approximation, exact (LU) and multigrid blocks;
+- in 3D, the peak memory per unknown and the time of one solve with MUMPS LU, MUMPS block
+  low-rank factors and the field split whose velocity is solved by CG with GAMG, and their
+  growth projected to 1M unknowns ([3d] item 3's "memory per unknown reported against MUMPS").
 
 One measurement is one process group (``python -m silo_dolfinx.reports.krylov`` under
 ``mpiexec``, launched by :func:`~silo_dolfinx.reports.bench_jobs.run_one`). Units: s.
