@@ -6,7 +6,7 @@
 
 ``--circular-levels``: the iteration counts on the 3D circular silo (counts 3 r across and 4 r
 up the cone, Q2 x P1disc); ``--memory-levels``: the same silo's peak memory and time of one
-Picard solve with each solver of ``krylov.MEMORY_SOLVERS`` (one job each); ``--append``: add
+Picard solve with each solver of ``krylov_memory.MEMORY_SOLVERS`` (one job each); ``--append``: add
 the rows to DIR's CSV files instead of replacing them (e.g. ``--cases '' --inf-sup-levels ''
 --cube-levels '' --circular-levels 1,2,4``).
 
@@ -20,7 +20,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from silo_dolfinx.reports import bench_jobs, krylov
+from silo_dolfinx.reports import bench_jobs, krylov, krylov_memory
 from silo_dolfinx.tables import read_rows, write_rows
 
 WORKER = "silo_dolfinx.reports.krylov"
@@ -67,9 +67,9 @@ def main(argv=None) -> int:
         print(f"bench_krylov: iterations {krylov.CIRCULAR} level {level} done", flush=True)
     memory = []
     for level in (int(v) for v in args.memory_levels.split(",") if v):
-        for solver in krylov.MEMORY_SOLVERS:
+        for solver in krylov_memory.MEMORY_SOLVERS:
             got = bench_jobs.run_one(
-                level, 2, args.timeout, worker=WORKER, kind="memory", solver=solver
+                level, 2, args.timeout, worker=krylov_memory.__name__, solver=solver
             )
             memory += _rows(got, case=krylov.CIRCULAR, refinement=level, solver=solver)
             print(f"bench_krylov: memory level {level} {solver}: {memory[-1]}", flush=True)
@@ -83,7 +83,8 @@ def main(argv=None) -> int:
     good_is = [r for r in inf_sup if "beta" in r]
     good = [r for r in rows if "ndofs" in r]
     good_memory = [r for r in memory if "ndofs" in r]
-    (args.out / "krylov.md").write_text(krylov.report(good_is, good, good_memory))
+    text = krylov.report(good_is, good) + krylov_memory.report(good_memory)
+    (args.out / "krylov.md").write_text(text)
     for r in failed:
         print(f"bench_krylov: failed {r}", file=sys.stderr)
     return 1 if failed else 0

@@ -6,8 +6,16 @@ import pytest
 
 from silo_dolfinx.cases import case_scene
 from silo_dolfinx.errors import RangeError
+from silo_dolfinx.linear_solver import FIELD_SPLIT_INNER_CG
+from silo_dolfinx.mixed_problem import MixedProblem
 from silo_dolfinx.reports.bench import one_linear_solve
-from silo_dolfinx.reports.krylov import SOLVERS, inf_sup, zero_velocity
+from silo_dolfinx.reports.krylov import SOLVERS, inf_sup, scene_at, zero_velocity
+from silo_dolfinx.reports.krylov_memory import (
+    assemble_from_zero,
+    memory_fits,
+    report,
+    solve_assembled,
+)
 from silo_dolfinx.reports.verification import mms_mesh, mms_scene
 from silo_dolfinx.scene import Numerics
 from silo_dolfinx.simulation import build_mesh, run
@@ -101,34 +109,25 @@ def test_the_inner_cg_split_solves_with_the_node_block_size(case):
     # the inner CG: 50 / 52 on 1 / 2 ranks), 54 on the plane silo at r = 1 (V-cycle: 83 / 97),
     # on 1 and 2 ranks. Caught (both checked): the index set without its block size (bs 1),
     # the inner KSP left preonly (by the count as well as the type).
-    from silo_dolfinx.linear_solver import FIELD_SPLIT_INNER_CG
-    from silo_dolfinx.reports.krylov import _scene
 
     def scene_of(**options):
         if case == "silo":
             return case_scene("silo", refinement=1, pressure_element="p1", **options)
-        return _scene(case, 1, pressure_element="p1", **options)
+        return scene_at(case, 1, pressure_element="p1", **options)
 
     lu_scene = scene_of()
     tagged = build_mesh(lu_scene, MPI.COMM_WORLD)
     mu0 = lu_scene.numerics.mu0
     _, x = one_linear_solve(tagged, lu_scene, mu0)
     split = scene_of(petsc_options=FIELD_SPLIT_INNER_CG)
-    from silo_dolfinx.mixed_problem import MixedProblem
-
     pb = MixedProblem(tagged, split)
     pb.set_viscosity(mu0)
-    zero = pb.w.x.petsc_vec.duplicate()
-    zero.set(0.0)
-    pb.assemble_residual(zero, pb.R)
-    pb.assemble_operators()
-    pb.linear.solve(pb.R, pb.step)  # the step from zero: minus the solution
+    assemble_from_zero(pb)
+    residual, _ = solve_assembled(pb)  # pb.step: minus the solution
     velocity = pb.linear.ksp.getPC().getFieldSplitSubKSP()[0]
     assert velocity.getOperators()[0].getBlockSize() == tagged.mesh.geometry.dim
     assert velocity.getType() == "cg"
-    pb.A.mult(pb.step, zero)
-    zero.axpy(-1.0, pb.R)
-    assert zero.norm() <= 1.5e-8 * pb.R.norm()  # the linear system, to the outer rtol
+    assert residual <= 1.5e-8  # the linear system, to the outer rtol
     pb.step.axpy(1.0, x)
     assert pb.step.norm() < 1e-4 * x.norm()  # LU's solution (the penalty's conditioning: 1e-6)
     assert pb.linear.ksp.getIterationNumber() <= (60 if case == "silo" else 45)
@@ -138,8 +137,6 @@ def test_the_memory_fits_follow_the_largest_rows_above_the_fixed_memory():
     # Synthetic rows: peak = 300 MB + 0.02 N^1.2 MB, time 1e-5 N^1.5 s, and a smaller row off
     # both laws that the fit must not use. Caught: the fixed memory not subtracted (a smaller
     # exponent), the two smallest rows fitted, the 1e6 projection from the wrong row.
-    from silo_dolfinx.reports.krylov import memory_fits, memory_report
-
     def row(n, solver, off=1.0):
         return dict(
             solver=solver,
@@ -157,5 +154,5 @@ def test_the_memory_fits_follow_the_largest_rows_above_the_fixed_memory():
     assert f["k_time"] == pytest.approx(1.5) and f["k_memory"] == pytest.approx(1.2)
     assert f["seconds_1m"] == pytest.approx(1e-5 * 1e9)
     assert f["peak_gb_1m"] == pytest.approx((300.0 + 0.02 * 1e6**1.2) / 1024.0)
-    text = "\n".join(memory_report(rows))
+    text = report(rows)
     assert "N^1.20" in text and f"{(300 + 0.02 * 1e5**1.2) * 1024 / 1e5:.1f}" in text

@@ -9,9 +9,7 @@ solver's own mixed problem (:class:`~silo_dolfinx.mixed_problem.MixedProblem`, i
   the paper's Q2 x DQ1 (eq. 47's 2x2 reduced integration) against Q2 x P1disc;
 - the outer iterations of FGMRES on the Picard system, at mu0 and at the converged viscosity,
   with each Schur-complement approximation, exact (LU) and multigrid blocks;
-- in 3D, the peak memory per unknown and the time of one solve with MUMPS LU, MUMPS block
-  low-rank factors and the field split whose velocity is solved by CG with GAMG, and their
-  growth projected to 1M unknowns ([3d] item 3's "memory per unknown reported against MUMPS").
+- and, in :mod:`~silo_dolfinx.reports.krylov_memory`, the 3D solvers' memory per unknown.
 
 One measurement is one process group (``python -m silo_dolfinx.reports.krylov`` under
 ``mpiexec``, launched by :func:`~silo_dolfinx.reports.bench_jobs.run_one`). Units: s.
@@ -21,7 +19,6 @@ from __future__ import annotations
 
 import math
 import sys
-import time
 
 from mpi4py import MPI
 
@@ -37,8 +34,7 @@ from ..boundary import velocity_bcs
 from ..cases import case_scene
 from ..forms import terms
 from ..forms.kinematics import Kinematics
-from ..linear_solver import FIELD_SPLIT_BFBT, FIELD_SPLIT_EXACT_U, FIELD_SPLIT_INNER_CG
-from ..mixed_problem import MixedProblem
+from ..linear_solver import FIELD_SPLIT_BFBT, FIELD_SPLIT_EXACT_U
 from ..scene import Numerics
 from ..simulation import build_mesh, run
 from ..spaces import pressure_element
@@ -172,7 +168,7 @@ def zero_velocity(x):
 CIRCULAR = "circular (3D)"
 
 
-def _scene(case: str, level: int, **options):
+def scene_at(case: str, level: int, **options):
     """The scene of a case at a level: its refinement, or the 3D circular silo's counts."""
     if case == CIRCULAR:
         return case_scene(
@@ -190,7 +186,7 @@ def measure_iterations(refinement: int, comm: MPI.Comm, case: str = "silo") -> l
     """
     rows = []
     for element in ("p1",) if case == CIRCULAR else ("dq1", "p1"):
-        scene = _scene(case, refinement, pressure_element=element)
+        scene = scene_at(case, refinement, pressure_element=element)
         result = run(scene, comm)
         converged = result.problem
         mu = converged.cell_viscosities()
@@ -210,7 +206,7 @@ def measure_iterations(refinement: int, comm: MPI.Comm, case: str = "silo") -> l
                 run_steps=result.solve.iterations,
             )
             for label, options in SOLVERS.items():
-                other = _scene(case, refinement, pressure_element=element, petsc_options=options)
+                other = scene_at(case, refinement, pressure_element=element, petsc_options=options)
                 out, _ = one_linear_solve(converged.tagged, other, field, x)
                 row[f"{label}_iterations"] = out["iterations"]
                 row[f"{label}_converged"] = out["converged"]
@@ -218,142 +214,6 @@ def measure_iterations(refinement: int, comm: MPI.Comm, case: str = "silo") -> l
                 row[f"{label}_difference"] = out.get("difference", math.nan)
             rows.append(row)
     return rows
-
-
-#: The linear solvers whose memory is compared (scene overrides), by label: MUMPS LU, MUMPS
-#: block low-rank factors under GMRES (the 3D default), the field split with no factorisation
-#: of the velocity (:data:`~silo_dolfinx.linear_solver.FIELD_SPLIT_INNER_CG`).
-MEMORY_SOLVERS = {
-    "lu": dict(factorisation="exact"),
-    "low_rank": dict(factorisation="low-rank"),
-    "inner_cg": dict(petsc_options=FIELD_SPLIT_INNER_CG),
-}
-
-
-def measure_memory(level: int, comm: MPI.Comm, solver: str = "lu") -> dict:
-    """Peak memory and time of one solve of the 3D circular silo's Picard system at mu0.
-
-    One process group per (level, solver), so the peak is that solver's alone (collective).
-    ``before_mb``: the peak after the mesh, forms and assembled matrices, summed over the
-    ranks; ``peak_mb`` after the solve; ``residual`` the linear system's relative residual.
-    MB; s.
-    """
-    scene = _scene(CIRCULAR, level, pressure_element="p1", **MEMORY_SOLVERS[solver])
-    pb = MixedProblem(build_mesh(scene, comm), scene)
-    pb.set_viscosity(scene.numerics.mu0)
-    x = pb.w.x.petsc_vec.duplicate()
-    x.set(0.0)
-    pb.assemble_residual(x, pb.R)
-    pb.assemble_operators()  # the matrices' pages resident before the solver's are counted
-    before = comm.allreduce(bench_jobs.peak_mb(), op=MPI.SUM)
-    tic = time.perf_counter()
-    pb.linear.solve(pb.R, pb.step)
-    seconds = comm.allreduce(time.perf_counter() - tic, op=MPI.MAX)
-    check = pb.R.duplicate()
-    pb.A.mult(pb.step, check)
-    check.axpy(-1.0, pb.R)
-    return dict(
-        case=CIRCULAR,
-        refinement=level,
-        ranks=comm.size,
-        solver=solver,
-        ndofs=pb.ndofs_total,
-        iterations=pb.linear.ksp.getIterationNumber(),
-        seconds=seconds,
-        residual=check.norm() / pb.R.norm(),
-        before_mb=before,
-        peak_mb=comm.allreduce(bench_jobs.peak_mb(), op=MPI.SUM),
-        largest_rank_mb=comm.allreduce(bench_jobs.peak_mb(), op=MPI.MAX),
-    )
-
-
-def memory_fits(rows: list[dict]) -> dict[str, dict]:
-    """Per solver, time ~ N^k_t and peak memory ~ base + N^k_m between its two largest rows.
-
-    ``base`` is the fixed memory (interpreter, libraries, compiled forms): the smallest row's
-    peak before its solve, the same for every solver. Returns per solver label ``k_time``,
-    ``k_memory``, the largest row's ``ndofs`` and the values at 1e6 unknowns (``seconds_1m``,
-    ``peak_gb_1m``, all ranks), and ``base_mb``; solvers with fewer than two rows are left out.
-    """
-    fits = {}
-    base = min(rows, key=lambda r: r["ndofs"])["before_mb"] if rows else 0.0
-    for solver in MEMORY_SOLVERS:
-        mine = sorted((r for r in rows if r["solver"] == solver), key=lambda r: r["ndofs"])
-        if len(mine) < 2 or mine[-2]["peak_mb"] <= base:
-            continue
-        a, b = mine[-2], mine[-1]
-        ratio = math.log(b["ndofs"] / a["ndofs"])
-        k_t = math.log(b["seconds"] / a["seconds"]) / ratio
-        k_m = math.log((b["peak_mb"] - base) / (a["peak_mb"] - base)) / ratio
-        scale = 1e6 / b["ndofs"]
-        fits[solver] = dict(
-            k_time=k_t,
-            k_memory=k_m,
-            ndofs=b["ndofs"],
-            base_mb=base,
-            seconds_1m=b["seconds"] * scale**k_t,
-            peak_gb_1m=(base + (b["peak_mb"] - base) * scale**k_m) / 1024.0,
-        )
-    return fits
-
-
-def memory_report(rows: list[dict]) -> list[str]:
-    """The report's section on memory per unknown (and time) of the solvers against MUMPS."""
-    if not rows:
-        return []
-    lines = [
-        "",
-        "## Memory per unknown: the field split against MUMPS (3D)",
-        "",
-        f"`{CIRCULAR}`, the Picard system at mu0 solved once, one `mpiexec` job (2 ranks) per row:"
-        " `lu` MUMPS LU, `low_rank` MUMPS block low-rank factors under GMRES (the 3D scenes'"
-        " default), `inner_cg` the 1/mu-mass Schur split whose velocity block is solved by CG"
-        " with GAMG to 1e-8 (no factorisation of the velocity). Peak: the resident maximum"
-        " summed over the ranks; the solve's share is the peak above the one before it (mesh,"
-        " forms, matrices).",
-        "",
-    ]
-    table = []
-    for r in sorted(rows, key=lambda r: (r["ndofs"], list(MEMORY_SOLVERS).index(r["solver"]))):
-        kb = 1024.0 / r["ndofs"]
-        table.append(
-            [
-                r["ndofs"],
-                f"`{r['solver']}`",
-                r["iterations"],
-                f"{r['seconds']:.1f}",
-                f"{r['peak_mb']:.0f}",
-                f"{r['peak_mb'] * kb:.1f}",
-                f"{(r['peak_mb'] - r['before_mb']) * kb:.1f}",
-            ]
-        )
-    head = ["unknowns", "solver", "iterations", "s", "peak MB", "kB per unknown", "of it the solve"]
-    lines += markdown_table(head, table)
-    fits = memory_fits(rows)
-    if fits:
-        base = next(iter(fits.values()))["base_mb"]
-        lines += [
-            "",
-            f"Between each solver's two largest rows, assumed beyond them (peak above the fixed"
-            f" {base:.0f} MB of the smallest run before its solve: interpreter, libraries,"
-            " forms):",
-            "",
-        ]
-        for solver, f in fits.items():
-            lines.append(
-                f"- `{solver}`: one solve ~ N^{f['k_time']:.2f}, peak ~ base +"
-                f" N^{f['k_memory']:.2f}; at 1e6 unknowns {f['seconds_1m']:.0f} s a solve and"
-                f" {f['peak_gb_1m']:.1f} GB"
-                f" (from {f['ndofs']} unknowns)."
-            )
-        lines += [
-            "",
-            "[3d] item 3 asks for 1M unknowns converged in < 15 min on 2 ranks with a peak below"
-            " 12 GB; a run needs one such solve per Newton step (5-8 in 3D, docs/bench/"
-            "reuse_3d.md), each on the Newton matrix, which is not symmetric (so GMRES, not CG,"
-            " on its velocity block).",
-        ]
-    return lines
 
 
 def _beta(row: dict) -> str:
@@ -378,7 +238,7 @@ def _growth(rows: list[dict], label: str) -> list[tuple[int, int, float]]:
     return [(a, b, nb / na) for (a, na), (b, nb) in zip(ok, ok[1:], strict=False)]
 
 
-def report(inf_sup_rows: list[dict], rows: list[dict], memory_rows: list[dict] = ()) -> str:
+def report(inf_sup_rows: list[dict], rows: list[dict]) -> str:
     """docs/bench/krylov.md from the measured rows."""
     lines = [
         "# Krylov solvers for the mixed system: what holds and what does not ([3d], #25 item 3)",
@@ -482,17 +342,15 @@ def report(inf_sup_rows: list[dict], rows: list[dict], memory_rows: list[dict] =
         ],
         table,
     )
-    lines += memory_report(list(memory_rows))
     return "\n".join(lines) + "\n"
 
 
 def _measure(refinement: int, comm: MPI.Comm, kind: str = "iterations", **params):
-    """One measurement of a kind: inf_sup, inf_sup_3d, iterations or memory."""
+    """One measurement of a kind: inf_sup, inf_sup_3d or iterations."""
     measure = {
         "inf_sup": measure_inf_sup,
         "inf_sup_3d": measure_inf_sup_3d,
         "iterations": measure_iterations,
-        "memory": measure_memory,
     }[kind]
     return measure(refinement, comm, **params)
 
