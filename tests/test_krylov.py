@@ -85,7 +85,7 @@ def converged_silo():
 @pytest.mark.parametrize("label", ["bfbt_exact", "bfbt_gamg"])
 def test_bfbt_solves_the_picard_system_at_the_converged_viscosity(converged_silo, label):
     # A viscosity contrast of 2e4: the scaled BFBT takes 32 outer iterations with exact blocks
-    # and 59 / 70 (1 / 2 ranks) with one GAMG V-cycle on the velocity, to the LU solution.
+    # and 70 / 85 (1 / 2 ranks) with one GAMG V-cycle on the velocity, to the LU solution.
     # Caught: LSC without its diagonal scaling (133 with exact blocks at r = 2).
     problem, x = converged_silo
     scene = case_scene("silo", refinement=1, pressure_element="p1", petsc_options=SOLVERS[label])
